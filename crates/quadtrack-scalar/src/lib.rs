@@ -23,7 +23,12 @@ use core::ops::{Add, Div, Mul, Neg, Sub};
 ///
 /// Names follow Rust's `f64` methods. `cst` lifts a constant of the expression graph.
 pub trait Scalar:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
 {
     /// A constant of the expression graph.
     fn cst(v: f64) -> Self;
@@ -113,13 +118,16 @@ macro_rules! float_impl {
 
 #[cfg(not(feature = "std"))]
 mod libm64 {
-    pub use libm::{acos, asin, atan, atan2, cos, exp, fabs as abs, log as ln, pow, sin, sqrt, tan, tanh};
+    pub use libm::{
+        acos, asin, atan, atan2, cos, exp, fabs as abs, log as ln, pow, sin, sqrt, tan, tanh,
+    };
 }
 #[cfg(not(feature = "std"))]
 mod libm32 {
     pub use libm::{
-        acosf as acos, asinf as asin, atan2f as atan2, atanf as atan, cosf as cos, expf as exp, fabsf as abs,
-        logf as ln, powf as pow, sinf as sin, sqrtf as sqrt, tanf as tan, tanhf as tanh,
+        acosf as acos, asinf as asin, atan2f as atan2, atanf as atan, cosf as cos, expf as exp,
+        fabsf as abs, logf as ln, powf as pow, sinf as sin, sqrtf as sqrt, tanf as tan,
+        tanhf as tanh,
     };
 }
 
@@ -299,6 +307,11 @@ mod tests {
         // d/dx [2x^2 - tanh(x) x^(-1/2)] = 4x - (1 - tanh^2 x) x^(-1/2) + tanh(x) x^(-3/2) / 2
         let t = x.tanh();
         let exact = 4.0 * x - (1.0 - t * t) / x.sqrt() + 0.5 * t / (x * x.sqrt());
-        assert!((d.eps - exact).abs() <= 1e-15 * exact.abs().max(1.0), "{} vs {}", d.eps, exact);
+        assert!(
+            (d.eps - exact).abs() <= 1e-15 * exact.abs().max(1.0),
+            "{} vs {}",
+            d.eps,
+            exact
+        );
     }
 }

@@ -1,0 +1,333 @@
+//! The small intermediate representation the passes work on.
+//!
+//! [`crate::parse`] turns the export into a [`Law`]; [`crate::validate`] checks it; the passes in
+//! [`crate::passes`] rewrite each [`Function`] (IR to IR); [`crate::emit`] turns the result into
+//! Rust. The IR is in SSA form: every slot is written by exactly one instruction, before any
+//! instruction reads it.
+
+/// A work slot (CasADi's work vector index; unique per function since the export is SSA).
+pub type Slot = usize;
+
+/// The whole export: metadata and functions, in the export's order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Law {
+    /// `format_version` of the export.
+    pub format_version: u64,
+    /// Who wrote the export, e.g. `quadtrack-codegen 0.1.0`.
+    pub generator: String,
+    /// The pinned CasADi version the export was built with.
+    pub casadi_version: String,
+    /// The command that regenerates the export and the crate, e.g. `codegen/regen`.
+    pub regenerate: String,
+    /// Generator options, sorted by key (the values are strings).
+    pub options: Vec<(String, String)>,
+    /// The functions, ordered by module, then in the model's order.
+    pub functions: Vec<Function>,
+}
+
+/// One input or output of a function: a dense column vector.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Port {
+    /// The export's name (may be mixed case: `Omega`, `det_G1`).
+    pub name: String,
+    /// Number of entries; 1 is a scalar.
+    pub size: usize,
+    /// Documentation from the export.
+    pub doc: String,
+}
+
+/// One function of the law.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Function {
+    /// `common`, `exact` or `paper`.
+    pub module: String,
+    /// The function's name, unique within its module.
+    pub name: String,
+    /// Documentation from the export.
+    pub doc: String,
+    /// Paper equations the function implements, e.g. `(42)`.
+    pub equations: Vec<String>,
+    /// Inputs, in order.
+    pub inputs: Vec<Port>,
+    /// Outputs, in order.
+    pub outputs: Vec<Port>,
+    /// CasADi's instruction count as exported (before any pass).
+    pub n_instructions: usize,
+    /// The instruction list, in execution order.
+    pub body: Vec<Instr>,
+}
+
+impl Function {
+    /// `module::name`, the way errors and docs refer to the function.
+    pub fn path(&self) -> String {
+        format!("{}::{}", self.module, self.name)
+    }
+
+    /// A slot number no instruction of the body writes or reads, for passes that add
+    /// instructions.
+    pub fn fresh_slot(&self) -> Slot {
+        self.body
+            .iter()
+            .flat_map(|i| i.res().into_iter().chain(i.args()))
+            .max()
+            .map_or(0, |m| m + 1)
+    }
+}
+
+/// Unary ops of the export.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum UnaryOp {
+    /// Copy.
+    Assign,
+    /// `-a`.
+    Neg,
+    /// `a * a`.
+    Sq,
+    /// `2 a`.
+    Twice,
+    /// `1 / a`.
+    Inv,
+    /// Square root.
+    Sqrt,
+    /// Exponential.
+    Exp,
+    /// Natural logarithm.
+    Log,
+    /// Sine.
+    Sin,
+    /// Cosine.
+    Cos,
+    /// Tangent.
+    Tan,
+    /// Arcsine.
+    Asin,
+    /// Arccosine.
+    Acos,
+    /// Arctangent.
+    Atan,
+    /// Hyperbolic tangent.
+    Tanh,
+    /// Absolute value.
+    Fabs,
+}
+
+/// Binary ops of the export.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BinaryOp {
+    /// `a + b`.
+    Add,
+    /// `a - b`.
+    Sub,
+    /// `a * b`.
+    Mul,
+    /// `a / b`.
+    Div,
+    /// `atan2(a, b)`.
+    Atan2,
+    /// `a ^ b` (CasADi's `OP_POW`).
+    Pow,
+    /// `a ^ b` with `b` constant (CasADi's `OP_CONSTPOW`).
+    ConstPow,
+}
+
+/// An op name of the export, resolved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Op {
+    /// A unary op.
+    Unary(UnaryOp),
+    /// A binary op.
+    Binary(BinaryOp),
+}
+
+/// Every arithmetic op name of format version 1, with its meaning (`input`, `output` and `const`
+/// are structural and handled apart).
+pub const OP_NAMES: &[(&str, Op)] = &[
+    ("assign", Op::Unary(UnaryOp::Assign)),
+    ("add", Op::Binary(BinaryOp::Add)),
+    ("sub", Op::Binary(BinaryOp::Sub)),
+    ("mul", Op::Binary(BinaryOp::Mul)),
+    ("div", Op::Binary(BinaryOp::Div)),
+    ("neg", Op::Unary(UnaryOp::Neg)),
+    ("sq", Op::Unary(UnaryOp::Sq)),
+    ("twice", Op::Unary(UnaryOp::Twice)),
+    ("inv", Op::Unary(UnaryOp::Inv)),
+    ("sqrt", Op::Unary(UnaryOp::Sqrt)),
+    ("exp", Op::Unary(UnaryOp::Exp)),
+    ("log", Op::Unary(UnaryOp::Log)),
+    ("sin", Op::Unary(UnaryOp::Sin)),
+    ("cos", Op::Unary(UnaryOp::Cos)),
+    ("tan", Op::Unary(UnaryOp::Tan)),
+    ("asin", Op::Unary(UnaryOp::Asin)),
+    ("acos", Op::Unary(UnaryOp::Acos)),
+    ("atan", Op::Unary(UnaryOp::Atan)),
+    ("tanh", Op::Unary(UnaryOp::Tanh)),
+    ("fabs", Op::Unary(UnaryOp::Fabs)),
+    ("atan2", Op::Binary(BinaryOp::Atan2)),
+    ("constpow", Op::Binary(BinaryOp::ConstPow)),
+    ("pow", Op::Binary(BinaryOp::Pow)),
+];
+
+impl Op {
+    /// The op of an export op name; `None` for a name the format does not define.
+    pub fn from_name(name: &str) -> Option<Op> {
+        OP_NAMES.iter().find(|(n, _)| *n == name).map(|(_, op)| *op)
+    }
+
+    /// The export's name of the op.
+    pub fn name(self) -> &'static str {
+        OP_NAMES
+            .iter()
+            .find(|(_, op)| *op == self)
+            .map_or("?", |(n, _)| n)
+    }
+
+    /// Number of arguments.
+    pub fn arity(self) -> usize {
+        match self {
+            Op::Unary(_) => 1,
+            Op::Binary(_) => 2,
+        }
+    }
+}
+
+/// One instruction.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Instr {
+    /// `res = inputs[input][nz]`.
+    Input {
+        /// Result slot.
+        res: Slot,
+        /// Input index.
+        input: usize,
+        /// Entry of the input.
+        nz: usize,
+    },
+    /// `outputs[output][nz] = arg`.
+    Output {
+        /// Slot read.
+        arg: Slot,
+        /// Output index.
+        output: usize,
+        /// Entry of the output.
+        nz: usize,
+    },
+    /// `res = value`.
+    Const {
+        /// Result slot.
+        res: Slot,
+        /// A finite constant.
+        value: f64,
+    },
+    /// `res = op(arg)`.
+    Unary {
+        /// The op.
+        op: UnaryOp,
+        /// Result slot.
+        res: Slot,
+        /// Argument slot.
+        arg: Slot,
+    },
+    /// `res = op(lhs, rhs)`.
+    Binary {
+        /// The op.
+        op: BinaryOp,
+        /// Result slot.
+        res: Slot,
+        /// First argument slot.
+        lhs: Slot,
+        /// Second argument slot.
+        rhs: Slot,
+    },
+    /// `res = base ^ exponent` with a constant exponent (what `pow`/`constpow` lower to).
+    Powf {
+        /// Result slot.
+        res: Slot,
+        /// Base slot.
+        base: Slot,
+        /// A finite constant exponent.
+        exponent: f64,
+    },
+}
+
+impl Instr {
+    /// The slot the instruction writes, if any (`Output` writes none).
+    pub fn res(&self) -> Option<Slot> {
+        match *self {
+            Instr::Input { res, .. }
+            | Instr::Const { res, .. }
+            | Instr::Unary { res, .. }
+            | Instr::Binary { res, .. }
+            | Instr::Powf { res, .. } => Some(res),
+            Instr::Output { .. } => None,
+        }
+    }
+
+    /// The slots the instruction reads, in order.
+    pub fn args(&self) -> impl Iterator<Item = Slot> {
+        let a: [Option<Slot>; 2] = match *self {
+            Instr::Input { .. } | Instr::Const { .. } => [None, None],
+            Instr::Output { arg, .. } | Instr::Unary { arg, .. } => [Some(arg), None],
+            Instr::Powf { base, .. } => [Some(base), None],
+            Instr::Binary { lhs, rhs, .. } => [Some(lhs), Some(rhs)],
+        };
+        a.into_iter().flatten()
+    }
+
+    /// A short name for messages: the export op name, or `powf`.
+    pub fn op_name(&self) -> &'static str {
+        match *self {
+            Instr::Input { .. } => "input",
+            Instr::Output { .. } => "output",
+            Instr::Const { .. } => "const",
+            Instr::Unary { op, .. } => Op::Unary(op).name(),
+            Instr::Binary { op, .. } => Op::Binary(op).name(),
+            Instr::Powf { .. } => "powf",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn op_names_round_trip() {
+        for (name, op) in OP_NAMES {
+            assert_eq!(Op::from_name(name), Some(*op));
+            assert_eq!(op.name(), *name);
+        }
+        assert_eq!(Op::from_name("OP_ADD"), None);
+        assert_eq!(Op::from_name("Add"), None);
+    }
+
+    #[test]
+    fn res_args_and_fresh_slot() {
+        let f = Function {
+            module: "m".into(),
+            name: "f".into(),
+            doc: String::new(),
+            equations: vec![],
+            inputs: vec![],
+            outputs: vec![],
+            n_instructions: 3,
+            body: vec![
+                Instr::Const { res: 4, value: 1.0 },
+                Instr::Binary {
+                    op: BinaryOp::Add,
+                    res: 2,
+                    lhs: 4,
+                    rhs: 4,
+                },
+                Instr::Output {
+                    arg: 2,
+                    output: 0,
+                    nz: 0,
+                },
+            ],
+        };
+        assert_eq!(f.body[1].args().collect::<Vec<_>>(), vec![4, 4]);
+        assert_eq!(f.body[2].res(), None);
+        assert_eq!(f.fresh_slot(), 5);
+        assert_eq!(f.path(), "m::f");
+    }
+}

@@ -1,0 +1,320 @@
+//! Passes 3..: IR -> IR rewrites of one [`Function`].
+//!
+//! Every pass has the type [`Pass`] and must keep the body valid in the sense of
+//! [`check_body`]; [`run_passes`] checks that after each pass, so a broken pass is reported as an
+//! internal error naming it rather than as wrong code. To add an optimisation (say, one reciprocal
+//! per repeated denominator), write it as a [`Pass`], unit-test it, and add it to
+//! [`DEFAULT_PASSES`] before `dead-code`, which then removes what the rewrite left unused.
+
+use std::collections::{HashMap, HashSet};
+
+use crate::error::{Error, Result};
+use crate::ir::{BinaryOp, Function, Instr, Law, UnaryOp};
+use crate::validate::check_body;
+
+/// An IR -> IR pass over one function.
+pub type Pass = fn(Function) -> Result<Function>;
+
+/// The passes the emitter runs, in order, with the names errors use.
+pub const DEFAULT_PASSES: &[(&str, Pass)] =
+    &[("lower-pow", lower_pow), ("dead-code", dead_code_pass)];
+
+/// Runs `passes` in order on every function of the law, checking the body after each.
+///
+/// # Errors
+///
+/// Whatever a pass returns, or [`Error::Internal`] when a pass leaves an invalid body.
+pub fn run_passes(law: Law, passes: &[(&str, Pass)]) -> Result<Law> {
+    let mut out = Vec::with_capacity(law.functions.len());
+    for mut f in law.functions {
+        for (name, pass) in passes {
+            f = pass(f)?;
+            check_body(&f)
+                .map_err(|e| Error::Internal(format!("pass {name} left an invalid body: {e}")))?;
+        }
+        out.push(f);
+    }
+    Ok(Law {
+        functions: out,
+        ..law
+    })
+}
+
+/// Turns `pow`/`constpow` whose exponent is a constant slot (directly or through `assign`) into
+/// [`Instr::Powf`], which the emitter writes as `S::powf(a, c)`. The constant itself stays in the
+/// body; dead-code elimination removes it when nothing else reads it.
+///
+/// Run it before passes that renumber instructions: its error gives the instruction index of the
+/// export.
+///
+/// # Errors
+///
+/// [`Error::Instruction`] for a `pow` whose exponent is not a constant (the generated code
+/// supports constant exponents only).
+pub fn lower_pow(mut f: Function) -> Result<Function> {
+    let path = f.path();
+    let mut consts: HashMap<usize, f64> = HashMap::new();
+    for (index, instr) in f.body.iter_mut().enumerate() {
+        match *instr {
+            Instr::Const { res, value } => {
+                consts.insert(res, value);
+            }
+            Instr::Unary {
+                op: UnaryOp::Assign,
+                res,
+                arg,
+            } => {
+                if let Some(&v) = consts.get(&arg) {
+                    consts.insert(res, v);
+                }
+            }
+            Instr::Binary {
+                op: op @ (BinaryOp::Pow | BinaryOp::ConstPow),
+                res,
+                lhs,
+                rhs,
+            } => {
+                let exponent = *consts.get(&rhs).ok_or_else(|| {
+                    Error::instr(
+                        &path,
+                        index,
+                        format!(
+                            "the exponent of {} (slot {rhs}) is not a const slot; quadtrack-emit emits \
+                             constant exponents only (S::powf)",
+                            crate::ir::Op::Binary(op).name()
+                        ),
+                    )
+                })?;
+                *instr = Instr::Powf {
+                    res,
+                    base: lhs,
+                    exponent,
+                };
+            }
+            _ => {}
+        }
+    }
+    Ok(f)
+}
+
+/// Removes every instruction whose result no output depends on, keeping the order of the rest.
+/// `output` instructions are always kept.
+pub fn eliminate_dead_code(mut f: Function) -> Function {
+    let mut live: HashSet<usize> = HashSet::new();
+    let mut keep = vec![false; f.body.len()];
+    for (index, instr) in f.body.iter().enumerate().rev() {
+        let needed = match instr.res() {
+            None => true,
+            Some(res) => live.contains(&res),
+        };
+        if needed {
+            keep[index] = true;
+            live.extend(instr.args());
+        }
+    }
+    let mut flags = keep.into_iter();
+    f.body.retain(|_| flags.next().unwrap_or(true));
+    f
+}
+
+fn dead_code_pass(f: Function) -> Result<Function> {
+    Ok(eliminate_dead_code(f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::Port;
+
+    fn func(body: Vec<Instr>) -> Function {
+        Function {
+            module: "common".into(),
+            name: "f".into(),
+            doc: String::new(),
+            equations: vec![],
+            inputs: vec![Port {
+                name: "x".into(),
+                size: 2,
+                doc: String::new(),
+            }],
+            outputs: vec![Port {
+                name: "y".into(),
+                size: 1,
+                doc: String::new(),
+            }],
+            n_instructions: body.len(),
+            body,
+        }
+    }
+
+    #[test]
+    fn dead_code_is_removed_in_order() {
+        let f = func(vec![
+            Instr::Input {
+                res: 0,
+                input: 0,
+                nz: 0,
+            },
+            Instr::Input {
+                res: 1,
+                input: 0,
+                nz: 1,
+            }, // dead
+            Instr::Const { res: 2, value: 2.0 },
+            Instr::Unary {
+                op: UnaryOp::Sin,
+                res: 3,
+                arg: 1,
+            }, // dead (reads dead 1)
+            Instr::Binary {
+                op: BinaryOp::Mul,
+                res: 4,
+                lhs: 0,
+                rhs: 2,
+            },
+            Instr::Unary {
+                op: UnaryOp::Cos,
+                res: 5,
+                arg: 4,
+            }, // dead
+            Instr::Output {
+                arg: 4,
+                output: 0,
+                nz: 0,
+            },
+        ]);
+        let g = eliminate_dead_code(f.clone());
+        assert_eq!(
+            g.body,
+            vec![
+                f.body[0].clone(),
+                f.body[2].clone(),
+                f.body[4].clone(),
+                f.body[6].clone()
+            ]
+        );
+        check_body(&g).unwrap();
+        // Idempotent, and metadata untouched.
+        assert_eq!(eliminate_dead_code(g.clone()), g);
+        assert_eq!(g.n_instructions, 7);
+    }
+
+    #[test]
+    fn pow_with_const_exponent_is_lowered() {
+        let f = func(vec![
+            Instr::Input {
+                res: 0,
+                input: 0,
+                nz: 0,
+            },
+            Instr::Const { res: 1, value: 1.5 },
+            Instr::Unary {
+                op: UnaryOp::Assign,
+                res: 2,
+                arg: 1,
+            },
+            Instr::Binary {
+                op: BinaryOp::ConstPow,
+                res: 3,
+                lhs: 0,
+                rhs: 1,
+            },
+            Instr::Binary {
+                op: BinaryOp::Pow,
+                res: 4,
+                lhs: 3,
+                rhs: 2,
+            },
+            Instr::Output {
+                arg: 4,
+                output: 0,
+                nz: 0,
+            },
+        ]);
+        let g = lower_pow(f).unwrap();
+        assert_eq!(
+            g.body[3],
+            Instr::Powf {
+                res: 3,
+                base: 0,
+                exponent: 1.5
+            }
+        );
+        assert_eq!(
+            g.body[4],
+            Instr::Powf {
+                res: 4,
+                base: 3,
+                exponent: 1.5
+            }
+        );
+        // The constant is now dead.
+        let h = eliminate_dead_code(g);
+        assert_eq!(h.body.len(), 4);
+    }
+
+    #[test]
+    fn pow_with_variable_exponent_is_an_error() {
+        let f = func(vec![
+            Instr::Input {
+                res: 0,
+                input: 0,
+                nz: 0,
+            },
+            Instr::Input {
+                res: 1,
+                input: 0,
+                nz: 1,
+            },
+            Instr::Binary {
+                op: BinaryOp::Pow,
+                res: 2,
+                lhs: 0,
+                rhs: 1,
+            },
+            Instr::Output {
+                arg: 2,
+                output: 0,
+                nz: 0,
+            },
+        ]);
+        let msg = lower_pow(f).unwrap_err().to_string();
+        assert!(
+            msg.contains("common::f, instruction 2") && msg.contains("not a const slot"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn run_passes_checks_each_pass() {
+        fn broken(mut f: Function) -> Result<Function> {
+            f.body.remove(0);
+            Ok(f)
+        }
+        let law = Law {
+            format_version: 1,
+            generator: String::new(),
+            casadi_version: String::new(),
+            regenerate: String::new(),
+            options: vec![],
+            functions: vec![func(vec![
+                Instr::Input {
+                    res: 0,
+                    input: 0,
+                    nz: 0,
+                },
+                Instr::Output {
+                    arg: 0,
+                    output: 0,
+                    nz: 0,
+                },
+            ])],
+        };
+        assert_eq!(run_passes(law.clone(), DEFAULT_PASSES).unwrap(), law);
+        let err = run_passes(law, &[("broken", broken)]).unwrap_err();
+        assert!(
+            matches!(&err, Error::Internal(m) if m.contains("pass broken")),
+            "{err:?}"
+        );
+    }
+}

@@ -1,0 +1,86 @@
+//! The one error type of the runtime.
+
+use core::fmt;
+
+/// Everything that can go wrong when building or stepping a [`crate::Controller`].
+///
+/// Rule: constructors validate their arguments once and return `Err` for bad ones; `step` returns
+/// `Err` for a bad state, a reference or point where the law is undefined, or a non-finite result.
+/// Nothing here panics, and no `Ok` value holds a NaN or an infinity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Error {
+    /// A parameter or gain is out of its range (`name` is the paper's symbol, e.g. `m`, `K1[2]`).
+    InvalidParameter {
+        /// The parameter, e.g. `"m"` or `"K4[1]"`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must satisfy, e.g. `"> 0"`.
+        requirement: &'static str,
+    },
+    /// An input is NaN or infinite.
+    NonFiniteInput {
+        /// Which input, e.g. `"q"`, `"eta1d''"`, `"F_d_hat"`.
+        quantity: &'static str,
+        /// Index of the offending component.
+        index: usize,
+    },
+    /// The attitude quaternion's norm differs from 1 by more than [`crate::QUATERNION_NORM_TOLERANCE`].
+    NonUnitQuaternion {
+        /// |q|.
+        norm: f64,
+    },
+    /// Omega_3 <= 0: (44)-(45) are undefined (the paper's condition (41) is meant to exclude this).
+    OmegaThreeNotPositive {
+        /// The value of Omega_3 (N).
+        omega3: f64,
+    },
+    /// det G1 <= 0: G1 of (26) is not invertible, so (39) is undefined.
+    DetG1NotPositive {
+        /// det G1.
+        det_g1: f64,
+    },
+    /// A result of the law is NaN or infinite.
+    NonFiniteResult {
+        /// Which output, e.g. `"tau"`.
+        quantity: &'static str,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::InvalidParameter {
+                name,
+                value,
+                requirement,
+            } => {
+                write!(
+                    f,
+                    "parameter {name} = {value} is invalid: must be {requirement}"
+                )
+            }
+            Error::NonFiniteInput { quantity, index } => {
+                write!(f, "input {quantity}[{index}] is not a finite number")
+            }
+            Error::NonUnitQuaternion { norm } => {
+                write!(f, "quaternion q is not a unit quaternion: |q| = {norm}")
+            }
+            Error::OmegaThreeNotPositive { omega3 } => write!(
+                f,
+                "Omega_3 = {omega3} N <= 0: alpha_phi (44) and alpha_theta (45) are undefined here"
+            ),
+            Error::DetG1NotPositive { det_g1 } => {
+                write!(
+                    f,
+                    "det G1 = {det_g1} <= 0: G1 of (26) is not invertible here"
+                )
+            }
+            Error::NonFiniteResult { quantity } => {
+                write!(f, "the law's result {quantity} is not finite")
+            }
+        }
+    }
+}
+
+impl core::error::Error for Error {}
