@@ -89,3 +89,64 @@ fn golden_domain_is_the_documented_one() {
     assert!(upside_down >= 10, "upside-down attitudes: {upside_down}");
     assert!(q0_small >= 10, "q0 near 0: {q0_small}");
 }
+
+/// ERRATA 11: q and -q are the same attitude; f, tau and the rotor forces are identical (bit for
+/// bit, since every term of the law is even in q: z0 and zbar change sign together), while z0 and
+/// zbar change sign.
+#[test]
+fn q_and_minus_q_give_identical_f_tau_and_rotors() {
+    for pt in golden()["points"].as_array().unwrap() {
+        let (x, r, p, fd) = inputs(pt);
+        let mut xm = x;
+        for v in &mut xm[6..10] {
+            *v = -*v;
+        }
+        macro_rules! same {
+            ($m:ident) => {{
+                let a = quadtrack_generated::$m::step(&x, &r, &p, &fd);
+                let b = quadtrack_generated::$m::step(&xm, &r, &p, &fd);
+                assert_eq!(a.f, b.f, "point {}", pt["id"]);
+                assert_eq!(a.tau, b.tau, "point {}", pt["id"]);
+                assert_eq!(a.rotors, b.rotors, "point {}", pt["id"]);
+                assert_eq!(a.z0, -b.z0);
+                assert_eq!(a.zbar, b.zbar.map(|v| -v));
+            }};
+        }
+        same!(exact);
+        same!(paper);
+    }
+}
+
+/// ERRATA 6: tau_paper = tau_exact + k3 z0 J S(zbar) chi. The two taus come from two different
+/// symbolic derivations (the literal (62) with (55), and the total derivative along (1)); the
+/// identity holds to rounding: |diff| <= 1e-12 max(|tau|, 1).
+#[test]
+fn tau_paper_is_tau_exact_plus_the_missing_term() {
+    let mut worst = 0.0_f64;
+    let mut largest_term = 0.0_f64;
+    for pt in golden()["points"].as_array().unwrap() {
+        let (x, r, p, fd) = inputs(pt);
+        let e = quadtrack_generated::exact::step(&x, &r, &p, &fd);
+        let t = quadtrack_generated::paper::step(&x, &r, &p, &fd);
+        let (zb, chi) = (e.zbar, e.chi);
+        let cross = [
+            zb[1] * chi[2] - zb[2] * chi[1],
+            zb[2] * chi[0] - zb[0] * chi[2],
+            zb[0] * chi[1] - zb[1] * chi[0],
+        ];
+        let k3 = p[13];
+        let pred: Vec<f64> = (0..3)
+            .map(|i| e.tau[i] + k3 * e.z0 * p[4 + i] * cross[i])
+            .collect();
+        worst = worst.max(rel_inf(&t.tau, &pred));
+        largest_term = largest_term.max(rel_inf(&t.tau, &e.tau));
+    }
+    println!(
+        "tau_paper identity: worst {worst:e}; the missing term reaches {largest_term:e} (relative)"
+    );
+    assert!(worst <= 1e-12, "{worst:e}");
+    assert!(
+        largest_term > 1e-3,
+        "the two variants must differ measurably"
+    );
+}
