@@ -1,12 +1,24 @@
 //! `quadtrack`: the command line of the quadtrack toolkit.
+//!
+//! * `eval`: evaluate the generated law at points given as JSON;
+//! * `simulate`: run a scenario (the paper's Section 6 by default) and write CSV, summary and plots;
+//! * `check-gains`: the paper's conditions (28), (6), (41) and the exact G1 condition, with margins.
 
 mod atomic;
+mod check_gains;
 mod eval;
+mod law;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use quadtrack::Variant;
-use std::path::PathBuf;
+use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
+use quadtrack_sim::{Reference, Scenario};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// The paper's scenario (Section 6), built in so that `--scenario paper` works from anywhere.
+const PAPER_SCENARIO: &str = include_str!("../../../scenarios/paper.toml");
 
 #[derive(Parser)]
 #[command(
@@ -17,6 +29,22 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ControlArg {
+    /// The law at every integrator stage (the paper's continuous-time setting).
+    Continuous,
+    /// The law sampled every --control-period and held (what a flight computer does).
+    Zoh,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum IntegratorArg {
+    /// Fixed-step RK4 (step --dt).
+    Rk4,
+    /// Dormand-Prince 5(4) with error control (--rtol, --atol).
+    Adaptive,
 }
 
 #[derive(Subcommand)]
@@ -33,6 +61,45 @@ enum Command {
         #[arg(long, default_value = "exact", value_parser = parse_variant)]
         variant: Variant,
     },
+    /// Simulate a scenario; writes DIR/trajectory.csv, DIR/summary.json and Figures 1 and 2 (PNG, SVG).
+    Simulate {
+        /// `paper` (Section 6, built in) or a scenario TOML file (schema: docs/SCENARIOS.md).
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Override the scenario's variant.
+        #[arg(long, value_parser = parse_variant)]
+        variant: Option<Variant>,
+        /// Override the control mode.
+        #[arg(long, value_enum)]
+        control: Option<ControlArg>,
+        /// Hold period in `zoh` (s; default 1e-3).
+        #[arg(long)]
+        control_period: Option<f64>,
+        /// Override the integrator.
+        #[arg(long, value_enum)]
+        integrator: Option<IntegratorArg>,
+        /// RK4 step (s; default 1e-3).
+        #[arg(long)]
+        dt: Option<f64>,
+        /// Relative tolerance of the adaptive integrator.
+        #[arg(long)]
+        rtol: Option<f64>,
+        /// Absolute tolerance of the adaptive integrator.
+        #[arg(long)]
+        atol: Option<f64>,
+        /// Simulated time (s).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Evaluate the paper's conditions on gains and reference, each with its margin.
+    CheckGains {
+        /// `paper` (built in) or a scenario TOML file.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+    },
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -47,9 +114,35 @@ fn main() -> ExitCode {
             output,
             variant,
         } => run_eval(&input, output.as_deref(), variant),
+        Command::Simulate {
+            scenario,
+            out,
+            variant,
+            control,
+            control_period,
+            integrator,
+            dt,
+            rtol,
+            atol,
+            duration,
+        } => {
+            let ov = Overrides {
+                variant,
+                control,
+                control_period,
+                integrator,
+                dt,
+                rtol,
+                atol,
+                duration,
+            };
+            run_simulate(&scenario, &out, &ov)
+        }
+        Command::CheckGains { scenario } => run_check_gains(&scenario),
     };
     match res {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
         Err(msg) => {
             eprintln!("quadtrack: error: {msg}");
             ExitCode::FAILURE
@@ -57,20 +150,226 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_eval(
-    input: &std::path::Path,
-    output: Option<&std::path::Path>,
-    variant: Variant,
-) -> Result<(), String> {
+fn run_eval(input: &Path, output: Option<&Path>, variant: Variant) -> Result<bool, String> {
     let text = std::fs::read_to_string(input).map_err(|e| format!("{}: {e}", input.display()))?;
     let out = eval::eval_str(&text, variant).map_err(|e| format!("{}: {e}", input.display()))?;
     match output {
-        Some(p) => atomic::write(p, out.as_bytes()).map_err(|e| format!("{}: {e}", p.display())),
+        Some(p) => atomic::write(p, out.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?,
         None => {
             use std::io::Write;
             std::io::stdout()
                 .write_all(out.as_bytes())
-                .map_err(|e| format!("stdout: {e}"))
+                .map_err(|e| format!("stdout: {e}"))?
         }
     }
+    Ok(true)
+}
+
+fn load_scenario(name: &str) -> Result<Scenario, String> {
+    let res = if name == "paper" {
+        Scenario::from_toml_str(PAPER_SCENARIO, "scenarios/paper.toml")
+    } else {
+        Scenario::load(name)
+    };
+    res.map_err(|e| e.to_string())
+}
+
+struct Overrides {
+    variant: Option<Variant>,
+    control: Option<ControlArg>,
+    control_period: Option<f64>,
+    integrator: Option<IntegratorArg>,
+    dt: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    duration: Option<f64>,
+}
+
+fn positive(name: &str, v: Option<f64>) -> Result<Option<f64>, String> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            Err(format!("--{name} must be a finite number > 0, got {x}"))
+        }
+        other => Ok(other),
+    }
+}
+
+fn apply(sc: &mut Scenario, ov: &Overrides) -> Result<(), String> {
+    let sim = &mut sc.simulation;
+    if let Some(v) = ov.variant {
+        sim.variant = match v {
+            Variant::Exact => quadtrack_sim::law::Variant::Exact,
+            Variant::Paper => quadtrack_sim::law::Variant::Paper,
+        };
+    }
+    if let Some(d) = positive("duration", ov.duration)? {
+        sim.duration = d;
+    }
+    let period = positive("control-period", ov.control_period)?;
+    match (ov.control, period) {
+        (Some(ControlArg::Continuous), Some(_)) => {
+            return Err("--control-period needs --control zoh".into())
+        }
+        (Some(ControlArg::Continuous), None) => sim.control = ControlMode::Continuous,
+        (Some(ControlArg::Zoh), p) => {
+            sim.control = ControlMode::Zoh {
+                period: p.unwrap_or(1e-3),
+            }
+        }
+        (None, Some(p)) => match sim.control {
+            ControlMode::Zoh { .. } => sim.control = ControlMode::Zoh { period: p },
+            ControlMode::Continuous => return Err("--control-period needs --control zoh".into()),
+        },
+        (None, None) => {}
+    }
+    let (dt, rtol, atol) = (
+        positive("dt", ov.dt)?,
+        positive("rtol", ov.rtol)?,
+        positive("atol", ov.atol)?,
+    );
+    let kind = ov.integrator.unwrap_or(match sim.integrator {
+        IntegratorConfig::Rk4 { .. } => IntegratorArg::Rk4,
+        IntegratorConfig::Adaptive { .. } => IntegratorArg::Adaptive,
+    });
+    sim.integrator = match (kind, sim.integrator) {
+        (IntegratorArg::Rk4, IntegratorConfig::Rk4 { dt: old }) => IntegratorConfig::Rk4 {
+            dt: dt.unwrap_or(old),
+        },
+        (IntegratorArg::Rk4, _) => IntegratorConfig::Rk4 {
+            dt: dt.unwrap_or(1e-3),
+        },
+        (
+            IntegratorArg::Adaptive,
+            IntegratorConfig::Adaptive {
+                rtol: r,
+                atol: a,
+                h0,
+                h_max,
+            },
+        ) => IntegratorConfig::Adaptive {
+            rtol: rtol.unwrap_or(r),
+            atol: atol.unwrap_or(a),
+            h0: dt.unwrap_or(h0),
+            h_max,
+        },
+        (IntegratorArg::Adaptive, _) => IntegratorConfig::Adaptive {
+            rtol: rtol.unwrap_or(1e-8),
+            atol: atol.unwrap_or(1e-10),
+            h0: dt.unwrap_or(1e-3),
+            h_max: f64::INFINITY,
+        },
+    };
+    if kind == IntegratorArg::Rk4 && (rtol.is_some() || atol.is_some()) {
+        return Err(
+            "--rtol/--atol drive the adaptive integrator: add --integrator adaptive".into(),
+        );
+    }
+    Ok(())
+}
+
+impl PartialEq for IntegratorArg {
+    fn eq(&self, other: &Self) -> bool {
+        matches!(
+            (self, other),
+            (IntegratorArg::Rk4, IntegratorArg::Rk4)
+                | (IntegratorArg::Adaptive, IntegratorArg::Adaptive)
+        )
+    }
+}
+
+fn run_simulate(name: &str, out: &Path, ov: &Overrides) -> Result<bool, String> {
+    let mut sc = load_scenario(name)?;
+    apply(&mut sc, ov)?;
+    let tty = std::io::stderr().is_terminal();
+    let mut last = -1i64;
+    let mut bar = |p: quadtrack_sim::Progress| {
+        let pct = (p.fraction() * 100.0).floor() as i64;
+        if pct != last {
+            last = pct;
+            let n = (pct / 4) as usize;
+            eprint!(
+                "\r[{:<25}] {pct:3}%  t = {:.1} / {:.1} s",
+                "#".repeat(n),
+                p.t,
+                p.duration
+            );
+        }
+    };
+    let started = std::time::Instant::now();
+    let progress: Option<&mut dyn FnMut(quadtrack_sim::Progress)> =
+        if tty { Some(&mut bar) } else { None };
+    let reference = sc.reference.build();
+    let run = quadtrack_sim::run_partial(&sc, &reference, &law::factory, progress)
+        .map_err(|e| e.to_string())?;
+    if tty {
+        eprintln!();
+    }
+    let result = run.result;
+    let files = quadtrack_sim::output::write_outputs(out, &result).map_err(|e| e.to_string())?;
+    let figs = quadtrack_sim::plot::write_figures(out, &result).map_err(|e| e.to_string())?;
+    let s = &result.summary;
+    println!(
+        "scenario {} ({}): variant {}, control {}, integrator {}",
+        s.scenario, s.file, s.variant, s.control, s.integrator
+    );
+    for n in &s.notes {
+        println!("  note: {n}");
+    }
+    println!(
+        "  simulated {:.3} s in {:.2} s wall, {} law evaluations",
+        s.t_final,
+        started.elapsed().as_secs_f64(),
+        s.law_evaluations
+    );
+    println!(
+        "  final |eta1 - eta1d| = {:.3e} m, final |psi - psid| = {:.3e} rad, max |eta1e| = {:.3} m",
+        s.final_position_error, s.final_yaw_error, s.max_position_error
+    );
+    println!(
+        "  min Omega_3 = {:.4} N, min det G1 = {:.4}",
+        s.min_omega3, s.min_det_g1
+    );
+    println!(
+        "  rotor forces in [{:.4}, {:.4}] N{}",
+        s.min_rotor_force,
+        s.max_rotor_force,
+        if s.negative_rotor_rows > 0 {
+            format!(
+                ", NEGATIVE in {} rows ({:.2} s)",
+                s.negative_rotor_rows, s.negative_rotor_time
+            )
+        } else {
+            String::new()
+        }
+    );
+    match s.omega_e_identity_error_rel {
+        Some(r) => println!("  (64) omega_e(t) = expm(-K4 t) omega_e(0): max error {:.3e} rad/s ({:.3e} of |omega_e(0)|)", s.omega_e_identity_error, r),
+        None => println!("  (64) omega_e(t) = expm(-K4 t) omega_e(0): max error {:.3e} rad/s", s.omega_e_identity_error),
+    }
+    println!(
+        "  wrote {}, {}, {}, {}",
+        files.trajectory.display(),
+        files.summary.display(),
+        figs.figure1[0].display(),
+        figs.figure2[0].display()
+    );
+    match run.error {
+        Some(e) => Err(format!(
+            "the simulation stopped early: {e} (the files hold the run up to that time)"
+        )),
+        None => Ok(true),
+    }
+}
+
+fn run_check_gains(name: &str) -> Result<bool, String> {
+    let sc = load_scenario(name)?;
+    let cfg = sc.law_config();
+    let ctrl = law::controller(&cfg).map_err(|e| e.to_string())?;
+    let reference = sc.reference.build();
+    let rf = |t: f64| reference.sample(t);
+    let horizon = sc.simulation.duration.max(1.0);
+    let (text, ok) =
+        check_gains::report(&ctrl, &rf, horizon, &format!("{} ({})", sc.name, sc.file));
+    print!("{text}");
+    Ok(ok)
 }

@@ -38,6 +38,15 @@ pub trait Scalar:
     fn sin(self) -> Self;
     /// Cosine.
     fn cos(self) -> Self;
+    /// Sine and cosine of the same argument, `(self.sin(), self.cos())`.
+    ///
+    /// The emitter's `sin-cos` pass writes one call where the law needs both. The default is the
+    /// two calls; an implementation overrides it where one evaluation gives both (SIMD lanes,
+    /// dual numbers, `f64` with std, whose `sin_cos` lowers to one `sincos` call).
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
     /// Tangent.
     fn tan(self) -> Self;
     /// Hyperbolic tangent (the default saturation function of Definition 3.1).
@@ -91,6 +100,19 @@ macro_rules! float_impl {
                 }
             )*
             #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                // std's `sin_cos` is the two intrinsics, which LLVM fuses into one `sincos`
+                // libcall on targets that have it; libm has the fused routine itself.
+                #[cfg(feature = "std")]
+                {
+                    <$t>::sin_cos(self)
+                }
+                #[cfg(not(feature = "std"))]
+                {
+                    $libm::sin_cos(self)
+                }
+            }
+            #[inline(always)]
             fn atan2(self, x: Self) -> Self {
                 #[cfg(feature = "std")]
                 {
@@ -119,15 +141,16 @@ macro_rules! float_impl {
 #[cfg(not(feature = "std"))]
 mod libm64 {
     pub use libm::{
-        acos, asin, atan, atan2, cos, exp, fabs as abs, log as ln, pow, sin, sqrt, tan, tanh,
+        acos, asin, atan, atan2, cos, exp, fabs as abs, log as ln, pow, sin, sincos as sin_cos,
+        sqrt, tan, tanh,
     };
 }
 #[cfg(not(feature = "std"))]
 mod libm32 {
     pub use libm::{
         acosf as acos, asinf as asin, atan2f as atan2, atanf as atan, cosf as cos, expf as exp,
-        fabsf as abs, logf as ln, powf as pow, sinf as sin, sqrtf as sqrt, tanf as tan,
-        tanhf as tanh,
+        fabsf as abs, logf as ln, powf as pow, sincosf as sin_cos, sinf as sin, sqrtf as sqrt,
+        tanf as tan, tanhf as tanh,
     };
 }
 
@@ -159,6 +182,10 @@ mod dual_impls {
                 #[inline]
                 fn cos(self) -> Self {
                     DualNum::cos(&self)
+                }
+                #[inline]
+                fn sin_cos(self) -> (Self, Self) {
+                    DualNum::sin_cos(&self)
                 }
                 #[inline]
                 fn tan(self) -> Self {
@@ -215,71 +242,83 @@ mod dual_impls {
 #[cfg(feature = "wide")]
 mod wide_impls {
     use super::Scalar;
-    use wide::f64x4;
+    use wide::{f64x4, f64x8};
 
-    /// Lane-wise evaluation; `wide` vectorises the arithmetic and the functions it provides
-    /// (sqrt, sin, cos, tan, asin, acos, atan, atan2, exp, ln, abs); `tanh` and `powf`
-    /// go lane by lane through std.
-    impl Scalar for f64x4 {
-        #[inline(always)]
-        fn cst(v: f64) -> Self {
-            f64x4::splat(v)
-        }
-        #[inline(always)]
-        fn sqrt(self) -> Self {
-            f64x4::sqrt(self)
-        }
-        #[inline(always)]
-        fn sin(self) -> Self {
-            f64x4::sin(self)
-        }
-        #[inline(always)]
-        fn cos(self) -> Self {
-            f64x4::cos(self)
-        }
-        #[inline(always)]
-        fn tan(self) -> Self {
-            f64x4::tan(self)
-        }
-        #[inline(always)]
-        fn tanh(self) -> Self {
-            let a = self.to_array();
-            f64x4::from([a[0].tanh(), a[1].tanh(), a[2].tanh(), a[3].tanh()])
-        }
-        #[inline(always)]
-        fn asin(self) -> Self {
-            f64x4::asin(self)
-        }
-        #[inline(always)]
-        fn acos(self) -> Self {
-            f64x4::acos(self)
-        }
-        #[inline(always)]
-        fn atan(self) -> Self {
-            f64x4::atan(self)
-        }
-        #[inline(always)]
-        fn atan2(self, x: Self) -> Self {
-            f64x4::atan2(self, x)
-        }
-        #[inline(always)]
-        fn exp(self) -> Self {
-            f64x4::exp(self)
-        }
-        #[inline(always)]
-        fn ln(self) -> Self {
-            f64x4::ln(self)
-        }
-        #[inline(always)]
-        fn powf(self, e: f64) -> Self {
-            let a = self.to_array();
-            f64x4::from([a[0].powf(e), a[1].powf(e), a[2].powf(e), a[3].powf(e)])
-        }
-        #[inline(always)]
-        fn abs(self) -> Self {
-            f64x4::abs(self)
-        }
+    macro_rules! wide_impl {
+        ($t:ident, $n:literal) => {
+            /// Lane-wise evaluation: `wide` vectorises the arithmetic and every function but
+            /// `powf` (sqrt, sin, cos, sin_cos, tan, tanh, asin, acos, atan, atan2, exp, ln, abs;
+            /// its `sin` and `cos` are each one `sin_cos`, so the fused call halves that work);
+            /// `powf` goes lane by lane through std. The vectorised functions are polynomial
+            /// approximations, accurate to a few ulp rather than std's last bit (the tests below
+            /// bound them against std).
+            impl Scalar for $t {
+                #[inline(always)]
+                fn cst(v: f64) -> Self {
+                    $t::splat(v)
+                }
+                #[inline(always)]
+                fn sqrt(self) -> Self {
+                    $t::sqrt(self)
+                }
+                #[inline(always)]
+                fn sin(self) -> Self {
+                    $t::sin(self)
+                }
+                #[inline(always)]
+                fn cos(self) -> Self {
+                    $t::cos(self)
+                }
+                #[inline(always)]
+                fn sin_cos(self) -> (Self, Self) {
+                    $t::sin_cos(self)
+                }
+                #[inline(always)]
+                fn tan(self) -> Self {
+                    $t::tan(self)
+                }
+                #[inline(always)]
+                fn tanh(self) -> Self {
+                    $t::tanh(self)
+                }
+                #[inline(always)]
+                fn asin(self) -> Self {
+                    $t::asin(self)
+                }
+                #[inline(always)]
+                fn acos(self) -> Self {
+                    $t::acos(self)
+                }
+                #[inline(always)]
+                fn atan(self) -> Self {
+                    $t::atan(self)
+                }
+                #[inline(always)]
+                fn atan2(self, x: Self) -> Self {
+                    $t::atan2(self, x)
+                }
+                #[inline(always)]
+                fn exp(self) -> Self {
+                    $t::exp(self)
+                }
+                #[inline(always)]
+                fn ln(self) -> Self {
+                    $t::ln(self)
+                }
+                #[inline(always)]
+                fn powf(self, e: f64) -> Self {
+                    let a: [f64; $n] = self.to_array();
+                    $t::from(a.map(|v| v.powf(e)))
+                }
+                #[inline(always)]
+                fn abs(self) -> Self {
+                    $t::abs(self)
+                }
+            }
+        };
     }
+    wide_impl!(f64x4, 4);
+    wide_impl!(f64x8, 8);
 }
 
 #[cfg(test)]
@@ -296,6 +335,66 @@ mod tests {
         assert_eq!(poly(x), 2.0 * x * x - x.tanh() / x.sqrt());
         let y = 0.7_f32;
         assert_eq!(poly(y), 2.0 * y * y - y.tanh() / y.sqrt());
+    }
+
+    #[test]
+    fn sin_cos_is_sin_and_cos() {
+        for x in [-7.0_f64, -1.0, -0.3, 0.0, 0.5, 2.0, 40.0] {
+            assert_eq!(Scalar::sin_cos(x), (x.sin(), x.cos()));
+            let y = x as f32;
+            assert_eq!(Scalar::sin_cos(y), (y.sin(), y.cos()));
+        }
+    }
+
+    /// The vectorised functions of `wide` against std, lane by lane, on the ranges the law uses
+    /// them on: relative error (absolute below 1) at most 4e-16 (2 ulp); 2.2e-16 is reached.
+    #[cfg(feature = "wide")]
+    #[test]
+    fn wide_lanes_match_std() {
+        use wide::{f64x4, f64x8};
+        fn check<S: Scalar, const N: usize>(
+            to: impl Fn(S) -> [f64; N],
+            from: impl Fn([f64; N]) -> S,
+        ) {
+            let names = [
+                "tanh",
+                "sin",
+                "cos",
+                "sin_cos.0",
+                "sin_cos.1",
+                "asin",
+                "atan",
+            ];
+            let want: [fn(f64) -> f64; 7] = [
+                f64::tanh,
+                f64::sin,
+                f64::cos,
+                f64::sin,
+                f64::cos,
+                f64::asin,
+                f64::atan,
+            ];
+            let mut worst = [0.0_f64; 7];
+            for k in 0..4000 {
+                let base = (k as f64 - 2000.0) * 0.0123;
+                let xs: [f64; N] = core::array::from_fn(|i| base + i as f64 * 1.7e-3);
+                let us: [f64; N] = xs.map(|v| (v * 0.37).sin()); // in [-1, 1] for asin
+                let (x, u) = (from(xs), from(us));
+                let (s, c) = x.sin_cos();
+                let got = [x.tanh(), x.sin(), x.cos(), s, c, u.asin(), x.atan()];
+                for (j, g) in got.into_iter().enumerate() {
+                    let arg = if j == 5 { us } else { xs };
+                    for (a, b) in to(g).into_iter().zip(arg.map(want[j])) {
+                        worst[j] = worst[j].max((a - b).abs() / b.abs().max(1.0));
+                    }
+                }
+            }
+            for (w, n) in worst.iter().zip(names) {
+                assert!(*w <= 4e-16, "{n} ({N} lanes): relative error {w:e}");
+            }
+        }
+        check::<f64x4, 4>(|v| v.to_array(), f64x4::from);
+        check::<f64x8, 8>(|v| v.to_array(), f64x8::from);
     }
 
     #[cfg(feature = "num-dual")]

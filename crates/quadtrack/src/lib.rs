@@ -262,6 +262,7 @@ pub struct Controller {
     gains: Gains,
     variant: Variant,
     precision: Precision,
+    q_tol: f64,
     p: [f64; 18],
 }
 
@@ -325,6 +326,7 @@ impl Controller {
             gains,
             variant,
             precision: Precision::F64,
+            q_tol: QUATERNION_NORM_TOLERANCE,
             p,
         })
     }
@@ -332,6 +334,16 @@ impl Controller {
     /// The same controller evaluated in another precision.
     pub fn with_precision(mut self, precision: Precision) -> Self {
         self.precision = precision;
+        self
+    }
+
+    /// The same controller accepting |q| within `tol` of 1 (default [`QUATERNION_NORM_TOLERANCE`]).
+    ///
+    /// A simulator evaluating the law at the intermediate stages of a Runge-Kutta step sees q slightly
+    /// off the unit sphere (the stages are not renormalised); the law is defined there too, and the
+    /// plant uses the same R1(q), so a looser tolerance keeps the closed loop consistent.
+    pub fn with_quaternion_tolerance(mut self, tol: f64) -> Self {
+        self.q_tol = tol;
         self
     }
 
@@ -394,7 +406,7 @@ impl Controller {
         check_finite(r, &R_NAMES)?;
         check_finite(f_d_hat, &["F_d_hat"; 3])?;
         let norm = (x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]).sqrt();
-        if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+        if (norm - 1.0).abs() > self.q_tol {
             return Err(Error::NonUnitQuaternion { norm });
         }
         let out = match self.precision {

@@ -1,0 +1,881 @@
+//! Criterion benchmarks of quadtrack; what they measure and the figures are in `BENCHMARKS.md`.
+//!
+//! ```text
+//! cargo bench --bench quadtrack                                   # portable (default target)
+//! RUSTFLAGS="-C target-cpu=native" cargo bench --bench quadtrack  # this CPU (C gets -march=native)
+//! cargo bench --bench quadtrack -- controller_step                # one group
+//! ```
+//!
+//! Groups (alternatives inside one group, so that ratios come from one run):
+//!
+//! * `controller_step`: one evaluation of the exact law, state + reference -> f, tau, rotor
+//!   forces (and every intermediate): `generated_f64` (the emitted Rust), `casadi_c` (CasADi's own
+//!   C for the same function, `gcc -O3`), `casadi_c_fastmath` (the same with `-ffast-math`),
+//!   `generated_f32`, `controller_api` (`quadtrack::Controller::step_array`: input checks, the
+//!   generated step, output checks, nalgebra types), `num_dual` (the handwritten law of
+//!   `quadtrack-independent`, derivatives by nested dual numbers at run time) and `finite_diff`
+//!   (the generated *primal* functions only, chi and alpha_omega' by central differences along the
+//!   flow).
+//! * `f`, `chi`, `alpha_omega`, `alpha_omega_dot`, `tau`: each generated function against the
+//!   same quantity from `num_dual` and, where it is a derivative, `finite_diff`.
+//! * `plant_step`: one RK4 step of the plant (1) (`quadtrack_sim::plant::rhs`, f and tau held).
+//! * `sim_step`: one RK4 step of the paper's closed loop with continuous control (the controller
+//!   in the right-hand side, 4 evaluations, helix reference, quaternion renormalised), advancing one
+//!   trajectory of the paper scenario; `paper_scenario`: the whole 100 s at 1 kHz.
+//! * `batch_1024`: 1024 states, `Throughput::Elements`: scalar `generated_f64` against the same
+//!   generic emission on `wide::f64x4` and `wide::f64x8` lanes.
+//!
+//! Inputs are the golden points of `generated/golden/golden.json` (CasADi's own domain: two
+//! parameter sets, two references, far and near errors, upside-down attitudes), in an order
+//! drawn by a seeded splitmix64; every iteration takes the next point. Before timing, the setup
+//! checks that every alternative computes the same law (and prints how closely).
+use std::ffi::c_int;
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use quadtrack_generated::{common, exact};
+use quadtrack_independent as ind;
+use quadtrack_sim::reference::{Reference as _, Trajectory};
+use quadtrack_sim::{integrate, plant};
+use wide::{f64x4, f64x8};
+
+// ---------------------------------------------------------------------------------------------
+// Inputs.
+
+#[derive(Clone, Copy)]
+struct Point {
+    x: [f64; 13],
+    r: [f64; 18],
+    p: [f64; 18],
+    fd: [f64; 3],
+}
+
+/// splitmix64, the whole RNG the benches need.
+struct SplitMix(u64);
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+const SEED: u64 = 20_261_213;
+
+fn golden_points() -> Vec<Point> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/generated/golden/golden.json");
+    let text = std::fs::read_to_string(path).expect("generated/golden/golden.json");
+    let g: serde_json::Value = serde_json::from_str(&text).expect("golden.json parses");
+    fn arr<const N: usize>(v: &serde_json::Value) -> [f64; N] {
+        let v: Vec<f64> = v
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        v.try_into().expect("length")
+    }
+    g["points"]
+        .as_array()
+        .expect("points")
+        .iter()
+        .map(|pt| {
+            let i = &pt["inputs"];
+            Point {
+                x: arr(&i["x"]),
+                r: arr(&i["r"]),
+                p: arr(&i["p"]),
+                fd: arr(&i["F_d_hat"]),
+            }
+        })
+        .collect()
+}
+
+/// The golden points in a seeded random order.
+fn shuffled_points() -> Vec<Point> {
+    let mut pts = golden_points();
+    let mut rng = SplitMix(SEED);
+    for i in (1..pts.len()).rev() {
+        pts.swap(i, rng.below(i + 1));
+    }
+    pts
+}
+
+/// `n` points drawn with replacement (seeded).
+fn drawn_points(n: usize) -> Vec<Point> {
+    let pts = golden_points();
+    let mut rng = SplitMix(SEED ^ 0x5EED);
+    (0..n).map(|_| pts[rng.below(pts.len())]).collect()
+}
+
+/// Cycles through `items`, one per call.
+struct Cycle<'a, T> {
+    items: &'a [T],
+    i: usize,
+}
+impl<'a, T> Cycle<'a, T> {
+    fn new(items: &'a [T]) -> Self {
+        Cycle { items, i: 0 }
+    }
+    #[inline(always)]
+    fn next(&mut self) -> &'a T {
+        let t = &self.items[self.i];
+        self.i += 1;
+        if self.i == self.items.len() {
+            self.i = 0;
+        }
+        t
+    }
+}
+
+fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    d / b.iter().map(|y| y.abs()).fold(1.0, f64::max)
+}
+
+// ---------------------------------------------------------------------------------------------
+// CasADi's C (build.rs compiles generated/casadi_c/step_exact.c twice).
+
+type CasadiInt = i64; // casadi_int is `long long int`
+type CasadiFn = unsafe extern "C" fn(
+    arg: *mut *const f64,
+    res: *mut *mut f64,
+    iw: *mut CasadiInt,
+    w: *mut f64,
+    mem: c_int,
+) -> c_int;
+type CasadiWorkFn = unsafe extern "C" fn(
+    sz_arg: *mut CasadiInt,
+    sz_res: *mut CasadiInt,
+    sz_iw: *mut CasadiInt,
+    sz_w: *mut CasadiInt,
+) -> c_int;
+
+#[link(name = "casadi_step_exact", kind = "static")]
+extern "C" {
+    fn step_exact(
+        arg: *mut *const f64,
+        res: *mut *mut f64,
+        iw: *mut CasadiInt,
+        w: *mut f64,
+        mem: c_int,
+    ) -> c_int;
+    fn step_exact_work(
+        sz_arg: *mut CasadiInt,
+        sz_res: *mut CasadiInt,
+        sz_iw: *mut CasadiInt,
+        sz_w: *mut CasadiInt,
+    ) -> c_int;
+}
+
+#[link(name = "casadi_step_exact_fastmath", kind = "static")]
+extern "C" {
+    fn step_exact_fastmath(
+        arg: *mut *const f64,
+        res: *mut *mut f64,
+        iw: *mut CasadiInt,
+        w: *mut f64,
+        mem: c_int,
+    ) -> c_int;
+    fn step_exact_fastmath_work(
+        sz_arg: *mut CasadiInt,
+        sz_res: *mut CasadiInt,
+        sz_iw: *mut CasadiInt,
+        sz_w: *mut CasadiInt,
+    ) -> c_int;
+}
+
+/// CasADi's `step_exact` with its work vectors, allocated once; outputs in export order.
+struct Casadi {
+    f: CasadiFn,
+    arg: Vec<*const f64>,
+    res: Vec<*mut f64>,
+    iw: Vec<CasadiInt>,
+    w: Vec<f64>,
+    out: Box<[f64; exact::step::N_FLAT_OUTPUTS]>,
+}
+
+impl Casadi {
+    fn new(f: CasadiFn, work: CasadiWorkFn) -> Self {
+        let (mut a, mut r, mut iw, mut w) = (0, 0, 0, 0);
+        // SAFETY: the work query only writes the four sizes.
+        assert_eq!(unsafe { work(&mut a, &mut r, &mut iw, &mut w) }, 0);
+        assert!(a >= 4 && r >= 18);
+        let mut c = Casadi {
+            f,
+            arg: vec![std::ptr::null(); a as usize],
+            res: vec![std::ptr::null_mut(); r as usize],
+            iw: vec![0; iw as usize],
+            w: vec![0.0; w as usize],
+            out: Box::new([0.0; exact::step::N_FLAT_OUTPUTS]),
+        };
+        let mut off = 0;
+        for (k, size) in exact::step::OUTPUT_SIZES.iter().enumerate() {
+            // SAFETY: the offsets stay within `out` (the sizes add up to N_FLAT_OUTPUTS).
+            c.res[k] = unsafe { c.out.as_mut_ptr().add(off) };
+            off += size;
+        }
+        assert_eq!(off, exact::step::N_FLAT_OUTPUTS);
+        c
+    }
+
+    /// One call; the outputs are in `self.out` (the order of `exact::step::to_flat()`).
+    #[inline(always)]
+    fn call(&mut self, pt: &Point) -> &[f64; exact::step::N_FLAT_OUTPUTS] {
+        self.arg[0] = pt.x.as_ptr();
+        self.arg[1] = pt.r.as_ptr();
+        self.arg[2] = pt.p.as_ptr();
+        self.arg[3] = pt.fd.as_ptr();
+        // SAFETY: arg/res/iw/w have the sizes CasADi's work query asked for, the inputs have the
+        // sizes of the signature, and every res pointer has room for its output.
+        let rc = unsafe {
+            (self.f)(
+                self.arg.as_mut_ptr(),
+                self.res.as_mut_ptr(),
+                self.iw.as_mut_ptr(),
+                self.w.as_mut_ptr(),
+                0,
+            )
+        };
+        debug_assert_eq!(rc, 0);
+        &self.out
+    }
+}
+
+fn casadi_c() -> Casadi {
+    Casadi::new(step_exact, step_exact_work)
+}
+
+fn casadi_c_fastmath() -> Casadi {
+    Casadi::new(step_exact_fastmath, step_exact_fastmath_work)
+}
+
+// ---------------------------------------------------------------------------------------------
+// finite_diff: the generated primal functions, derivatives by central differences.
+
+/// The law's pieces with chi (50) and alpha_omega' taken by central differences along the flow
+/// `w' = [v1, -g e3 + F_d_hat/m + f R1(q) e3/m, K(q) omega, omega' = 0, r']` (alpha_omega does not
+/// depend on omega), calling only the generated primal functions `common::f`,
+/// `common::alpha_eta2`, `common::alpha_q` and `common::rotors`: what one would write without
+/// generated derivatives. 15 generated calls per step.
+mod fd {
+    use super::{common, Point};
+
+    /// Step of the inner difference (chi) and of the outer one (alpha_omega'), in seconds along
+    /// the flow. Chosen for the smallest error against the generated derivatives (printed by
+    /// the setup): nested differences lose about half the digits.
+    pub const H_CHI: f64 = 1e-5;
+    pub const H_AW: f64 = 2e-4;
+
+    /// (x', r') along the flow at (x, r) with thrust `f`.
+    #[inline(always)]
+    fn flow(x: &[f64; 13], r: &[f64; 18], p: &[f64; 18], fd: &[f64; 3], f: f64) -> Point {
+        let (m, g) = (p[0], p[1]);
+        let (q0, q1, q2, q3) = (x[6], x[7], x[8], x[9]);
+        let (w1, w2, w3) = (x[10], x[11], x[12]);
+        // third column of R1(q) (2)
+        let b3 = [
+            2.0 * (q1 * q3 + q0 * q2),
+            2.0 * (q2 * q3 - q0 * q1),
+            q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
+        ];
+        let mut xd = [0.0; 13];
+        xd[0] = x[3];
+        xd[1] = x[4];
+        xd[2] = x[5];
+        xd[3] = fd[0] / m + f * b3[0] / m;
+        xd[4] = fd[1] / m + f * b3[1] / m;
+        xd[5] = -g + fd[2] / m + f * b3[2] / m;
+        // q' = K(q) omega = 1/2 [-qbar^T omega; q0 omega + qbar x omega]
+        xd[6] = -0.5 * (q1 * w1 + q2 * w2 + q3 * w3);
+        xd[7] = 0.5 * (q0 * w1 + q2 * w3 - q3 * w2);
+        xd[8] = 0.5 * (q0 * w2 + q3 * w1 - q1 * w3);
+        xd[9] = 0.5 * (q0 * w3 + q1 * w2 - q2 * w1);
+        let mut rd = [0.0; 18];
+        rd[..12].copy_from_slice(&r[3..15]); // eta1d^(k+1); eta1d^(5) = 0
+        rd[15] = r[16];
+        rd[16] = r[17]; // psid''' = 0
+        Point {
+            x: xd,
+            r: rd,
+            p: *p,
+            fd: *fd,
+        }
+    }
+
+    #[inline(always)]
+    fn shifted(x: &[f64; 13], r: &[f64; 18], d: &Point, h: f64) -> ([f64; 13], [f64; 18]) {
+        (
+            core::array::from_fn(|i| x[i] + h * d.x[i]),
+            core::array::from_fn(|i| r[i] + h * d.r[i]),
+        )
+    }
+
+    /// alpha_omega (59) with chi (50) by a central difference of the generated alpha_eta2;
+    /// also returns the thrust f at the point.
+    #[inline(always)]
+    pub fn alpha_omega(
+        x: &[f64; 13],
+        r: &[f64; 18],
+        p: &[f64; 18],
+        fdh: &[f64; 3],
+    ) -> ([f64; 3], f64) {
+        let (chi, f) = chi_and_f(x, r, p, fdh);
+        let aq = common::alpha_q(x, r, p, fdh).alpha_q;
+        let (q0, qb) = (x[6], [x[7], x[8], x[9]]);
+        let ab = [aq[1], aq[2], aq[3]];
+        // (52): z0 = aq0 q0 + ab.qb, zbar = aq0 qb - q0 ab - ab x qb; (59): G2^T zbar = z0 zbar
+        let z0 = aq[0] * q0 + ab[0] * qb[0] + ab[1] * qb[1] + ab[2] * qb[2];
+        let c = [
+            ab[1] * qb[2] - ab[2] * qb[1],
+            ab[2] * qb[0] - ab[0] * qb[2],
+            ab[0] * qb[1] - ab[1] * qb[0],
+        ];
+        let k3 = p[13];
+        let aw = core::array::from_fn(|i| -k3 * z0 * (aq[0] * qb[i] - q0 * ab[i] - c[i]) + chi[i]);
+        (aw, f)
+    }
+
+    /// chi (50) = W(alpha_phi, alpha_theta) [alpha_phi', alpha_theta', psid'], the rates by a
+    /// central difference of the generated alpha_eta2 along the flow; and f.
+    #[inline(always)]
+    pub fn chi_and_f(
+        x: &[f64; 13],
+        r: &[f64; 18],
+        p: &[f64; 18],
+        fdh: &[f64; 3],
+    ) -> ([f64; 3], f64) {
+        let f = common::f(x, r, p, fdh).f;
+        let d = flow(x, r, p, fdh, f);
+        let h = H_CHI;
+        let (xp, rp) = shifted(x, r, &d, h);
+        let (xm, rm) = shifted(x, r, &d, -h);
+        let ap = common::alpha_eta2(&xp, &rp, p, fdh);
+        let am = common::alpha_eta2(&xm, &rm, p, fdh);
+        let a = common::alpha_eta2(x, r, p, fdh);
+        let rates = [
+            (ap.alpha_phi - am.alpha_phi) / (2.0 * h),
+            (ap.alpha_theta - am.alpha_theta) / (2.0 * h),
+            r[16],
+        ];
+        let (sf, cf) = a.alpha_phi.sin_cos();
+        let (st, ct) = a.alpha_theta.sin_cos();
+        let chi = [
+            rates[0] - st * rates[2],
+            cf * rates[1] + ct * sf * rates[2],
+            -sf * rates[1] + ct * cf * rates[2],
+        ];
+        (chi, f)
+    }
+
+    /// alpha_omega' by a central difference of [`alpha_omega`] along the flow.
+    #[inline(always)]
+    pub fn alpha_omega_dot(
+        x: &[f64; 13],
+        r: &[f64; 18],
+        p: &[f64; 18],
+        fdh: &[f64; 3],
+    ) -> ([f64; 3], [f64; 3], f64) {
+        let (aw, f) = alpha_omega(x, r, p, fdh);
+        let d = flow(x, r, p, fdh, f);
+        let h = H_AW;
+        let (xp, rp) = shifted(x, r, &d, h);
+        let (xm, rm) = shifted(x, r, &d, -h);
+        let (awp, _) = alpha_omega(&xp, &rp, p, fdh);
+        let (awm, _) = alpha_omega(&xm, &rm, p, fdh);
+        (
+            core::array::from_fn(|i| (awp[i] - awm[i]) / (2.0 * h)),
+            aw,
+            f,
+        )
+    }
+
+    /// f, tau (63) and the rotor forces (66).
+    #[inline(always)]
+    pub fn step(
+        x: &[f64; 13],
+        r: &[f64; 18],
+        p: &[f64; 18],
+        fdh: &[f64; 3],
+    ) -> (f64, [f64; 3], [f64; 4]) {
+        let (awd, aw, f) = alpha_omega_dot(x, r, p, fdh);
+        let tau = tau_from(x, p, &aw, &awd);
+        (f, tau, common::rotors(f, &tau, p).rotors)
+    }
+
+    /// tau = -J K4 omega_e + omega x J omega + J alpha_omega' (63).
+    #[inline(always)]
+    pub fn tau_from(x: &[f64; 13], p: &[f64; 18], aw: &[f64; 3], awd: &[f64; 3]) -> [f64; 3] {
+        let w = [x[10], x[11], x[12]];
+        let j = [p[4], p[5], p[6]];
+        let k4 = [p[14], p[15], p[16]];
+        let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
+        let gyro = [
+            w[1] * jw[2] - w[2] * jw[1],
+            w[2] * jw[0] - w[0] * jw[2],
+            w[0] * jw[1] - w[1] * jw[0],
+        ];
+        core::array::from_fn(|i| -(j[i] * k4[i] * (w[i] - aw[i])) + gyro[i] + j[i] * awd[i])
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checks before timing: every alternative computes the same law.
+
+fn check_alternatives(pts: &[Point]) {
+    let (mut c, mut cf) = (casadi_c(), casadi_c_fastmath());
+    let mut worst = [0.0_f64; 5];
+    for pt in pts {
+        let g = exact::step(&pt.x, &pt.r, &pt.p, &pt.fd);
+        let flat = g.to_flat();
+        worst[0] = worst[0].max(rel_inf(c.call(pt), &flat));
+        worst[1] = worst[1].max(rel_inf(cf.call(pt), &flat));
+        let n = ind::step(
+            &pt.x,
+            &pt.r,
+            &pt.p,
+            &pt.fd,
+            ind::Variant::Exact,
+            ind::Sigma::Tanh,
+        );
+        worst[2] = worst[2].max(rel_inf(&n.tau, &g.tau));
+        let (f, tau, rot) = fd::step(&pt.x, &pt.r, &pt.p, &pt.fd);
+        worst[3] = worst[3].max(rel_inf(&tau, &g.tau).max(rel_inf(&rot, &g.rotors)));
+        assert_eq!(f, g.f, "finite_diff's f is the generated one");
+        let x32 = pt.x.map(|v| v as f32);
+        let r32 = pt.r.map(|v| v as f32);
+        let p32 = pt.p.map(|v| v as f32);
+        let fd32 = pt.fd.map(|v| v as f32);
+        let o = exact::step(&x32, &r32, &p32, &fd32);
+        worst[4] = worst[4].max(rel_inf(&o.tau.map(f64::from), &g.tau));
+    }
+    eprintln!(
+        "setup: max relative difference to generated_f64 over {} points: casadi_c {:.1e}, \
+         casadi_c_fastmath {:.1e}, num_dual tau {:.1e}, finite_diff tau/rotors {:.1e}, \
+         generated_f32 tau {:.1e}",
+        pts.len(),
+        worst[0],
+        worst[1],
+        worst[2],
+        worst[3],
+        worst[4]
+    );
+    assert!(worst[0] <= 1e-12, "casadi_c disagrees: {:e}", worst[0]);
+    assert!(
+        worst[1] <= 1e-9,
+        "casadi_c_fastmath disagrees: {:e}",
+        worst[1]
+    );
+    assert!(worst[2] <= 1e-10, "num_dual disagrees: {:e}", worst[2]);
+    assert!(worst[3] <= 1e-4, "finite_diff disagrees: {:e}", worst[3]);
+    eprintln!("setup: C built with `{}`", env!("QUADTRACK_CASADI_CFLAGS"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Groups.
+
+fn controller_step(c: &mut Criterion) {
+    let pts = shuffled_points();
+    check_alternatives(&pts);
+    let mut g = c.benchmark_group("controller_step");
+
+    g.bench_function("generated_f64", |b| {
+        let mut it = Cycle::new(&pts);
+        b.iter(|| {
+            let pt = black_box(it.next());
+            black_box(exact::step(&pt.x, &pt.r, &pt.p, &pt.fd))
+        })
+    });
+    g.bench_function("casadi_c", |b| {
+        let mut cas = casadi_c();
+        let mut it = Cycle::new(&pts);
+        b.iter(|| {
+            let pt = black_box(it.next());
+            black_box(cas.call(pt));
+        })
+    });
+    g.bench_function("casadi_c_fastmath", |b| {
+        let mut cas = casadi_c_fastmath();
+        let mut it = Cycle::new(&pts);
+        b.iter(|| {
+            let pt = black_box(it.next());
+            black_box(cas.call(pt));
+        })
+    });
+    g.bench_function("generated_f32", |b| {
+        type P32 = ([f32; 13], [f32; 18], [f32; 18], [f32; 3]);
+        let p32: Vec<P32> = pts
+            .iter()
+            .map(|p| {
+                (
+                    p.x.map(|v| v as f32),
+                    p.r.map(|v| v as f32),
+                    p.p.map(|v| v as f32),
+                    p.fd.map(|v| v as f32),
+                )
+            })
+            .collect();
+        let mut it = Cycle::new(&p32);
+        b.iter(|| {
+            let (x, r, p, fd) = black_box(it.next());
+            black_box(exact::step(x, r, p, fd))
+        })
+    });
+    g.bench_function("controller_api", |b| {
+        // Controller::step_array validates its inputs: use the points with the paper's p.
+        let paper = quadtrack::Controller::new(
+            quadtrack::Params::paper(),
+            quadtrack::Gains::paper(),
+            quadtrack::Variant::Exact,
+        )
+        .expect("paper controller");
+        let mine: Vec<Point> = pts
+            .iter()
+            .filter(|p| p.p == *paper.param_array())
+            .copied()
+            .collect();
+        assert!(mine.len() >= 100);
+        let mut it = Cycle::new(&mine);
+        b.iter(|| {
+            let pt = black_box(it.next());
+            black_box(paper.step_array(&pt.x, &pt.r, &pt.fd).expect("valid point"))
+        })
+    });
+    g.bench_function("num_dual", |b| {
+        let mut it = Cycle::new(&pts);
+        b.iter(|| {
+            let pt = black_box(it.next());
+            black_box(ind::step(
+                &pt.x,
+                &pt.r,
+                &pt.p,
+                &pt.fd,
+                ind::Variant::Exact,
+                ind::Sigma::Tanh,
+            ))
+        })
+    });
+    g.bench_function("finite_diff", |b| {
+        let mut it = Cycle::new(&pts);
+        b.iter(|| {
+            let pt = black_box(it.next());
+            black_box(fd::step(&pt.x, &pt.r, &pt.p, &pt.fd))
+        })
+    });
+    g.finish();
+}
+
+/// One group per generated function: the generated code against the same quantity computed by
+/// `num_dual` (and by `finite_diff` for the derivatives).
+fn functions(c: &mut Criterion) {
+    let pts = shuffled_points();
+    macro_rules! group {
+        ($name:literal, $gen:expr, $nd:expr $(, $fdiff:expr)?) => {{
+            let mut g = c.benchmark_group($name);
+            g.bench_function("generated_f64", |b| {
+                let mut it = Cycle::new(&pts);
+                b.iter(|| {
+                    let pt: &Point = black_box(it.next());
+                    black_box($gen(pt))
+                })
+            });
+            g.bench_function("num_dual", |b| {
+                let mut it = Cycle::new(&pts);
+                b.iter(|| {
+                    let pt: &Point = black_box(it.next());
+                    black_box($nd(pt))
+                })
+            });
+            $(
+                g.bench_function("finite_diff", |b| {
+                    let mut it = Cycle::new(&pts);
+                    b.iter(|| {
+                        let pt: &Point = black_box(it.next());
+                        black_box($fdiff(pt))
+                    })
+                });
+            )?
+            g.finish();
+        }};
+    }
+    let sig = ind::Sigma::Tanh;
+    group!(
+        "f",
+        |pt: &Point| common::f(&pt.x, &pt.r, &pt.p, &pt.fd),
+        |pt: &Point| ind::thrust(&ind::omega_big(&pt.x, &pt.r, &pt.p, &pt.fd, sig))
+    );
+    group!(
+        "chi",
+        |pt: &Point| common::chi(&pt.x, &pt.r, &pt.p, &pt.fd),
+        |pt: &Point| ind::chi(&pt.x, &pt.r, &pt.p, &pt.fd, sig),
+        |pt: &Point| fd::chi_and_f(&pt.x, &pt.r, &pt.p, &pt.fd)
+    );
+    group!(
+        "alpha_omega",
+        |pt: &Point| common::alpha_omega(&pt.x, &pt.r, &pt.p, &pt.fd),
+        |pt: &Point| ind::alpha_omega(&pt.x, &pt.r, &pt.p, &pt.fd, sig),
+        |pt: &Point| fd::alpha_omega(&pt.x, &pt.r, &pt.p, &pt.fd)
+    );
+    group!(
+        "alpha_omega_dot",
+        |pt: &Point| exact::alpha_omega_dot(&pt.x, &pt.r, &pt.p, &pt.fd),
+        |pt: &Point| ind::alpha_omega_dot(&pt.x, &pt.r, &pt.p, &pt.fd, sig),
+        |pt: &Point| fd::alpha_omega_dot(&pt.x, &pt.r, &pt.p, &pt.fd)
+    );
+    group!(
+        "tau",
+        |pt: &Point| exact::tau(&pt.x, &pt.r, &pt.p, &pt.fd),
+        |pt: &Point| ind::tau_exact(&pt.x, &pt.r, &pt.p, &pt.fd, sig),
+        |pt: &Point| {
+            let (awd, aw, _) = fd::alpha_omega_dot(&pt.x, &pt.r, &pt.p, &pt.fd);
+            fd::tau_from(&pt.x, &pt.p, &aw, &awd)
+        }
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Plant and closed loop.
+
+const H: f64 = 1e-3;
+
+fn plant_params(p: &[f64; 18]) -> plant::PlantParams {
+    plant::PlantParams {
+        m: p[0],
+        g: p[1],
+        j: [p[4], p[5], p[6]],
+    }
+}
+
+/// The paper scenario's closed loop (Section 6): RK4 at 1 kHz, continuous control.
+struct PaperLoop {
+    ctl: quadtrack::Controller,
+    pp: plant::PlantParams,
+    reference: Trajectory,
+    x0: [f64; 13],
+    x: [f64; 13],
+    t: f64,
+}
+
+impl PaperLoop {
+    fn new() -> Self {
+        let ctl = quadtrack::Controller::new(
+            quadtrack::Params::paper(),
+            quadtrack::Gains::paper(),
+            quadtrack::Variant::Exact,
+        )
+        .expect("paper controller");
+        let q = [0.883, 0.3, -0.2, -0.3];
+        let n = q.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
+        let x0 = [
+            5.0,
+            1.0,
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+            q[0] / n,
+            q[1] / n,
+            q[2] / n,
+            q[3] / n,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        PaperLoop {
+            pp: plant_params(ctl.param_array()),
+            ctl,
+            reference: Trajectory::paper_helix(),
+            x0,
+            x: x0,
+            t: 0.0,
+        }
+    }
+
+    /// One RK4 step with the law evaluated at every stage; the quaternion renormalised after it.
+    #[inline(always)]
+    fn step(&mut self) {
+        let zero = [0.0; 3];
+        let (ctl, pp, reference) = (&self.ctl, &self.pp, &self.reference);
+        let mut rhs = |t: f64, y: &[f64; 13]| {
+            let r = reference.sample(t);
+            let o = ctl.step_array(y, &r, &zero).expect("law");
+            let tau = [o.tau[0], o.tau[1], o.tau[2]];
+            Ok(plant::rhs(y, o.f, &tau, pp, &zero, &zero))
+        };
+        let mut y = integrate::rk4_step(&mut rhs, self.t, &self.x, H).expect("rk4");
+        let n = (y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9]).sqrt();
+        for v in &mut y[6..10] {
+            *v /= n;
+        }
+        self.x = y;
+        self.t += H;
+    }
+
+    fn restart(&mut self) {
+        self.x = self.x0;
+        self.t = 0.0;
+    }
+}
+
+fn plant_and_sim(c: &mut Criterion) {
+    let pts = shuffled_points();
+    let zero = [0.0; 3];
+    let mut g = c.benchmark_group("plant_step");
+    g.bench_function("rk4", |b| {
+        // the law's output at each point, held over the step
+        let inputs: Vec<(Point, f64, [f64; 3])> = pts
+            .iter()
+            .map(|pt| {
+                let o = exact::step(&pt.x, &pt.r, &pt.p, &pt.fd);
+                (*pt, o.f, o.tau)
+            })
+            .collect();
+        let mut it = Cycle::new(&inputs);
+        b.iter(|| {
+            let (pt, f, tau) = black_box(it.next());
+            let pp = plant_params(&pt.p);
+            let mut rhs = |_t: f64, y: &[f64; 13]| Ok(plant::rhs(y, *f, tau, &pp, &zero, &zero));
+            black_box(integrate::rk4_step(&mut rhs, 0.0, &pt.x, H).expect("rk4"))
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("sim_step");
+    g.bench_function("paper_rk4_continuous", |b| {
+        let mut sim = PaperLoop::new();
+        b.iter(|| {
+            if sim.t >= 100.0 {
+                sim.restart();
+            }
+            sim.step();
+            black_box(&sim.x);
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("paper_scenario");
+    g.sample_size(10);
+    g.bench_function("100s_rk4_1khz", |b| {
+        let mut sim = PaperLoop::new();
+        b.iter(|| {
+            sim.restart();
+            for _ in 0..100_000 {
+                sim.step();
+            }
+            black_box(&sim.x);
+        })
+    });
+    g.finish();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batch throughput: scalar vs SIMD lanes through the same generic emission.
+
+const BATCH: usize = 1024;
+
+/// Structure-of-arrays packing of `BATCH` states into lanes of `L`.
+struct Packed<L> {
+    x: Vec<[L; 13]>,
+    r: Vec<[L; 18]>,
+    p: Vec<[L; 18]>,
+    fd: Vec<[L; 3]>,
+}
+
+fn pack<L: Copy, const N: usize>(pts: &[Point], lane: impl Fn([f64; N]) -> L) -> Packed<L> {
+    fn field<L, const N: usize, const K: usize>(
+        chunk: &[Point],
+        get: impl Fn(&Point) -> [f64; K],
+        lane: &impl Fn([f64; N]) -> L,
+    ) -> [L; K] {
+        core::array::from_fn(|i| lane(core::array::from_fn(|l| get(&chunk[l])[i])))
+    }
+    let chunks = pts.chunks_exact(N);
+    Packed {
+        x: chunks.clone().map(|c| field(c, |p| p.x, &lane)).collect(),
+        r: chunks.clone().map(|c| field(c, |p| p.r, &lane)).collect(),
+        p: chunks.clone().map(|c| field(c, |p| p.p, &lane)).collect(),
+        fd: chunks.map(|c| field(c, |p| p.fd, &lane)).collect(),
+    }
+}
+
+/// f, tau and the rotor forces of a batch, as lanes.
+struct BatchOut<L> {
+    f: Vec<L>,
+    tau: Vec<[L; 3]>,
+    rotors: Vec<[L; 4]>,
+}
+
+fn run_batch<L: quadtrack_scalar::Scalar>(inp: &Packed<L>, out: &mut BatchOut<L>) {
+    for k in 0..inp.x.len() {
+        let o = exact::step(&inp.x[k], &inp.r[k], &inp.p[k], &inp.fd[k]);
+        out.f[k] = o.f;
+        out.tau[k] = o.tau;
+        out.rotors[k] = o.rotors;
+    }
+}
+
+fn batch_out<L: Copy>(n: usize, zero: L) -> BatchOut<L> {
+    BatchOut {
+        f: vec![zero; n],
+        tau: vec![[zero; 3]; n],
+        rotors: vec![[zero; 4]; n],
+    }
+}
+
+fn batch(c: &mut Criterion) {
+    let pts = drawn_points(BATCH);
+    let s = pack::<f64, 1>(&pts, |a| a[0]);
+    let v4 = pack::<f64x4, 4>(&pts, f64x4::from);
+    let v8 = pack::<f64x8, 8>(&pts, f64x8::from);
+    // The lanes compute the scalar law (to a few ulp of the vectorised libm).
+    let mut os = batch_out(BATCH, 0.0);
+    run_batch(&s, &mut os);
+    let mut o4 = batch_out(BATCH / 4, f64x4::ZERO);
+    run_batch(&v4, &mut o4);
+    let mut o8 = batch_out(BATCH / 8, f64x8::ZERO);
+    run_batch(&v8, &mut o8);
+    let mut worst = (0.0_f64, 0.0_f64);
+    for i in 0..BATCH {
+        let t4 = o4.tau[i / 4].map(|v| v.to_array()[i % 4]);
+        let t8 = o8.tau[i / 8].map(|v| v.to_array()[i % 8]);
+        worst.0 = worst.0.max(rel_inf(&t4, &os.tau[i]));
+        worst.1 = worst.1.max(rel_inf(&t8, &os.tau[i]));
+    }
+    eprintln!(
+        "setup: batch tau, max relative difference to scalar: f64x4 {:.1e}, f64x8 {:.1e}",
+        worst.0, worst.1
+    );
+    assert!(worst.0 <= 1e-9 && worst.1 <= 1e-9);
+
+    let mut g = c.benchmark_group("batch_1024");
+    g.throughput(Throughput::Elements(BATCH as u64));
+    g.bench_function("generated_f64", |b| {
+        b.iter(|| run_batch(black_box(&s), black_box(&mut os)))
+    });
+    g.bench_function("simd_f64x4", |b| {
+        b.iter(|| run_batch(black_box(&v4), black_box(&mut o4)))
+    });
+    g.bench_function("simd_f64x8", |b| {
+        b.iter(|| run_batch(black_box(&v8), black_box(&mut o8)))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    targets = controller_step, functions, plant_and_sim, batch
+}
+criterion_main!(benches);

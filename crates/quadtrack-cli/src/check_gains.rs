@@ -1,0 +1,217 @@
+//! `quadtrack check-gains`: the paper's conditions, each with its margin (ERRATA 9).
+//!
+//! * (28) as printed; * the exact invertibility condition of G1; * (6) for the reference; * (41),
+//! reported as void when rho0 <= 0, with a numerically searched minimum of Omega_3 over the valid
+//! domain in its place (labelled numerical).
+
+use quadtrack::conditions::{self, Condition41, ReferenceBounds};
+use quadtrack::Controller;
+use std::fmt::Write;
+
+/// A reference as a function of time returning r (18).
+pub type RefFn<'a> = &'a dyn Fn(f64) -> [f64; 18];
+
+/// Sup-norm bounds of a reference by sampling [0, horizon] densely (labelled "sampled").
+pub fn sampled_bounds(reference: RefFn, horizon: f64) -> ReferenceBounds {
+    let n = 20_000;
+    let mut b = ReferenceBounds {
+        rho1: 0.0,
+        rho2: [0.0; 3],
+    };
+    for k in 0..=n {
+        let r = reference(horizon * k as f64 / n as f64);
+        b.rho1 = b.rho1.max((r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt());
+        for i in 0..3 {
+            b.rho2[i] = b.rho2[i].max(r[6 + i].abs());
+        }
+    }
+    b
+}
+
+/// Minimum of Omega_3 found by a seeded random search plus pattern-search refinement over
+/// eta1e in [-100, 100]^3 m, |v1| <= 20 m/s and t in [0, horizon]. Omega_3 depends on nothing else
+/// (not on q or omega). Returns (min, eta1e, v1, t). A numerical estimate, not a bound.
+pub fn search_min_omega3(
+    ctrl: &Controller,
+    reference: RefFn,
+    horizon: f64,
+    seed: u64,
+) -> (f64, [f64; 3], [f64; 3], f64) {
+    let p = *ctrl.param_array();
+    let eval = |z: &[f64; 7]| -> f64 {
+        let t = z[6].clamp(0.0, horizon);
+        let r = reference(t);
+        let x = [
+            r[0] + z[0],
+            r[1] + z[1],
+            r[2] + z[2],
+            z[3],
+            z[4],
+            z[5],
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let o = quadtrack_generated::common::f(&x, &r, &p, &[0.0; 3]);
+        if o.omega[2].is_finite() {
+            o.omega[2]
+        } else {
+            f64::INFINITY
+        }
+    };
+    let mut rng = seed ^ 0x9e37_79b9_7f4a_7c15;
+    let mut uni = move || {
+        rng = rng.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = rng;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut starts: Vec<(f64, [f64; 7])> = (0..20_000)
+        .map(|_| {
+            let scale = 10f64.powf(-2.0 * uni());
+            let mut z = [0.0; 7];
+            for v in z.iter_mut().take(3) {
+                *v = scale * 100.0 * (2.0 * uni() - 1.0);
+            }
+            let vs = 20.0 * uni();
+            for v in z.iter_mut().skip(3).take(3) {
+                *v = vs * (2.0 * uni() - 1.0);
+            }
+            z[6] = horizon * uni();
+            (eval(&z), z)
+        })
+        .collect();
+    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = starts[0];
+    for &(mut fz, mut z) in starts.iter().take(10) {
+        let mut step = [5.0, 5.0, 5.0, 1.0, 1.0, 1.0, horizon / 20.0];
+        for _ in 0..2000 {
+            let mut improved = false;
+            for i in 0..7 {
+                for s in [1.0, -1.0] {
+                    let mut y = z;
+                    y[i] += s * step[i];
+                    let fy = eval(&y);
+                    if fy < fz {
+                        (fz, z, improved) = (fy, y, true);
+                    }
+                }
+            }
+            if !improved {
+                step.iter_mut().for_each(|s| *s *= 0.5);
+                if step[3] < 1e-9 {
+                    break;
+                }
+            }
+        }
+        if fz < best.0 {
+            best = (fz, z);
+        }
+    }
+    let z = best.1;
+    (
+        best.0,
+        [z[0], z[1], z[2]],
+        [z[3], z[4], z[5]],
+        z[6].clamp(0.0, horizon),
+    )
+}
+
+/// The report text; `Ok(true)` when every condition the law needs holds (G1 invertible, (6), and
+/// Omega_3 > 0 by (41) or, when (41) is void, by the numerical search).
+pub fn report(ctrl: &Controller, reference: RefFn, horizon: f64, name: &str) -> (String, bool) {
+    let (params, gains) = (ctrl.params(), ctrl.gains());
+    let mut s = String::new();
+    let b = sampled_bounds(reference, horizon);
+    let c28 = conditions::condition_28(gains);
+    let g1 = conditions::g1_invertibility_margin(gains);
+    let c6 = conditions::condition_6(params, &b);
+    let _ = writeln!(s, "quadtrack check-gains: {name}");
+    let _ = writeln!(s, "  reference bounds (sampled over [0, {horizon}] s): rho1 = sup|eta1d'| = {:.6}, sup|eta1d''| = [{:.3e}, {:.3e}, {:.3e}]",
+        b.rho1, b.rho2[0], b.rho2[1], b.rho2[2]);
+    let _ = writeln!(s);
+    let _ = writeln!(s, "  {:<58} {:>12}  {}", "condition", "margin", "verdict");
+    let verdict = |ok: bool| if ok { "holds" } else { "FAILS" };
+    let _ = writeln!(
+        s,
+        "  {:<58} {:>12.6}  {}",
+        "(28) 1 - (sqrt2/2)(k11+k12+k13) > 0, as printed",
+        c28,
+        verdict(c28 > 0.0)
+    );
+    let _ = writeln!(
+        s,
+        "  {:<58} {:>12.6}  {}",
+        "G1 invertible: 1 - |K1|_2 3sqrt6/16 >= 0 (exact, ERRATA 9)",
+        g1,
+        verdict(g1 >= 0.0)
+    );
+    let _ = writeln!(
+        s,
+        "  {:<58} {:>12.6}  {}",
+        "(6) rho5 = g - sup|zd''| > 0",
+        c6,
+        verdict(c6 > 0.0)
+    );
+    let mut ok = g1 >= 0.0 && c6 > 0.0;
+    match conditions::condition_41(params, gains, &b) {
+        Condition41::Bound { rho0, omega3_star } => {
+            let _ = writeln!(
+                s,
+                "  {:<58} {:>12.6}  {}",
+                format!("(41) Omega_3 >= Omega_3* (rho0 = {rho0:.4})"),
+                omega3_star,
+                verdict(omega3_star > 0.0)
+            );
+            ok &= omega3_star > 0.0;
+        }
+        Condition41::Void {
+            rho0,
+            printed_bound,
+        } => {
+            let _ = writeln!(
+                s,
+                "  {:<58} {:>12}  VOID",
+                format!("(41) rho0 = {rho0:.4} <= 0"),
+                "-"
+            );
+            let _ = writeln!(
+                s,
+                "      (40)-(41) divide by rho0 and say nothing here. Evaluated as printed they give\n      Omega_3 >= {printed_bound:.2} N, which only looks satisfied; it is not a bound."
+            );
+            let (m, e, v, t) = search_min_omega3(ctrl, reference, horizon, 1);
+            let _ = writeln!(
+                s,
+                "  {:<58} {:>12.6}  {}",
+                "min Omega_3 over the valid domain (NUMERICAL search)",
+                m,
+                verdict(m > 0.0)
+            );
+            let _ = writeln!(
+                s,
+                "      found at eta1e = [{:.2}, {:.2}, {:.2}] m, v1 = [{:.2}, {:.2}, {:.2}] m/s, t = {:.1} s;\n      a numerical estimate over eta1e in [-100,100]^3 m, |v1| <= 20 m/s, not a proof",
+                e[0], e[1], e[2], v[0], v[1], v[2], t
+            );
+            ok &= m > 0.0;
+        }
+    }
+    let _ = writeln!(s);
+    if c28 <= 0.0 && g1 >= 0.0 {
+        let _ = writeln!(s, "  (28) fails for these gains, but G1 stays invertible at every state: the bound (27) is loose.");
+    }
+    let _ = writeln!(
+        s,
+        "  overall: {}",
+        if ok {
+            "the law is defined along every state searched"
+        } else {
+            "a condition the law needs FAILS"
+        }
+    );
+    (s, ok)
+}

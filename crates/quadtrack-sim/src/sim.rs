@@ -1,0 +1,811 @@
+//! The simulation driver.
+//!
+//! # What is integrated
+//! One augmented ODE state of [`NAUG`] = 29 components, integrated together:
+//!
+//! | index | content |
+//! | --- | --- |
+//! | 0..13 | plant `[eta1, v1, q, omega]`, eq. (71) with the *plant's* `m`, `J` |
+//! | 13..17 | rotor forces `f1..f4` (only with motor dynamics; otherwise constant zero) |
+//! | 17..20 | `eta1_hat` of the velocity observer (68) |
+//! | 20..23 | `xi` of the velocity observer (68) |
+//! | 23..26 | `xi1` of the force observer (75) |
+//! | 26..29 | `xi2` of the moment observer (75) |
+//!
+//! After every accepted step the quaternion is renormalised.
+//!
+//! # Control modes
+//! * `Continuous`: the law is evaluated inside the right-hand side, at every integrator stage.
+//! * `Zoh { period }`: the law is evaluated at `t = k period` (from the state at that instant,
+//!   plus measurement noise when configured) and held; steps are clamped so that samples fall on
+//!   step boundaries.
+//!
+//! Output times `k output_interval` (and the final time) are hit exactly by clamping the step.
+//!
+//! # From the law's output to the plant
+//! 1. The law gets the *measured* state: the true state, with `v1` replaced by `v1_hat` in
+//!    output-feedback mode, plus seeded Gaussian noise on `eta1, v1, q` (renormalised), `omega`
+//!    at each zoh sample when noise is on. Its `f_d_hat` is `F_d_hat` with disturbance
+//!    compensation, zero otherwise.
+//! 2. With compensation, `tau_cmd = tau - tau_d_hat` and the rotor commands are recomputed from
+//!    `(f, tau_cmd)` with (66); otherwise the law's rotor forces are the commands.
+//! 3. With saturation the rotor commands are clamped to `[0, f_max]`; with motor dynamics the rotor
+//!    forces follow `f_i' = (f_i,cmd - f_i) / T_m` from `f_i(0) = f_i,cmd(0)`. In either case `f`
+//!    and `tau` applied to the plant are recomputed from the rotor forces with (3); otherwise they
+//!    are `f` and `tau_cmd` themselves.
+//! 4. The plant (71) sees the applied `f`, `tau` and the disturbances `F_d(t)` (earth frame) and
+//!    `tau_d(t)` (body frame), with the plant's `m` and `J` (realism may make them differ from the
+//!    controller's).
+//!
+//! # Observers
+//! They run in continuous time on the *true* plant outputs (`eta1`, `q`, `omega`) and the
+//! *applied* `f`, `tau`, with the controller's model (`vehicle.m`, `vehicle.g`, `vehicle.J`): a
+//! model mismatch therefore shows up as a disturbance estimate. The force observer uses the
+//! velocity the controller has: `v1` in full-state mode, `v1_hat` in output-feedback mode. The
+//! velocity observer is (68) as printed (corrected), without `F_d_hat`: with a force disturbance
+//! its error obeys (70) plus the forcing `F_d / m`.
+//!
+//! # Rows and statistics
+//! Rows are recorded at output times. Each row holds the true state, the reference, errors, the
+//! applied control and the commanded rotor forces, and the diagnostics of a second law instance
+//! (built with `f32 = false`) evaluated at the **true** state (so `omega_e`, `Omega`, `det G1`,
+//! `z0`, `zbar` describe the actual vehicle, whatever the law saw). The summary's extrema are over
+//! the rows.
+
+use crate::error::SimError;
+use crate::integrate::{Integrator, Method, Stats};
+use crate::law::{ControlLaw, LawFactory, LawOutput};
+use crate::math::{self, allocate, norm, quat_normalised, rotors_from, wrap_angle, Geometry, Vec3};
+use crate::noise::Gaussian;
+use crate::observer::{DisturbanceObserver, VelocityObserver};
+use crate::plant::{self, PlantParams, RefSample, State};
+use crate::reference::{check_condition_6, Reference};
+use crate::scenario::{ControlMode, IntegratorConfig, NoiseConfig, ObserverConfig, Scenario};
+use serde::Serialize;
+
+/// Length of the augmented ODE state.
+pub const NAUG: usize = 29;
+const I_ROT: usize = 13;
+const I_ETA_HAT: usize = 17;
+const I_XI: usize = 20;
+const I_XI1: usize = 23;
+const I_XI2: usize = 26;
+
+/// The augmented state, see the module docs.
+pub type AugState = [f64; NAUG];
+
+fn v3(y: &[f64], i: usize) -> Vec3 {
+    [y[i], y[i + 1], y[i + 2]]
+}
+
+/// One output row.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// Time (s).
+    pub t: f64,
+    /// The true plant state `[eta1, v1, q, omega]`.
+    pub x: State,
+    /// The reference sample.
+    pub r: RefSample,
+    /// Yaw of `q` (ZYX) (rad).
+    pub psi: f64,
+    /// `eta1 - eta1d` (m).
+    pub e_pos: Vec3,
+    /// `psi - psid` wrapped to `(-pi, pi]` (rad).
+    pub e_psi: f64,
+    /// The law's diagnostics at the true state.
+    pub diag: LawOutput,
+    /// Thrust applied to the plant (N).
+    pub f: f64,
+    /// Moment applied to the plant (N m).
+    pub tau: Vec3,
+    /// Rotor forces applied (N).
+    pub rotors: [f64; 4],
+    /// Rotor forces commanded (before saturation and motor lag) (N).
+    pub rotors_cmd: [f64; 4],
+    /// `F_d(t)` (N).
+    pub f_d: Vec3,
+    /// `tau_d(t)` (N m).
+    pub tau_d: Vec3,
+    /// `eta1_hat` (velocity observer on).
+    pub eta1_hat: Option<Vec3>,
+    /// `v1_hat` (velocity observer on).
+    pub v1_hat: Option<Vec3>,
+    /// `F_d_hat` (disturbance observer on).
+    pub f_d_hat: Option<Vec3>,
+    /// `tau_d_hat` (disturbance observer on).
+    pub tau_d_hat: Option<Vec3>,
+}
+
+/// Progress report passed to the callback after each row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Simulated time reached (s).
+    pub t: f64,
+    /// Total simulated time (s).
+    pub duration: f64,
+}
+
+impl Progress {
+    /// `t / duration`.
+    pub fn fraction(&self) -> f64 {
+        (self.t / self.duration).clamp(0.0, 1.0)
+    }
+}
+
+/// Which modes and realism options were on.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Modes {
+    /// `v1_hat` given to the law.
+    pub output_feedback: bool,
+    /// `F_d_hat` to the law, `tau_d_hat` subtracted.
+    pub disturbance_compensation: bool,
+    /// The velocity observer ran.
+    pub velocity_observer: bool,
+    /// The disturbance observers ran.
+    pub disturbance_observer: bool,
+    /// A nonzero disturbance acted.
+    pub disturbance: bool,
+    /// Plant `m` or `J` differ from the controller's.
+    pub plant_mismatch: bool,
+    /// Plant mass (kg).
+    pub plant_m: f64,
+    /// Plant inertia diagonal (kg m^2).
+    pub plant_j: Vec3,
+    /// Rotor saturation limit (N), if on.
+    pub rotor_saturation: Option<f64>,
+    /// Motor time constant (s), if on.
+    pub motor_time_constant: Option<f64>,
+    /// Measurement noise, if on.
+    pub noise: Option<NoiseConfig>,
+    /// The law ran in `f32`.
+    pub f32: bool,
+}
+
+/// Observer performance, when observers ran.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObserverStats {
+    /// `|v1 - v1_hat|` at the end (m/s).
+    pub final_velocity_error: Option<f64>,
+    /// `max |v1 - v1_hat|` over the rows (m/s).
+    pub max_velocity_error: Option<f64>,
+    /// `|F_d_hat - F_d|` at the end (N).
+    pub final_force_error: Option<f64>,
+    /// `|tau_d_hat - tau_d|` at the end (N m).
+    pub final_moment_error: Option<f64>,
+    /// `max |F_d_hat|` over the rows (N) (compare with the bound of (76)).
+    pub max_force_estimate: Option<f64>,
+    /// `max |tau_d_hat|` over the rows (N m).
+    pub max_moment_estimate: Option<f64>,
+}
+
+/// Summary statistics of a run (written as `summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario file.
+    pub file: String,
+    /// Reference name.
+    pub reference: String,
+    /// `exact` or `paper`.
+    pub variant: String,
+    /// `continuous` or `zoh`.
+    pub control: String,
+    /// Zoh period (s).
+    pub control_period: Option<f64>,
+    /// `rk4` or `adaptive`.
+    pub integrator: String,
+    /// RK4 step (s).
+    pub dt: Option<f64>,
+    /// Adaptive relative tolerance.
+    pub rtol: Option<f64>,
+    /// Adaptive absolute tolerance.
+    pub atol: Option<f64>,
+    /// Requested duration (s).
+    pub duration: f64,
+    /// Time of the last row (s) (less than `duration` when the run failed).
+    pub t_final: f64,
+    /// Output interval (s).
+    pub output_interval: f64,
+    /// Number of rows.
+    pub rows: usize,
+    /// `|eta1 - eta1d|` at the last row (m).
+    pub final_position_error: f64,
+    /// `|wrap(psi - psid)|` at the last row (rad).
+    pub final_yaw_error: f64,
+    /// `max |eta1 - eta1d|` (m).
+    pub max_position_error: f64,
+    /// `min Omega_3` (N).
+    pub min_omega3: f64,
+    /// `min det G1`.
+    pub min_det_g1: f64,
+    /// Smallest commanded rotor force (N).
+    pub min_rotor_force: f64,
+    /// Largest commanded rotor force (N).
+    pub max_rotor_force: f64,
+    /// Rows with a negative commanded rotor force.
+    pub negative_rotor_rows: usize,
+    /// Time with a negative commanded rotor force (s) (each such row counts until the next row).
+    pub negative_rotor_time: f64,
+    /// `max_t |omega_e(t) - expm(-K4 t) omega_e(0)|_2` (rad/s) (identity (64)).
+    pub omega_e_identity_error: f64,
+    /// The same divided by `|omega_e(0)|` (`None` when `omega_e(0) = 0`).
+    pub omega_e_identity_error_rel: Option<f64>,
+    /// `|omega_e(0)|` (rad/s).
+    pub omega_e0_norm: f64,
+    /// `rho5 = g - sup |zd''|` of condition (6).
+    pub rho5: f64,
+    /// Modes and realism options.
+    pub modes: Modes,
+    /// Observer performance.
+    pub observers: Option<ObserverStats>,
+    /// Integrator counters.
+    pub integrator_stats: Stats,
+    /// Control-law evaluations (the control instance).
+    pub law_evaluations: u64,
+    /// Loader and driver notes.
+    pub notes: Vec<String>,
+    /// The error that stopped the run, if any.
+    pub error: Option<String>,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct SimResult {
+    /// Rows at the output times.
+    pub rows: Vec<Row>,
+    /// Statistics.
+    pub summary: Summary,
+}
+
+/// A run that may have stopped early: the rows up to the failure, their summary, and the error.
+#[derive(Debug)]
+pub struct PartialRun {
+    /// Rows and summary so far (the summary's `error` field holds the message).
+    pub result: SimResult,
+    /// Why the run stopped early.
+    pub error: Option<SimError>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Control {
+    f_cmd: f64,
+    tau_cmd: Vec3,
+    rotors_cmd: [f64; 4],
+    rotors_target: [f64; 4],
+}
+
+struct Model<'a> {
+    sc: &'a Scenario,
+    reference: &'a dyn Reference,
+    law: Box<dyn ControlLaw>,
+    plant: PlantParams,
+    geo: Geometry,
+    vel: Option<VelocityObserver>,
+    dist: Option<DisturbanceObserver>,
+    output_feedback: bool,
+    compensate: bool,
+    saturation: Option<f64>,
+    motor: Option<f64>,
+    noise: Option<(NoiseConfig, Gaussian)>,
+    held: Option<Control>,
+    law_evals: u64,
+}
+
+impl Model<'_> {
+    /// The velocity the controller has (and the force observer uses).
+    fn controller_velocity(&self, y: &AugState, eta1: &Vec3) -> Vec3 {
+        match (self.output_feedback, &self.vel) {
+            (true, Some(v)) => v.v1_hat(eta1, &v3(y, I_ETA_HAT), &v3(y, I_XI)),
+            _ => v3(y, 3),
+        }
+    }
+
+    fn f_d_hat(&self, y: &AugState, v: &Vec3) -> Option<Vec3> {
+        self.dist
+            .map(|d| d.f_d_hat(&v3(y, I_XI1), v, self.sc.vehicle.m))
+    }
+
+    fn tau_d_hat(&self, y: &AugState, omega: &Vec3) -> Option<Vec3> {
+        self.dist
+            .map(|d| d.tau_d_hat(&v3(y, I_XI2), omega, &self.sc.vehicle.j))
+    }
+
+    /// The measured plant state (noise only when `noisy`).
+    fn measure(&mut self, y: &AugState, noisy: bool) -> State {
+        let mut x: State = [0.0; 13];
+        x.copy_from_slice(&y[..13]);
+        if let (true, Some((cfg, rng))) = (noisy, self.noise.as_mut()) {
+            for i in 0..3 {
+                x[i] += cfg.eta1 * rng.sample();
+                x[3 + i] += cfg.v1 * rng.sample();
+                x[10 + i] += cfg.omega * rng.sample();
+            }
+            for qi in &mut x[6..10] {
+                *qi += cfg.q * rng.sample();
+            }
+            if let Some(q) = quat_normalised(&[x[6], x[7], x[8], x[9]]) {
+                x[6..10].copy_from_slice(&q);
+            }
+        }
+        x
+    }
+
+    fn control(&mut self, t: f64, y: &AugState, noisy: bool) -> Result<Control, SimError> {
+        let mut x = self.measure(y, noisy);
+        let eta1 = v3(&x, 0);
+        let v_ctrl = self.controller_velocity(y, &eta1);
+        if self.output_feedback {
+            x[3..6].copy_from_slice(&v_ctrl);
+        }
+        let f_d_hat = if self.compensate {
+            self.f_d_hat(y, &v_ctrl).unwrap_or_default()
+        } else {
+            [0.0; 3]
+        };
+        let r = self.reference.sample(t);
+        self.law_evals += 1;
+        let out = self
+            .law
+            .eval(&x, &r, &f_d_hat)
+            .map_err(|e| SimError::Law { t, source: e })?;
+        if !(out.f.is_finite()
+            && out
+                .tau
+                .iter()
+                .chain(out.rotors.iter())
+                .all(|v| v.is_finite()))
+        {
+            return Err(SimError::NonFinite {
+                t,
+                what: "the control law's output".into(),
+            });
+        }
+        let (tau_cmd, rotors_cmd) = if self.compensate {
+            let td = self.tau_d_hat(y, &v3(&x, 10)).unwrap_or_default();
+            let tau_cmd = math::sub(&out.tau, &td);
+            (tau_cmd, rotors_from(out.f, &tau_cmd, &self.geo))
+        } else {
+            (out.tau, out.rotors)
+        };
+        let rotors_target = match self.saturation {
+            Some(fm) => rotors_cmd.map(|r| r.clamp(0.0, fm)),
+            None => rotors_cmd,
+        };
+        Ok(Control {
+            f_cmd: out.f,
+            tau_cmd,
+            rotors_cmd,
+            rotors_target,
+        })
+    }
+
+    /// Applied (f, tau, rotor forces).
+    fn applied(&self, y: &AugState, c: &Control) -> (f64, Vec3, [f64; 4]) {
+        if self.motor.is_some() {
+            let rot = [y[I_ROT], y[I_ROT + 1], y[I_ROT + 2], y[I_ROT + 3]];
+            let (f, tau) = allocate(&rot, &self.geo);
+            (f, tau, rot)
+        } else if self.saturation.is_some() {
+            let (f, tau) = allocate(&c.rotors_target, &self.geo);
+            (f, tau, c.rotors_target)
+        } else {
+            (c.f_cmd, c.tau_cmd, c.rotors_cmd)
+        }
+    }
+
+    fn current_control(&mut self, t: f64, y: &AugState) -> Result<Control, SimError> {
+        match self.held {
+            Some(c) => Ok(c),
+            None => self.control(t, y, false),
+        }
+    }
+
+    fn rhs(&mut self, t: f64, y: &AugState) -> Result<AugState, SimError> {
+        let ctl = self.current_control(t, y)?;
+        let (f, tau, _) = self.applied(y, &ctl);
+        let mut x: State = [0.0; 13];
+        x.copy_from_slice(&y[..13]);
+        let fd = self.sc.disturbance.force.value(t);
+        let td = self.sc.disturbance.moment.value(t);
+        let dx = plant::rhs(&x, f, &tau, &self.plant, &fd, &td);
+        let mut dy = [0.0; NAUG];
+        dy[..13].copy_from_slice(&dx);
+        if let Some(tm) = self.motor {
+            for i in 0..4 {
+                dy[I_ROT + i] = (ctl.rotors_target[i] - y[I_ROT + i]) / tm;
+            }
+        }
+        let eta1 = v3(y, 0);
+        let q = [y[6], y[7], y[8], y[9]];
+        let omega = v3(y, 10);
+        let veh = &self.sc.vehicle;
+        if let Some(vo) = &self.vel {
+            let (de, dxi) = vo.rhs(&eta1, &v3(y, I_ETA_HAT), &v3(y, I_XI), f, &q, veh.m, veh.g);
+            dy[I_ETA_HAT..I_ETA_HAT + 3].copy_from_slice(&de);
+            dy[I_XI..I_XI + 3].copy_from_slice(&dxi);
+        }
+        if let Some(d) = &self.dist {
+            let v = self.controller_velocity(y, &eta1);
+            let dxi1 = d.xi1_rhs(&v3(y, I_XI1), &v, f, &q, veh.m, veh.g);
+            let dxi2 = d.xi2_rhs(&v3(y, I_XI2), &omega, &tau, &veh.j);
+            dy[I_XI1..I_XI1 + 3].copy_from_slice(&dxi1);
+            dy[I_XI2..I_XI2 + 3].copy_from_slice(&dxi2);
+        }
+        Ok(dy)
+    }
+}
+
+impl crate::integrate::System<NAUG> for Model<'_> {
+    fn eval(&mut self, t: f64, y: &AugState) -> Result<AugState, SimError> {
+        self.rhs(t, y)
+    }
+}
+
+/// Runs a scenario with its own reference.
+///
+/// # Errors
+/// [`SimError::Condition`] if the reference violates (6); [`SimError::LawInit`] if the factory
+/// refuses; [`SimError::Law`] (with the time) if the law fails during the run; integrator errors.
+pub fn run(
+    scenario: &Scenario,
+    factory: &dyn LawFactory,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<SimResult, SimError> {
+    let reference = scenario.reference.build();
+    run_with_reference(scenario, &reference, factory, progress)
+}
+
+/// Runs a scenario with a caller-supplied reference (condition (6) is checked for it).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with_reference(
+    scenario: &Scenario,
+    reference: &dyn Reference,
+    factory: &dyn LawFactory,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<SimResult, SimError> {
+    let p = run_partial(scenario, reference, factory, progress)?;
+    match p.error {
+        None => Ok(p.result),
+        Some(e) => Err(e),
+    }
+}
+
+/// Runs a scenario and keeps the rows recorded before a failure.
+///
+/// # Errors
+/// Errors that occur before the first row ((6), the factory, the law at `t = 0`) are returned
+/// directly; later ones are in [`PartialRun::error`].
+pub fn run_partial(
+    scenario: &Scenario,
+    reference: &dyn Reference,
+    factory: &dyn LawFactory,
+    mut progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<PartialRun, SimError> {
+    let sc = scenario;
+    let rho5 = check_condition_6(reference, sc.vehicle.g, None)?;
+    let cfg = sc.law_config();
+    let law = factory.make(&cfg).map_err(SimError::LawInit)?;
+    let mut diag_cfg = cfg;
+    diag_cfg.f32 = false;
+    let mut diag_law = factory.make(&diag_cfg).map_err(SimError::LawInit)?;
+    let obs: Option<ObserverConfig> = sc.observers;
+    let mut model = Model {
+        sc,
+        reference,
+        law,
+        plant: sc.plant_params(),
+        geo: sc.vehicle.geometry(),
+        vel: obs.and_then(|o| o.velocity),
+        dist: obs.and_then(|o| o.disturbance),
+        output_feedback: obs.is_some_and(|o| o.output_feedback),
+        compensate: obs.is_some_and(|o| o.compensate),
+        saturation: sc.realism.f_max,
+        motor: sc.realism.motor_time_constant,
+        noise: sc.realism.noise.map(|n| (n, Gaussian::new(n.seed))),
+        held: None,
+        law_evals: 0,
+    };
+
+    // Initial augmented state.
+    let mut y: AugState = [0.0; NAUG];
+    y[..13].copy_from_slice(&sc.initial);
+    let eta1_0 = v3(&y, 0);
+    if let (Some(vo), Some(o)) = (&model.vel, &obs) {
+        let eh = o.eta1_hat0.unwrap_or(eta1_0);
+        let xi = vo.xi0(&eta1_0, &eh, &o.v1_hat0);
+        y[I_ETA_HAT..I_ETA_HAT + 3].copy_from_slice(&eh);
+        y[I_XI..I_XI + 3].copy_from_slice(&xi);
+    }
+    if let Some(d) = model.dist {
+        let v = model.controller_velocity(&y, &eta1_0);
+        y[I_XI1..I_XI1 + 3].copy_from_slice(&d.xi1_0(&v, sc.vehicle.m));
+        let xi2 = d.xi2_0(&v3(&y, 10), &sc.vehicle.j);
+        y[I_XI2..I_XI2 + 3].copy_from_slice(&xi2);
+    }
+
+    let method = match sc.simulation.integrator {
+        IntegratorConfig::Rk4 { dt } => Method::Rk4 { dt },
+        IntegratorConfig::Adaptive {
+            rtol,
+            atol,
+            h0,
+            h_max,
+        } => Method::Dopri5 {
+            rtol,
+            atol,
+            h0,
+            h_max,
+        },
+    };
+    let mut integ = Integrator::new(method);
+    let duration = sc.simulation.duration;
+    let oi = sc.simulation.output_interval;
+    let period = match sc.simulation.control {
+        ControlMode::Zoh { period } => Some(period),
+        ControlMode::Continuous => None,
+    };
+
+    let mut t = 0.0;
+    let mut rows: Vec<Row> = Vec::with_capacity((duration / oi).ceil() as usize + 2);
+    let mut notes = sc.notes.clone();
+
+    // t = 0: first sample (zoh), motor initial state, first row. Failures here are returned.
+    if period.is_some() {
+        model.held = Some(model.control(0.0, &y, true)?);
+    }
+    if model.motor.is_some() {
+        let c = model.current_control(0.0, &y)?;
+        y[I_ROT..I_ROT + 4].copy_from_slice(&c.rotors_target);
+        notes.push("motor dynamics: rotor forces start at the law's command at t = 0".into());
+    }
+    let row0 = make_row(&mut model, diag_law.as_mut(), 0.0, &y)?;
+    rows.push(row0);
+    if let Some(cb) = progress.as_mut() {
+        cb(Progress { t: 0.0, duration });
+    }
+
+    let out_time = |k: u64| (k as f64 * oi).min(duration);
+    let mut k_out: u64 = 1;
+    let mut k_s: u64 = 1;
+    let mut renorm = |y: &mut AugState| {
+        if let Some(q) = quat_normalised(&[y[6], y[7], y[8], y[9]]) {
+            y[6..10].copy_from_slice(&q);
+        }
+    };
+    let mut error = None;
+    while t < duration {
+        let t_out = out_time(k_out);
+        let t_s = period.map_or(f64::INFINITY, |p| k_s as f64 * p);
+        let mut t_next = t_out.min(t_s).min(duration);
+        // Events that differ only by rounding (e.g. 30 * 1e-3 vs 3 * 1e-2) are one event, at the
+        // output time.
+        let eps = 1e-12 * t_next.abs().max(1.0);
+        let output_due = t_out <= t_next + eps;
+        let sample_due = t_s <= t_next + eps;
+        if output_due {
+            t_next = t_out;
+        }
+        if let Err(e) = integ.advance(&mut model, &mut t, &mut y, t_next, &mut renorm) {
+            error = Some(e);
+            break;
+        }
+        if sample_due {
+            match model.control(t, &y, true) {
+                Ok(c) => model.held = Some(c),
+                Err(e) => {
+                    error = Some(e);
+                    break;
+                }
+            }
+            k_s += 1;
+        }
+        if output_due {
+            match make_row(&mut model, diag_law.as_mut(), t, &y) {
+                Ok(r) => rows.push(r),
+                Err(e) => {
+                    error = Some(e);
+                    break;
+                }
+            }
+            k_out += 1;
+            if let Some(cb) = progress.as_mut() {
+                cb(Progress { t, duration });
+            }
+        }
+    }
+
+    let summary = summarise(
+        sc,
+        reference,
+        &rows,
+        rho5,
+        integ.stats(),
+        model.law_evals,
+        notes,
+        error.as_ref(),
+    );
+    Ok(PartialRun {
+        result: SimResult { rows, summary },
+        error,
+    })
+}
+
+fn make_row(
+    model: &mut Model,
+    diag_law: &mut dyn ControlLaw,
+    t: f64,
+    y: &AugState,
+) -> Result<Row, SimError> {
+    if !y.iter().all(|v| v.is_finite()) {
+        return Err(SimError::NonFinite {
+            t,
+            what: "the state".into(),
+        });
+    }
+    let ctl = model.current_control(t, y)?;
+    let (f, tau, rotors) = model.applied(y, &ctl);
+    let mut x: State = [0.0; 13];
+    x.copy_from_slice(&y[..13]);
+    let r = model.reference.sample(t);
+    let eta1 = v3(y, 0);
+    let v_ctrl = model.controller_velocity(y, &eta1);
+    let f_d_hat = model.f_d_hat(y, &v_ctrl);
+    let tau_d_hat = model.tau_d_hat(y, &v3(y, 10));
+    let diag_fd = if model.compensate {
+        f_d_hat.unwrap_or_default()
+    } else {
+        [0.0; 3]
+    };
+    let diag = diag_law.eval(&x, &r, &diag_fd).map_err(|e| SimError::Law {
+        t,
+        source: crate::law::LawError {
+            kind: e.kind,
+            message: format!("{} (diagnostic evaluation at the true state)", e.message),
+        },
+    })?;
+    let q = [x[6], x[7], x[8], x[9]];
+    let psi = math::yaw_of(&q);
+    let (eta1_hat, v1_hat) = match &model.vel {
+        Some(vo) => {
+            let eh = v3(y, I_ETA_HAT);
+            (Some(eh), Some(vo.v1_hat(&eta1, &eh, &v3(y, I_XI))))
+        }
+        None => (None, None),
+    };
+    Ok(Row {
+        t,
+        x,
+        r,
+        psi,
+        e_pos: [x[0] - r[0], x[1] - r[1], x[2] - r[2]],
+        e_psi: wrap_angle(psi - r[15]),
+        diag,
+        f,
+        tau,
+        rotors,
+        rotors_cmd: ctl.rotors_cmd,
+        f_d: model.sc.disturbance.force.value(t),
+        tau_d: model.sc.disturbance.moment.value(t),
+        eta1_hat,
+        v1_hat,
+        f_d_hat,
+        tau_d_hat,
+    })
+}
+
+fn fmin(it: impl Iterator<Item = f64>) -> f64 {
+    it.fold(f64::INFINITY, f64::min)
+}
+
+fn fmax(it: impl Iterator<Item = f64>) -> f64 {
+    it.fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarise(
+    sc: &Scenario,
+    reference: &dyn Reference,
+    rows: &[Row],
+    rho5: f64,
+    stats: Stats,
+    law_evals: u64,
+    notes: Vec<String>,
+    error: Option<&SimError>,
+) -> Summary {
+    let last = rows.last();
+    let k4 = sc.gains.k4;
+    let we0 = rows.first().map(|r| r.diag.omega_e).unwrap_or_default();
+    let id_err = fmax(rows.iter().map(|r| {
+        let pred = [0, 1, 2].map(|i| (-k4[i] * r.t).exp() * we0[i]);
+        norm(&math::sub(&r.diag.omega_e, &pred))
+    }));
+    let we0n = norm(&we0);
+    let mut neg_rows = 0;
+    let mut neg_time = 0.0;
+    for (i, r) in rows.iter().enumerate() {
+        if r.rotors_cmd.iter().any(|&f| f < 0.0) {
+            neg_rows += 1;
+            if let Some(n) = rows.get(i + 1) {
+                neg_time += n.t - r.t;
+            }
+        }
+    }
+    let obs = sc.observers;
+    let observers = obs.map(|_| {
+        let vel_err = |r: &Row| r.v1_hat.map(|vh| norm(&math::sub(&v3(&r.x, 3), &vh)));
+        let fe = |r: &Row| r.f_d_hat.map(|h| norm(&math::sub(&h, &r.f_d)));
+        let me = |r: &Row| r.tau_d_hat.map(|h| norm(&math::sub(&h, &r.tau_d)));
+        let has_v = rows.first().is_some_and(|r| r.v1_hat.is_some());
+        let has_d = rows.first().is_some_and(|r| r.f_d_hat.is_some());
+        ObserverStats {
+            final_velocity_error: last.and_then(vel_err),
+            max_velocity_error: has_v.then(|| fmax(rows.iter().filter_map(vel_err))),
+            final_force_error: last.and_then(fe),
+            final_moment_error: last.and_then(me),
+            max_force_estimate: has_d
+                .then(|| fmax(rows.iter().filter_map(|r| r.f_d_hat.map(|h| norm(&h))))),
+            max_moment_estimate: has_d
+                .then(|| fmax(rows.iter().filter_map(|r| r.tau_d_hat.map(|h| norm(&h))))),
+        }
+    });
+    let plant = sc.plant_params();
+    let (dt, rtol, atol) = match sc.simulation.integrator {
+        IntegratorConfig::Rk4 { dt } => (Some(dt), None, None),
+        IntegratorConfig::Adaptive { rtol, atol, .. } => (None, Some(rtol), Some(atol)),
+    };
+    Summary {
+        scenario: sc.name.clone(),
+        file: sc.file.clone(),
+        reference: reference.name().to_string(),
+        variant: sc.simulation.variant.as_str().into(),
+        control: sc.simulation.control.name().into(),
+        control_period: match sc.simulation.control {
+            ControlMode::Zoh { period } => Some(period),
+            ControlMode::Continuous => None,
+        },
+        integrator: sc.simulation.integrator.name().into(),
+        dt,
+        rtol,
+        atol,
+        duration: sc.simulation.duration,
+        t_final: last.map_or(0.0, |r| r.t),
+        output_interval: sc.simulation.output_interval,
+        rows: rows.len(),
+        final_position_error: last.map_or(f64::NAN, |r| norm(&r.e_pos)),
+        final_yaw_error: last.map_or(f64::NAN, |r| r.e_psi.abs()),
+        max_position_error: fmax(rows.iter().map(|r| norm(&r.e_pos))),
+        min_omega3: fmin(rows.iter().map(|r| r.diag.omega_big[2])),
+        min_det_g1: fmin(rows.iter().map(|r| r.diag.det_g1)),
+        min_rotor_force: fmin(rows.iter().flat_map(|r| r.rotors_cmd)),
+        max_rotor_force: fmax(rows.iter().flat_map(|r| r.rotors_cmd)),
+        negative_rotor_rows: neg_rows,
+        negative_rotor_time: neg_time,
+        omega_e_identity_error: id_err,
+        omega_e_identity_error_rel: (we0n > 0.0).then(|| id_err / we0n),
+        omega_e0_norm: we0n,
+        rho5,
+        modes: Modes {
+            output_feedback: obs.is_some_and(|o| o.output_feedback),
+            disturbance_compensation: obs.is_some_and(|o| o.compensate),
+            velocity_observer: obs.is_some_and(|o| o.velocity.is_some()),
+            disturbance_observer: obs.is_some_and(|o| o.disturbance.is_some()),
+            disturbance: !sc.disturbance.is_zero(),
+            plant_mismatch: plant.m != sc.vehicle.m || plant.j != sc.vehicle.j,
+            plant_m: plant.m,
+            plant_j: plant.j,
+            rotor_saturation: sc.realism.f_max,
+            motor_time_constant: sc.realism.motor_time_constant,
+            noise: sc.realism.noise,
+            f32: sc.realism.f32,
+        },
+        observers,
+        integrator_stats: stats,
+        law_evaluations: law_evals,
+        notes,
+        error: error.map(|e| e.to_string()),
+    }
+}

@@ -1,0 +1,443 @@
+//! The closed-loop identities (issue item 3) along the paper's scenario, integrated with the law
+//! evaluated continuously (inside every stage) by a compact Dormand-Prince 5(4).
+//!
+//! Why an integrator of its own: the checks need the law behind the [`Law`] trait (so that a
+//! planted fault reaches the closed loop) and no zero-order hold, quaternion renormalisation or
+//! output machinery; the simulator crate (`quadtrack-sim`) was being written at the same time.
+//! The tableau is Hairer, Norsett & Wanner, *Solving ODE I*, Table 5.2 (FSAL).
+
+use crate::domain::{paper_initial_state, Point, Reference, PAPER_P};
+use crate::law::{Law, Variant};
+use crate::math::{cross, dot, g2, inf_norm, plant, r1_e3, rel_err, V3};
+use crate::pointwise::{dual, eps, lift, Worst};
+use crate::report::{Expect, Row, Section};
+use crate::tol;
+use num_dual::Dual64;
+
+/// The accepted states of an integration.
+pub(crate) struct Trajectory {
+    pub t: Vec<f64>,
+    pub x: Vec<[f64; 13]>,
+    pub accepted: usize,
+    pub rejected: usize,
+    pub failure: Option<String>,
+}
+
+fn closed_loop_rate<L: Law>(
+    law: &L,
+    reference: Reference,
+    p: &[f64; 18],
+    t: f64,
+    x: &[f64; 13],
+) -> Option<[f64; 13]> {
+    let r = reference.r(t);
+    let fd = [0.0; 3];
+    let f = law.thrust(x, &r, p, &fd).f;
+    let tau = law.tau(x, &r, p, &fd);
+    let xd = plant(x, p, &fd, f, &tau);
+    xd.iter().all(|v| v.is_finite()).then_some(xd)
+}
+
+fn axpy(y: &[f64; 13], h: f64, terms: &[(f64, &[f64; 13])]) -> [f64; 13] {
+    let mut out = *y;
+    for (cf, k) in terms {
+        for i in 0..13 {
+            out[i] += h * cf * k[i];
+        }
+    }
+    out
+}
+
+/// Integrates the closed loop `x' = plant(x, f(x, r(t)), tau(x, r(t)))` from `x0` over
+/// `[0, t_end]` with Dormand-Prince 5(4), error norm `max_i |err_i| / (atol + rtol max(|y_i|,
+/// |y_new_i|))`, steps clamped to land on every time in `stops`.
+pub(crate) fn integrate<L: Law>(
+    law: &L,
+    reference: Reference,
+    p: &[f64; 18],
+    x0: &[f64; 13],
+    stops: &[f64],
+    rtol: f64,
+    atol: f64,
+) -> Trajectory {
+    const A: [[f64; 5]; 5] = [
+        [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+        ],
+    ];
+    const C: [f64; 5] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0];
+    const B: [f64; 6] = [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ];
+    const E: [f64; 7] = [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ];
+    let mut tr = Trajectory {
+        t: vec![0.0],
+        x: vec![*x0],
+        accepted: 0,
+        rejected: 0,
+        failure: None,
+    };
+    let rate = |t: f64, x: &[f64; 13]| closed_loop_rate(law, reference, p, t, x);
+    let (mut t, mut y) = (0.0, *x0);
+    let Some(mut k1) = rate(t, &y) else {
+        tr.failure = Some("the law is not finite at the initial state".into());
+        return tr;
+    };
+    let mut h = 1e-4;
+    let mut after_reject = false;
+    for &stop in stops {
+        while t < stop {
+            let last = t + h >= stop * (1.0 - 1e-15);
+            let hh = if last { stop - t } else { h };
+            let mut k = [k1; 7];
+            let mut ok = true;
+            for s in 0..5 {
+                let terms: Vec<(f64, &[f64; 13])> = (0..=s).map(|j| (A[s][j], &k[j])).collect();
+                let ys = axpy(&y, hh, &terms);
+                match rate(t + C[s] * hh, &ys) {
+                    Some(v) => k[s + 1] = v,
+                    None => {
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            let y5 = if ok {
+                let terms: Vec<(f64, &[f64; 13])> = (0..6).map(|j| (B[j], &k[j])).collect();
+                Some(axpy(&y, hh, &terms))
+            } else {
+                None
+            };
+            let k7 = y5.as_ref().and_then(|y5| rate(t + hh, y5));
+            let err = match (&y5, &k7) {
+                (Some(y5), Some(k7)) => {
+                    k[6] = *k7;
+                    (0..13)
+                        .map(|i| {
+                            let e = hh * (0..7).map(|j| E[j] * k[j][i]).sum::<f64>();
+                            e.abs() / (atol + rtol * y[i].abs().max(y5[i].abs()))
+                        })
+                        .fold(0.0, f64::max)
+                }
+                _ => f64::INFINITY,
+            };
+            if err <= 1.0 {
+                t = if last { stop } else { t + hh };
+                y = y5.expect("accepted step has a solution");
+                k1 = k[6];
+                tr.t.push(t);
+                tr.x.push(y);
+                tr.accepted += 1;
+                let fac = if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                };
+                let proposed = hh * if after_reject { fac.min(1.0) } else { fac };
+                // A step clamped to land on a stop must not shrink the next one.
+                h = if last { h.max(proposed) } else { proposed };
+                after_reject = false;
+            } else {
+                tr.rejected += 1;
+                h = hh * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
+                after_reject = true;
+                if !(h > 1e-12 * t.abs().max(1.0)) {
+                    tr.failure = Some(format!("step size underflow at t = {t:.6} s"));
+                    return tr;
+                }
+            }
+        }
+    }
+    tr
+}
+
+/// The closed-loop rows and a few points along the trajectory for the pointwise checks.
+pub(crate) fn check<L: Law>(
+    law: &L,
+    t_end: f64,
+    rtol: f64,
+    n_points: usize,
+) -> (Vec<Row>, Vec<Point>) {
+    let p = PAPER_P;
+    let reference = Reference::PaperHelix;
+    let x0 = paper_initial_state();
+    let mut stops = vec![];
+    if t_end > 10.0 {
+        stops.push(10.0);
+    }
+    stops.push(t_end);
+    let tr = integrate(law, reference, &p, &x0, &stops, rtol, 1e-12);
+    let fd0 = [0.0; 3];
+    let lift_p = lift(&p);
+    let lift_fd = lift(&fd0);
+    let sigma = law.sigma();
+    let (k1, k2, k3, gamma, m) = (
+        [p[7], p[8], p[9]],
+        [p[10], p[11], p[12]],
+        p[13],
+        p[17],
+        p[0],
+    );
+    let k4 = [p[14], p[15], p[16]];
+
+    let oe0 = law.alpha_omega(&x0, &reference.r(0.0), &p, &fd0).omega_e;
+    let n0 = inf_norm(&oe0).max(1e-300);
+    let (mut w64, mut w24, mut w47, mut w61, mut w61p, mut w46) = (
+        Worst::default(),
+        Worst::default(),
+        Worst::default(),
+        Worst::default(),
+        Worst::default(),
+        Worst::default(),
+    );
+    let (mut w64p, mut w64c) = (Worst::default(), Worst::default());
+    let (mut rot_min, mut rot_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut eta_at = Vec::new();
+    for (&t, x) in tr.t.iter().zip(&tr.x) {
+        let at = format!("t = {t:.4} s");
+        let r = reference.r(t);
+        let rd = reference.r_shifted(t, 1);
+        let th = law.thrust(x, &r, &p, &fd0);
+        let tau = law.tau(x, &r, &p, &fd0);
+        let xd = plant(x, &p, &fd0, th.f, &tau);
+        let rot = law.rotors(th.f, &tau, &p);
+        for v in rot {
+            rot_min = rot_min.min(v);
+            rot_max = rot_max.max(v);
+        }
+        let (xs, rs) = (dual(x, &xd), dual(&r, &rd));
+        let e = law.errors(&xs, &rs, &lift_p, &lift_fd);
+        let ao = law.alpha_omega(&xs, &rs, &lift_p, &lift_fd);
+        let chi = law.chi(x, &r, &p, &fd0);
+        let aq = law.alpha_q(x, &r, &p, &fd0);
+        let (eta1e, v1e, delta) = (e.eta1e.map(|d| d.re), e.v1e.map(|d| d.re), e.delta.re);
+        let (z0, zbar, oe) = (ao.z0.re, ao.zbar.map(|d| d.re), ao.omega_e.map(|d| d.re));
+        let v1 = [x[3], x[4], x[5]];
+        let s_eta = eta1e.map(|v| sigma.eval(v));
+        let s_v = v1e.map(|v| sigma.eval(v));
+
+        // (64) solved: omega_e(t) = expm(-K4 t) omega_e(0), K4 diagonal.
+        let pred: V3<f64> = core::array::from_fn(|i| (-k4[i] * t).exp() * oe0[i]);
+        w64.add(
+            inf_norm(&core::array::from_fn::<f64, 3, _>(|i| oe[i] - pred[i])) / n0,
+            &at,
+        );
+        // (64) pointwise, and with ERRATA 6's term.
+        let oe_dot = eps(&ao.omega_e);
+        let zc = cross(&zbar, &chi).map(|v| k3 * z0 * v);
+        let rhs64: V3<f64> = core::array::from_fn(|i| -k4[i] * oe[i]);
+        w64p.add(rel_err(&oe_dot, &rhs64), &at);
+        w64c.add(
+            rel_err(
+                &oe_dot,
+                &core::array::from_fn::<f64, 3, _>(|i| rhs64[i] + zc[i]),
+            ),
+            &at,
+        );
+
+        // (24)
+        let rhs24: V3<f64> = core::array::from_fn(|i| -k1[i] * s_eta[i] / delta + v1e[i]);
+        w24.add(rel_err(&eps(&e.eta1e), &rhs24), &at);
+        // (47) with H = R1(q) - R1(alpha_q) (ERRATA 5b) and G1 of (26).
+        let q = [x[6], x[7], x[8], x[9]];
+        let he3: V3<f64> = core::array::from_fn(|i| r1_e3(&q)[i] - r1_e3(&aq)[i]);
+        let g1he3 = {
+            let a: V3<f64> = core::array::from_fn(|i| k1[i] * s_eta[i] / (delta * delta));
+            let d = dot(&v1, &he3);
+            core::array::from_fn::<f64, 3, _>(|i| he3[i] - a[i] * d)
+        };
+        let rhs47: V3<f64> =
+            core::array::from_fn(|i| -k2[i] * s_v[i] - gamma * s_eta[i] + th.f * g1he3[i] / m);
+        w47.add(rel_err(&eps(&e.v1e), &rhs47), &at);
+        // (61) corrected (ERRATA 7), and as printed.
+        let zz = dot(&zbar, &zbar);
+        let g2m = g2(z0, &zbar);
+        let g2oe = crate::math::mat_vec(&g2m, &oe);
+        let sc = cross(&zbar, &chi);
+        let z0_rhs = 0.5 * k3 * z0 * zz - 0.5 * dot(&zbar, &oe);
+        let lhs61 = [ao.z0.eps, ao.zbar[0].eps, ao.zbar[1].eps, ao.zbar[2].eps];
+        let rhs61 = [
+            z0_rhs,
+            -0.5 * k3 * z0 * z0 * zbar[0] + 0.5 * g2oe[0] + sc[0],
+            -0.5 * k3 * z0 * z0 * zbar[1] + 0.5 * g2oe[1] + sc[1],
+            -0.5 * k3 * z0 * z0 * zbar[2] + 0.5 * g2oe[2] + sc[2],
+        ];
+        w61.add(rel_err(&lhs61, &rhs61), &at);
+        let g2t_z: V3<f64> = core::array::from_fn(|j| (0..3).map(|i| g2m[i][j] * zbar[i]).sum());
+        let z0_printed = 0.5 * k3 * dot(&zbar, &g2t_z) - 0.5 * dot(&zbar, &oe);
+        let rhs61p = [
+            z0_printed,
+            -0.5 * k3 * g2t_z[0] + 0.5 * g2oe[0],
+            -0.5 * k3 * g2t_z[1] + 0.5 * g2oe[1],
+            -0.5 * k3 * g2t_z[2] + 0.5 * g2oe[2],
+        ];
+        w61p.add(rel_err(&lhs61, &rhs61p), &at);
+        // (46): V2 = gamma V1 + |v1e|^2 / 2 (37), V1 = sum int_0^eta1e_i sigma (19), differentiated by
+        // a Dual64 pass; against (46).
+        let v2: Dual64 = (0..3).fold(Dual64::from(0.0), |acc, i| {
+            acc + Dual64::from(gamma) * sigma.integral(e.eta1e[i])
+                + Dual64::from(0.5) * e.v1e[i] * e.v1e[i]
+        });
+        let rhs46 = -gamma * (0..3).map(|i| s_eta[i] * k1[i] * s_eta[i]).sum::<f64>() / delta
+            - (0..3).map(|i| v1e[i] * k2[i] * s_v[i]).sum::<f64>()
+            + th.f * dot(&v1e, &g1he3) / m;
+        w46.add(rel_err(&[v2.eps], &[rhs46]), &at);
+        if t == 10.0 || t == t_end {
+            eta_at.push(format!("|eta1e|({t} s) = {:.3e} m", inf_norm(&eta1e)));
+        }
+    }
+
+    let paper = law.variant() == Variant::Paper;
+    let failure = tr
+        .failure
+        .clone()
+        .map(|f| format!("INTEGRATION FAILED: {f}; "))
+        .unwrap_or_default();
+    let broken = |w: &mut Worst| {
+        if tr.failure.is_some() {
+            w.err = f64::NAN;
+        }
+    };
+    for w in [
+        &mut w64, &mut w24, &mut w47, &mut w61, &mut w46, &mut w64p, &mut w64c,
+    ] {
+        broken(w);
+    }
+    let run = format!(
+        "{failure}{} accepted / {} rejected steps over {t_end} s, rtol {rtol:.0e}",
+        tr.accepted, tr.rejected
+    );
+    let ex = if paper { Expect::Fail } else { Expect::Pass };
+    let note64 = if paper {
+        format!(
+            "variant paper: (55) misses + S(zbar) chi (ERRATA 6), so omega_e' = -K4 omega_e + k3 z0 S(zbar) chi; departure relative to |omega_e(0)|_inf = {n0:.3} rad/s, worst at {}; {run}",
+            w64.at
+        )
+    } else {
+        format!(
+            "relative to |omega_e(0)|_inf = {n0:.3} rad/s; worst at {}; {run}",
+            w64.at
+        )
+    };
+    let mut rows = vec![
+        Row::new(
+            Section::ClosedLoop,
+            "(64) omega_e(t) = expm(-K4 t) omega_e(0)",
+            w64.err,
+            tol::expm(rtol),
+            ex,
+            note64,
+        ),
+        Row::new(
+            Section::ClosedLoop,
+            "(64) omega_e' = -K4 omega_e along the trajectory [Dual64]",
+            w64p.err,
+            tol::RESIDUAL,
+            ex,
+            format!("worst at {}", w64p.at),
+        ),
+    ];
+    if paper {
+        rows.push(Row::new(
+            Section::ClosedLoop,
+            "ERRATA 6: omega_e' = -K4 omega_e + k3 z0 S(zbar) chi along the trajectory [Dual64]",
+            w64c.err,
+            tol::RESIDUAL,
+            Expect::Pass,
+            "the paper's tau gives exactly this closed loop",
+        ));
+    }
+    rows.extend([
+        Row::new(
+            Section::ClosedLoop,
+            "(24) eta1e' = -K1 sigma(eta1e)/Delta + v1e",
+            w24.err,
+            tol::RESIDUAL,
+            Expect::Pass,
+            format!("derivative along the closed-loop vector field by Dual64; {}", eta_at.join(", ")),
+        ),
+        Row::new(
+            Section::ClosedLoop,
+            "(47) v1e' = -K2 sigma(v1e) - gamma sigma(eta1e) + G1 f H e3 / m, H = R1(q) - R1(alpha_q)",
+            w47.err,
+            tol::RESIDUAL,
+            Expect::Pass,
+            format!("ERRATA 1, 2 ((25), (29)) and 5b enter here; worst at {}", w47.at),
+        ),
+        Row::new(
+            Section::ClosedLoop,
+            "(61) ERRATA 7: z0' = k3/2 z0 |zbar|^2 - zbar^T omega_e/2, zbar' = -k3/2 z0^2 zbar + G2 omega_e/2 + S(zbar) chi",
+            w61.err,
+            tol::RESIDUAL,
+            Expect::Pass,
+            format!("worst at {}", w61.at),
+        ),
+        Row::new(
+            Section::ClosedLoop,
+            "(61) as printed: zbar' = -k3/2 G2^T zbar + G2 omega_e/2",
+            w61p.err,
+            tol::RESIDUAL,
+            Expect::Fail,
+            "misses a factor z0 and + S(zbar) chi (ERRATA 7)",
+        ),
+        Row::new(
+            Section::ClosedLoop,
+            "(46) V2' of (37), V1 = sum int sigma (19)",
+            w46.err,
+            tol::RESIDUAL,
+            Expect::Pass,
+            format!(
+                "sigma = {}; rotor forces along the run in [{rot_min:.3}, {rot_max:.3}] N (ERRATA 10)",
+                sigma.as_str()
+            ),
+        ),
+    ]);
+
+    // Points along the trajectory, evenly spread over the accepted steps.
+    let n = tr.x.len();
+    let pts = (0..n_points.min(n))
+        .map(|k| {
+            let i = if n_points <= 1 {
+                0
+            } else {
+                k * (n - 1) / (n_points - 1)
+            };
+            Point {
+                x: tr.x[i],
+                p,
+                fd: fd0,
+                reference,
+                t: tr.t[i],
+                label: format!("closed-loop trajectory t = {:.4} s", tr.t[i]),
+            }
+        })
+        .collect();
+    (rows, pts)
+}

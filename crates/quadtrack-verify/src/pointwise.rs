@@ -1,0 +1,604 @@
+//! The pointwise checks: finite differences (issue item 1) and forward-mode autodiff through the
+//! law's primal functions (item 2a) at every point, and the algebraic properties and errata.
+
+use crate::domain::Point;
+use crate::law::{Law, Variant};
+use crate::math::{c, cross, dot, inf_norm, plant, quat_rate, r1, r1_e3, rel_err, V3};
+use crate::report::{Expect, Row, Section};
+use crate::tol;
+use num_dual::{Dual2_64, Dual64};
+use quadtrack_scalar::Scalar;
+
+/// The largest error seen so far and where; NaN is sticky (a non-finite result fails the check).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Worst {
+    pub err: f64,
+    pub at: String,
+    pub count: usize,
+}
+
+impl Worst {
+    pub fn add(&mut self, e: f64, at: &str) {
+        self.count += 1;
+        if self.err.is_nan() {
+            return;
+        }
+        if e.is_nan() || e > self.err || self.at.is_empty() {
+            self.err = if e.is_nan() {
+                f64::NAN
+            } else {
+                e.max(self.err)
+            };
+            self.at = at.to_string();
+        }
+    }
+}
+
+// --- finite differences -------------------------------------------------------------------------
+
+/// The step of the central differences, along the flow direction scaled to unit max-norm (so
+/// that no input moves by more than `FD_H`). Error model in [`crate::TOLERANCES`].
+pub const FD_H: f64 = 1e-3;
+
+/// `d/dt g` along the direction `(xd, rd)` at `(x, r)`: Richardson extrapolation of two central
+/// differences, `(4 D(h/2) - D(h)) / 3`, which cancels the `h^2` term of `D(h)`.
+pub(crate) fn fd_rate<const N: usize>(
+    g: impl Fn(&[f64; 13], &[f64; 18]) -> [f64; N],
+    x: &[f64; 13],
+    r: &[f64; 18],
+    xd: &[f64; 13],
+    rd: &[f64; 18],
+) -> [f64; N] {
+    let n = inf_norm(xd).max(inf_norm(rd));
+    if n == 0.0 || !n.is_finite() {
+        return [if n == 0.0 { 0.0 } else { f64::NAN }; N];
+    }
+    let ux: [f64; 13] = core::array::from_fn(|i| xd[i] / n);
+    let ur: [f64; 18] = core::array::from_fn(|i| rd[i] / n);
+    let at = |s: f64| {
+        let xs: [f64; 13] = core::array::from_fn(|i| x[i] + s * ux[i]);
+        let rs: [f64; 18] = core::array::from_fn(|i| r[i] + s * ur[i]);
+        g(&xs, &rs)
+    };
+    let central = |h: f64| {
+        let (a, b) = (at(h), at(-h));
+        core::array::from_fn::<f64, N, _>(|i| (a[i] - b[i]) / (2.0 * h))
+    };
+    let d1 = central(FD_H);
+    let d2 = central(FD_H / 2.0);
+    core::array::from_fn(|i| (4.0 * d2[i] - d1[i]) / 3.0 * n)
+}
+
+// --- dual numbers ---------------------------------------------------------------------------------
+
+pub(crate) fn dual<const N: usize>(v: &[f64; N], d: &[f64; N]) -> [Dual64; N] {
+    core::array::from_fn(|i| Dual64::new(v[i], d[i]))
+}
+
+pub(crate) fn lift<const N: usize>(v: &[f64; N]) -> [Dual64; N] {
+    core::array::from_fn(|i| Dual64::from(v[i]))
+}
+
+pub(crate) fn eps<const N: usize>(v: &[Dual64; N]) -> [f64; N] {
+    core::array::from_fn(|i| v[i].eps)
+}
+
+/// The Euler-rate matrix of (50) (ZYX, (4)): body rates from `[phi', theta', psi']`.
+pub(crate) fn euler_w<S: Scalar>(phi: S, theta: S) -> [[S; 3]; 3] {
+    let (sp, cp, st, ct) = (phi.sin(), phi.cos(), theta.sin(), theta.cos());
+    let (z, o) = (c::<S>(0.0), c::<S>(1.0));
+    [[o, z, -st], [z, cp, ct * sp], [z, -sp, ct * cp]]
+}
+
+fn add3(a: &V3<f64>, b: &V3<f64>) -> V3<f64> {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// A point with everything the checks need: the inputs, the reference's first and second time
+/// derivatives (exact), and the flow direction of the plant (1) under the law.
+pub(crate) struct At<'a> {
+    pub pt: &'a Point,
+    pub x: [f64; 13],
+    pub r: [f64; 18],
+    pub rd: [f64; 18],
+    pub rdd: [f64; 18],
+    pub xd: [f64; 13],
+    pub f: f64,
+    pub tau: V3<f64>,
+}
+
+impl<'a> At<'a> {
+    pub fn new<L: Law>(law: &L, pt: &'a Point) -> Self {
+        let r = pt.r();
+        let f = law.thrust(&pt.x, &r, &pt.p, &pt.fd).f;
+        let tau = law.tau(&pt.x, &r, &pt.p, &pt.fd);
+        // The law's F_d_hat stands for the true disturbance (certainty equivalence): the flow along
+        // which chi and alpha_omega' are defined has v1' = -g e3 + F_d_hat/m + f R1(q) e3/m.
+        let xd = plant(&pt.x, &pt.p, &pt.fd, f, &tau);
+        Self {
+            pt,
+            x: pt.x,
+            r,
+            rd: pt.reference.r_shifted(pt.t, 1),
+            rdd: pt.reference.r_shifted(pt.t, 2),
+            xd,
+            f,
+            tau,
+        }
+    }
+}
+
+/// Accumulators of every pointwise check.
+#[derive(Default)]
+pub(crate) struct Pointwise {
+    fd_49: Worst,
+    fd_aw: Worst,
+    fd_aw_corr: Worst,
+    fd_64: Worst,
+    fd_64_corr: Worst,
+    ad_49: Worst,
+    ad_50: Worst,
+    ad_aw: Worst,
+    ad_aw_corr: Worst,
+    ad_64: Worst,
+    ad_64_corr: Worst,
+    ad_2nd: Worst,
+    dep: Worst,
+    dep_paper_list: Worst,
+    sym: Worst,
+    alloc: Worst,
+    det_margin: Worst,
+    min_det: Option<(f64, String)>,
+    h_printed: Worst,
+    h_corrected: Worst,
+    converged: Worst,
+}
+
+impl Pointwise {
+    /// The derivative checks (FD and AD) at one point.
+    pub fn derivatives<L: Law>(&mut self, law: &L, a: &At<'_>) {
+        let (p, fd, x, r, xd, rd) = (&a.pt.p, &a.pt.fd, &a.x, &a.r, &a.xd, &a.rd);
+        let at = a.pt.label.as_str();
+        let chi = law.chi(x, r, p, fd);
+        let aq = law.alpha_q(x, r, p, fd);
+        let ao = law.alpha_omega(x, r, p, fd);
+        let aw_dot = law.alpha_omega_dot(x, r, p, fd);
+        let k3 = p[13];
+        let k4 = [p[14], p[15], p[16]];
+        let zc = cross(&ao.zbar, &chi).map(|v| k3 * ao.z0 * v);
+        let lhs_49 = quat_rate(&aq, &chi);
+        let lhs_64: V3<f64> = core::array::from_fn(|i| -k4[i] * ao.omega_e[i]);
+        let paper = law.variant() == Variant::Paper;
+        let aw_corr: V3<f64> = core::array::from_fn(|i| aw_dot[i] - zc[i]);
+        let lhs_64_corr = add3(&lhs_64, &zc);
+
+        // (1) finite differences of the lower-order functions along the flow.
+        let d_aq = fd_rate(|x, r| law.alpha_q(x, r, p, fd), x, r, xd, rd);
+        self.fd_49.add(rel_err(&lhs_49, &d_aq), at);
+        let d_aw = fd_rate(
+            |x, r| law.alpha_omega(x, r, p, fd).alpha_omega,
+            x,
+            r,
+            xd,
+            rd,
+        );
+        self.fd_aw.add(rel_err(&aw_dot, &d_aw), at);
+        let d_oe = fd_rate(|x, r| law.alpha_omega(x, r, p, fd).omega_e, x, r, xd, rd);
+        self.fd_64.add(rel_err(&lhs_64, &d_oe), at);
+        if paper {
+            self.fd_aw_corr.add(rel_err(&aw_corr, &d_aw), at);
+            self.fd_64_corr.add(rel_err(&lhs_64_corr, &d_oe), at);
+        }
+
+        // (2a) one Dual64 pass through each primal function, seeded with the flow direction.
+        let (xs, rs, ps, fs) = (dual(x, xd), dual(r, rd), lift(p), lift(fd));
+        let aq_d = eps(&law.alpha_q(&xs, &rs, &ps, &fs));
+        self.ad_49.add(rel_err(&lhs_49, &aq_d), at);
+        let ae = law.alpha_eta2(&xs, &rs, &ps, &fs);
+        let w = euler_w(ae[0].re, ae[1].re);
+        let chi_50 = crate::math::mat_vec(&w, &[ae[0].eps, ae[1].eps, r[16]]);
+        self.ad_50.add(rel_err(&chi, &chi_50), at);
+        let ao_d = law.alpha_omega(&xs, &rs, &ps, &fs);
+        let aw_d = eps(&ao_d.alpha_omega);
+        let oe_d = eps(&ao_d.omega_e);
+        self.ad_aw.add(rel_err(&aw_dot, &aw_d), at);
+        self.ad_64.add(rel_err(&lhs_64, &oe_d), at);
+        if paper {
+            self.ad_aw_corr.add(rel_err(&aw_corr, &aw_d), at);
+            self.ad_64_corr.add(rel_err(&lhs_64_corr, &oe_d), at);
+        }
+
+        // Second order: d/dt chi by a Dual64 pass through chi, against d^2/dt^2 of alpha_eta2 by a
+        // Dual2 pass along the curve w(t) = w + w' t + w'' t^2 / 2 mapped by (50).
+        let chi_d = eps(&law.chi(&xs, &rs, &ps, &fs));
+        let f_d = law.thrust(&xs, &rs, &ps, &fs).f.eps;
+        let xdd = second_rate(x, xd, p, a.f, f_d);
+        let x2: [Dual2_64; 13] = core::array::from_fn(|i| Dual2_64::new(x[i], xd[i], xdd[i]));
+        let r2: [Dual2_64; 18] = core::array::from_fn(|i| Dual2_64::new(r[i], rd[i], a.rdd[i]));
+        let p2 = p.map(Dual2_64::from);
+        let f2 = fd.map(Dual2_64::from);
+        let ae2 = law.alpha_eta2(&x2, &r2, &p2, &f2);
+        let phi = Dual64::new(ae2[0].re, ae2[0].v1);
+        let theta = Dual64::new(ae2[1].re, ae2[1].v1);
+        let rates = [
+            Dual64::new(ae2[0].v1, ae2[0].v2),
+            Dual64::new(ae2[1].v1, ae2[1].v2),
+            Dual64::new(r[16], r[17]),
+        ];
+        let chi_t = crate::math::mat_vec(&euler_w(phi, theta), &rates);
+        self.ad_2nd.add(rel_err(&chi_d, &eps(&chi_t)), at);
+    }
+
+    /// The algebraic properties and errata at one domain point.
+    pub fn properties<L: Law>(&mut self, law: &L, a: &At<'_>) {
+        let (p, fd, x, r) = (&a.pt.p, &a.pt.fd, &a.x, &a.r);
+        let at = a.pt.label.as_str();
+        let chi = law.chi(x, r, p, fd);
+        let ao = law.alpha_omega(x, r, p, fd);
+
+        // ERRATA 8: chi and alpha_omega do not depend on omega, eta1d'''' or psid''...
+        let mut x2 = *x;
+        let mut r2 = *r;
+        for (i, d) in [0.7, -1.3, 0.4].iter().enumerate() {
+            x2[10 + i] += d;
+            r2[12 + i] += [1.0, -2.0, 0.5][i] * (1.0 + r[12 + i].abs());
+        }
+        r2[17] += 0.3;
+        let base = flat_ao(&ao, &chi);
+        let moved = flat_ao(&law.alpha_omega(&x2, &r2, p, fd), &law.chi(&x2, &r2, p, fd));
+        self.dep.add(rel_err(&moved, &base), at);
+        // ...but they do depend on eta1d''' and psid' (the list after (59) omits them).
+        let mut r3 = *r;
+        for i in 0..3 {
+            r3[9 + i] += 0.1 * (1.0 + r[9 + i].abs());
+        }
+        r3[16] += 0.05;
+        let moved = flat_ao(&law.alpha_omega(x, &r3, p, fd), &law.chi(x, &r3, p, fd));
+        self.dep_paper_list.add(rel_err(&moved, &base), at);
+
+        // ERRATA 11: q and -q give the same f, tau, rotor forces; z0 and zbar change sign.
+        let th = law.thrust(x, r, p, fd);
+        let rot = law.rotors(th.f, &a.tau, p);
+        let mut xn = *x;
+        for v in &mut xn[6..10] {
+            *v = -*v;
+        }
+        let thn = law.thrust(&xn, r, p, fd);
+        let taun = law.tau(&xn, r, p, fd);
+        let rotn = law.rotors(thn.f, &taun, p);
+        let aon = law.alpha_omega(&xn, r, p, fd);
+        let same = [
+            th.f, a.tau[0], a.tau[1], a.tau[2], rot[0], rot[1], rot[2], rot[3],
+        ];
+        let same_n = [
+            thn.f, taun[0], taun[1], taun[2], rotn[0], rotn[1], rotn[2], rotn[3],
+        ];
+        let flip = [ao.z0, ao.zbar[0], ao.zbar[1], ao.zbar[2]];
+        let flip_n = [-aon.z0, -aon.zbar[0], -aon.zbar[1], -aon.zbar[2]];
+        self.sym
+            .add(rel_err(&same_n, &same).max(rel_err(&flip_n, &flip)), at);
+
+        // ERRATA 10: the allocation (3) applied to the rotor forces of (66) gives back f and tau.
+        let (l, ca) = (p[2], p[3]);
+        let back = [
+            rot[0] + rot[1] + rot[2] + rot[3],
+            l * (rot[3] - rot[1]),
+            l * (rot[2] - rot[0]),
+            ca * (-rot[0] + rot[1] - rot[2] + rot[3]),
+        ];
+        self.alloc
+            .add(rel_err(&back, &[th.f, a.tau[0], a.tau[1], a.tau[2]]), at);
+
+        // ERRATA 9: det G1 >= 1 - |(k11, k12, k13)|_2 3 sqrt(6) / 16.
+        let det = law.errors(x, r, p, fd).det_g1;
+        let bound = det_g1_infimum(p);
+        self.det_margin.add((bound - det).max(0.0), at);
+        if self.min_det.as_ref().is_none_or(|(d, _)| det < *d) {
+            self.min_det = Some((det, at.to_string()));
+        }
+
+        // ERRATA 5b: (33) as printed vs H = R1(q) - R1(alpha_q) of (32), and with the corrected
+        // middle term.
+        let aq = law.alpha_q(x, r, p, fd);
+        let q = [x[6], x[7], x[8], x[9]];
+        let (hp, hc) = h_of_33(&q, &aq);
+        let (rq, ra) = (r1(&q), r1(&aq));
+        let h: Vec<f64> = (0..9)
+            .map(|k| rq[k / 3][k % 3] - ra[k / 3][k % 3])
+            .collect();
+        self.h_printed.add(rel_err(&hp, &h), at);
+        self.h_corrected.add(rel_err(&hc, &h), at);
+
+        // At the converged state the errors vanish and z = [1, 0].
+        let mut xc = *x;
+        xc[..3].copy_from_slice(&r[..3]);
+        xc[3..6].copy_from_slice(&r[3..6]);
+        let aqc = law.alpha_q(&xc, r, p, fd);
+        xc[6..10].copy_from_slice(&aqc);
+        let awc = law.alpha_omega(&xc, r, p, fd).alpha_omega;
+        xc[10..13].copy_from_slice(&awc);
+        let e = law.errors(&xc, r, p, fd);
+        let aoc = law.alpha_omega(&xc, r, p, fd);
+        let mut res = Vec::with_capacity(13);
+        res.extend_from_slice(&e.eta1e);
+        res.extend_from_slice(&e.v1e);
+        res.extend_from_slice(&aoc.omega_e);
+        res.extend_from_slice(&aoc.zbar);
+        res.push(aoc.z0 - 1.0);
+        self.converged.add(inf_norm(&res), at);
+    }
+
+    /// The rows, in the order FD, AD, properties.
+    pub fn rows(&self, variant: Variant) -> (Vec<Row>, Vec<Row>, Vec<Row>) {
+        let paper = variant == Variant::Paper;
+        let ex = if paper { Expect::Fail } else { Expect::Pass };
+        let why6 = "variant paper: (55) misses + S(zbar) chi (ERRATA 6), alpha_omega' is off by k3 z0 S(zbar) chi; ";
+        let w = |w: &Worst| format!("worst at {}", w.at);
+        let n_of = |w: &Worst| format!("{} points; ", w.count);
+        let note6 = |wk: &Worst| {
+            if paper {
+                format!("{why6}{}", w(wk))
+            } else {
+                format!("{}{}", n_of(wk), w(wk))
+            }
+        };
+        let mut fd = vec![
+            Row::new(
+                Section::FiniteDifferences,
+                "(49) K(alpha_q) chi = d/dt alpha_q [FD of alpha_q]",
+                self.fd_49.err,
+                tol::FD,
+                Expect::Pass,
+                format!("{}{}", n_of(&self.fd_49), w(&self.fd_49)),
+            ),
+            Row::new(
+                Section::FiniteDifferences,
+                "alpha_omega' = d/dt alpha_omega [FD of alpha_omega]",
+                self.fd_aw.err,
+                tol::FD,
+                ex,
+                note6(&self.fd_aw),
+            ),
+            Row::new(
+                Section::FiniteDifferences,
+                "(64) omega_e' = -K4 omega_e with tau [FD of omega_e along (1)]",
+                self.fd_64.err,
+                tol::FD,
+                ex,
+                note6(&self.fd_64),
+            ),
+        ];
+        let mut ad = vec![
+            Row::new(
+                Section::Autodiff,
+                "(49) K(alpha_q) chi = d/dt alpha_q [Dual64 through alpha_q]",
+                self.ad_49.err,
+                tol::AD,
+                Expect::Pass,
+                format!("{}{}", n_of(&self.ad_49), w(&self.ad_49)),
+            ),
+            Row::new(
+                Section::Autodiff,
+                "(50) chi = W(alpha_phi, alpha_theta) d/dt [alpha_phi, alpha_theta, psid] [Dual64 through alpha_eta2]",
+                self.ad_50.err,
+                tol::AD,
+                Expect::Pass,
+                format!("{}{}", n_of(&self.ad_50), w(&self.ad_50)),
+            ),
+            Row::new(
+                Section::Autodiff,
+                "alpha_omega' = d/dt alpha_omega [Dual64 through alpha_omega]",
+                self.ad_aw.err,
+                tol::AD,
+                ex,
+                note6(&self.ad_aw),
+            ),
+            Row::new(
+                Section::Autodiff,
+                "(64) omega_e' = -K4 omega_e with tau [Dual64 through omega_e along (1)]",
+                self.ad_64.err,
+                tol::AD,
+                ex,
+                note6(&self.ad_64),
+            ),
+            Row::new(
+                Section::Autodiff,
+                "d/dt chi [Dual64 through chi] = d/dt of (50) [Dual2 through alpha_eta2]",
+                self.ad_2nd.err,
+                tol::AD,
+                Expect::Pass,
+                format!(
+                    "{}second order along w + w' t + w'' t^2/2, w'' of (1); {}",
+                    n_of(&self.ad_2nd),
+                    w(&self.ad_2nd)
+                ),
+            ),
+        ];
+        if paper {
+            fd.push(Row::new(
+                Section::FiniteDifferences,
+                "ERRATA 6: alpha_omega' - k3 z0 S(zbar) chi = d/dt alpha_omega [FD]",
+                self.fd_aw_corr.err,
+                tol::FD,
+                Expect::Pass,
+                "the paper variant's alpha_omega' is off by exactly the term ERRATA 6 names",
+            ));
+            fd.push(Row::new(
+                Section::FiniteDifferences,
+                "ERRATA 6: omega_e' = -K4 omega_e + k3 z0 S(zbar) chi [FD along (1)]",
+                self.fd_64_corr.err,
+                tol::FD,
+                Expect::Pass,
+                "what the paper's tau gives instead of (64)",
+            ));
+            ad.push(Row::new(
+                Section::Autodiff,
+                "ERRATA 6: alpha_omega' - k3 z0 S(zbar) chi = d/dt alpha_omega [Dual64]",
+                self.ad_aw_corr.err,
+                tol::AD,
+                Expect::Pass,
+                "the paper variant's alpha_omega' is off by exactly the term ERRATA 6 names",
+            ));
+            ad.push(Row::new(
+                Section::Autodiff,
+                "ERRATA 6: omega_e' = -K4 omega_e + k3 z0 S(zbar) chi [Dual64 along (1)]",
+                self.ad_64_corr.err,
+                tol::AD,
+                Expect::Pass,
+                "what the paper's tau gives instead of (64)",
+            ));
+        }
+        let (min_det, min_at) = self.min_det.clone().unwrap_or((f64::NAN, String::new()));
+        let props = vec![
+            Row::new(
+                Section::Properties,
+                "ERRATA 8: chi, alpha_omega, z independent of omega, eta1d'''', psid''",
+                self.dep.err,
+                tol::EXACT,
+                Expect::Pass,
+                if self.dep.err == 0.0 {
+                    format!("{} points, inputs moved by O(1): bitwise no change", self.dep.count)
+                } else {
+                    format!("{} points, inputs moved by O(1); worst at {}", self.dep.count, self.dep.at)
+                },
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 8: the list after (59) (alpha_omega independent of eta1d''', psid')",
+                self.dep_paper_list.err,
+                tol::EXACT,
+                Expect::Fail,
+                "change of [alpha_omega, z0, zbar, chi] when eta1d''' and psid' move: they are needed",
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 11: q -> -q: same f, tau, rotor forces; z0, zbar change sign",
+                self.sym.err,
+                tol::EXACT,
+                Expect::Pass,
+                if self.sym.err == 0.0 {
+                    format!("bitwise equal at all {} points", self.sym.count)
+                } else {
+                    format!("worst at {}", self.sym.at)
+                },
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 10: (3) applied to the rotor forces of (66) = [f, tau]",
+                self.alloc.err,
+                tol::EXACT,
+                Expect::Pass,
+                "(66) is exactly the inverse of (3)",
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 9: det G1 >= 1 - |(k11,k12,k13)|_2 3 sqrt(6)/16 (shortfall)",
+                self.det_margin.err,
+                0.0,
+                Expect::Pass,
+                format!(
+                    "min det G1 = {min_det:.4} at {min_at}; infimum 0.6022 for the paper's gains, while (28) gives 1 - (sqrt 2/2)(1.5) = -0.0607"
+                ),
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 5b: (33) as printed = R1(q) - R1(alpha_q)",
+                self.h_printed.err,
+                tol::EXACT,
+                Expect::Fail,
+                "printed middle term 2 qe (qe^T +- 2 aq^T) is off by O(1)",
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 5b: (33) with 2 (qe qe^T +- qe aq^T +- aq qe^T) = R1(q) - R1(alpha_q)",
+                self.h_corrected.err,
+                tol::EXACT,
+                Expect::Pass,
+                "the corrected expansion, so (47) and (46) are checked with H = R1(q) - R1(alpha_q)",
+            ),
+            Row::new(
+                Section::Properties,
+                "converged state (eta1 = eta1d, v1 = eta1d', q = alpha_q, omega = alpha_omega): errors 0, z = [1, 0]",
+                self.converged.err,
+                tol::EXACT,
+                Expect::Pass,
+                "max |eta1e|, |v1e|, |omega_e|, |zbar|, |z0 - 1|",
+            ),
+        ];
+        (fd, ad, props)
+    }
+}
+
+fn flat_ao(ao: &crate::law::AlphaOmega<f64>, chi: &V3<f64>) -> [f64; 10] {
+    [
+        ao.alpha_omega[0],
+        ao.alpha_omega[1],
+        ao.alpha_omega[2],
+        ao.z0,
+        ao.zbar[0],
+        ao.zbar[1],
+        ao.zbar[2],
+        chi[0],
+        chi[1],
+        chi[2],
+    ]
+}
+
+/// The second time derivative of the state along (1), as far as the law's lower-order functions
+/// can depend on it: `eta1'' = v1'`, `v1'' = (f' R1(q) e3 + f R1(q) S(omega) e3) / m`,
+/// `q'' = K(q') omega + K(q) omega'`; `omega''` (which would need `tau'`) is set to 0: none of
+/// `alpha_eta2`, `alpha_q`, `chi` depends on `omega` (checked, ERRATA 8).
+fn second_rate(x: &[f64; 13], xd: &[f64; 13], p: &[f64; 18], f: f64, f_dot: f64) -> [f64; 13] {
+    let q = [x[6], x[7], x[8], x[9]];
+    let qd = [xd[6], xd[7], xd[8], xd[9]];
+    let w = [x[10], x[11], x[12]];
+    let wd = [xd[10], xd[11], xd[12]];
+    let b3 = r1_e3(&q);
+    let rq = r1(&q);
+    let we3 = [w[1], -w[0], 0.0]; // S(omega) e3 = omega x e3
+    let rwe3 = crate::math::mat_vec(&rq, &we3);
+    let qdd1 = quat_rate(&qd, &w);
+    let qdd2 = quat_rate(&q, &wd);
+    let mut out = [0.0; 13];
+    out[..3].copy_from_slice(&xd[3..6]);
+    for i in 0..3 {
+        out[3 + i] = (f_dot * b3[i] + f * rwe3[i]) / p[0];
+    }
+    for i in 0..4 {
+        out[6 + i] = qdd1[i] + qdd2[i];
+    }
+    out
+}
+
+/// The exact infimum of det G1 over all states (ERRATA 9): `1 - |(k11, k12, k13)|_2 3 sqrt(6) / 16`.
+pub(crate) fn det_g1_infimum(p: &[f64; 18]) -> f64 {
+    let k = (p[7] * p[7] + p[8] * p[8] + p[9] * p[9]).sqrt();
+    1.0 - k * 3.0 * 6f64.sqrt() / 16.0
+}
+
+/// `H(qe, alpha_q)` of (33) as printed and with ERRATA 5b's middle term, for `qe = q - s alpha_q`
+/// with `s = sign(alpha_q^T q)` (the branch of (31) with `qe` small near convergence; the
+/// printed `+-` is then `s`), both as 9 entries row-major.
+fn h_of_33(q: &[f64; 4], aq: &[f64; 4]) -> ([f64; 9], [f64; 9]) {
+    let z0: f64 = (0..4).map(|i| q[i] * aq[i]).sum();
+    let s = if z0 >= 0.0 { 1.0 } else { -1.0 };
+    let qe: [f64; 4] = core::array::from_fn(|i| q[i] - s * aq[i]);
+    let (e0, eb) = (qe[0], [qe[1], qe[2], qe[3]]);
+    let (a0, ab) = (aq[0], [aq[1], aq[2], aq[3]]);
+    let scal = e0 * (e0 + 2.0 * s * a0) - dot(&eb, &eb) - 2.0 * s * dot(&eb, &ab);
+    let se = crate::math::skew(&eb);
+    let sa = crate::math::skew(&ab);
+    let mut hp = [0.0; 9];
+    let mut hc = [0.0; 9];
+    for i in 0..3 {
+        for j in 0..3 {
+            let d = if i == j { scal } else { 0.0 };
+            let last = 2.0 * (e0 * se[i][j] + s * e0 * sa[i][j] + s * a0 * se[i][j]);
+            let printed = 2.0 * eb[i] * (eb[j] + 2.0 * s * ab[j]);
+            let corrected = 2.0 * (eb[i] * eb[j] + s * eb[i] * ab[j] + s * ab[i] * eb[j]);
+            hp[3 * i + j] = d + printed + last;
+            hc[3 * i + j] = d + corrected + last;
+        }
+    }
+    (hp, hc)
+}

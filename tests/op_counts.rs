@@ -1,0 +1,108 @@
+//! Operation counts of every generated function, read from `generated/export/law.json` through the
+//! emitter's own IR: CasADi's algorithm (after dead-code elimination only) and what the emitter
+//! writes (after its default passes). `BENCHMARKS.md` quotes the table:
+//!
+//! ```text
+//! cargo test --release --test op_counts -- --nocapture
+//! ```
+//!
+//! The test also checks that the passes never add arithmetic: a shared reciprocal replaces
+//! divisions by multiplications, a fused `sin_cos` replaces two calls by one.
+use quadtrack_emit::ir::{BinaryOp, Function, Instr, UnaryOp};
+use quadtrack_emit::passes;
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Counts {
+    /// `mul`, `sq`
+    mul: usize,
+    /// `add`, `sub`, `twice`
+    add: usize,
+    /// `div`
+    div: usize,
+    /// `inv` (one reciprocal)
+    recip: usize,
+    /// `sqrt`
+    sqrt: usize,
+    /// libm calls: tanh, sin, cos, tan, asin, acos, atan, atan2, exp, log, pow; a fused
+    /// `sin_cos` is one call
+    transcendental: usize,
+    /// `neg`, `fabs`, `assign`
+    other: usize,
+    /// statements of the emitted body (every instruction but `output`)
+    statements: usize,
+}
+
+fn count(f: &Function) -> Counts {
+    let mut c = Counts::default();
+    for instr in &f.body {
+        if instr.res().is_some() {
+            c.statements += 1;
+        }
+        match instr {
+            Instr::Unary { op, .. } => match op {
+                UnaryOp::Sq => c.mul += 1,
+                UnaryOp::Twice => c.add += 1,
+                UnaryOp::Inv => c.recip += 1,
+                UnaryOp::Sqrt => c.sqrt += 1,
+                UnaryOp::Neg | UnaryOp::Fabs | UnaryOp::Assign => c.other += 1,
+                UnaryOp::Exp
+                | UnaryOp::Log
+                | UnaryOp::Sin
+                | UnaryOp::Cos
+                | UnaryOp::Tan
+                | UnaryOp::Asin
+                | UnaryOp::Acos
+                | UnaryOp::Atan
+                | UnaryOp::Tanh => c.transcendental += 1,
+            },
+            Instr::Binary { op, .. } => match op {
+                BinaryOp::Add | BinaryOp::Sub => c.add += 1,
+                BinaryOp::Mul => c.mul += 1,
+                BinaryOp::Div => c.div += 1,
+                BinaryOp::Atan2 | BinaryOp::Pow | BinaryOp::ConstPow => c.transcendental += 1,
+            },
+            Instr::Powf { .. } => c.transcendental += 1,
+            Instr::Input { .. } | Instr::Output { .. } | Instr::Const { .. } => {}
+        }
+    }
+    c
+}
+
+#[test]
+fn op_counts_of_the_generated_functions() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/generated/export/law.json");
+    let text = std::fs::read_to_string(path).expect("generated/export/law.json");
+    let law = quadtrack_emit::parse::parse_export(&text).expect("export parses");
+    let emitted = quadtrack_emit::compile(&text).expect("export compiles");
+    let header = "| function | source | statements | mul | add | div | recip | sqrt | transcendental | other |";
+    println!("{header}\n|---|---|---|---|---|---|---|---|---|---|");
+    for (raw, out) in law.functions.iter().zip(&emitted.functions) {
+        assert_eq!(raw.path(), out.path());
+        let base = passes::eliminate_dead_code(passes::lower_pow(raw.clone()).expect("lower-pow"));
+        let (a, b) = (count(&base), count(out));
+        for (source, c) in [("CasADi", a), ("emitted", b)] {
+            println!(
+                "| `{}` | {source} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                raw.path(),
+                c.statements,
+                c.mul,
+                c.add,
+                c.div,
+                c.recip,
+                c.sqrt,
+                c.transcendental,
+                c.other
+            );
+        }
+        // The passes trade divisions for one reciprocal and multiplications, and pairs of calls
+        // for one; they never add libm calls or divisions.
+        assert!(
+            b.div + b.recip <= a.div + a.recip,
+            "{}: {a:?} -> {b:?}",
+            raw.path()
+        );
+        assert!(b.transcendental <= a.transcendental, "{}", raw.path());
+        assert_eq!(b.sqrt, a.sqrt, "{}", raw.path());
+        assert!(b.add <= a.add, "{}", raw.path());
+    }
+}
