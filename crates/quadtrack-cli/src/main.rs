@@ -7,7 +7,6 @@
 mod atomic;
 mod check_gains;
 mod eval;
-mod law;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use quadtrack::Variant;
@@ -299,8 +298,13 @@ fn run_simulate(name: &str, out: &Path, ov: &Overrides) -> Result<bool, String> 
     let progress: Option<&mut dyn FnMut(quadtrack_sim::Progress)> =
         if tty { Some(&mut bar) } else { None };
     let reference = sc.reference.build();
-    let run = quadtrack_sim::run_partial(&sc, &reference, &law::factory, progress)
-        .map_err(|e| e.to_string())?;
+    let run = quadtrack_sim::run_partial(
+        &sc,
+        &reference,
+        &quadtrack_sim::generated::factory,
+        progress,
+    )
+    .map_err(|e| e.to_string())?;
     if tty {
         eprintln!();
     }
@@ -364,7 +368,7 @@ fn run_simulate(name: &str, out: &Path, ov: &Overrides) -> Result<bool, String> 
 fn run_check_gains(name: &str) -> Result<bool, String> {
     let sc = load_scenario(name)?;
     let cfg = sc.law_config();
-    let ctrl = law::controller(&cfg).map_err(|e| e.to_string())?;
+    let ctrl = quadtrack_sim::generated::controller(&cfg).map_err(|e| e.to_string())?;
     let reference = sc.reference.build();
     let rf = |t: f64| reference.sample(t);
     let horizon = sc.simulation.duration.max(1.0);

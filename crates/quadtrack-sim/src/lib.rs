@@ -26,6 +26,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod generated;
 pub mod integrate;
 pub mod law;
 pub mod math;

@@ -1,7 +1,8 @@
-//! The generated law behind the simulator's `ControlLaw` seam.
+//! The generated law (through the typed runtime crate `quadtrack`) behind the simulator's
+//! [`ControlLaw`] seam: `quadtrack_sim::generated::factory` is what `quadtrack simulate` runs.
 
+use crate::{ControlLaw, LawConfig, LawError, LawErrorKind, LawOutput, RefSample, State};
 use quadtrack::{Controller, Error, Gains, Params, Precision, Variant, Vector3};
-use quadtrack_sim::{ControlLaw, LawConfig, LawError, LawErrorKind, LawOutput, RefSample, State};
 
 /// |q| tolerance at integrator stages: RK stages are not renormalised (see
 /// [`Controller::with_quaternion_tolerance`]); 1e-3 is far above any stage drift of a converging
@@ -35,8 +36,8 @@ pub fn controller(cfg: &LawConfig) -> Result<Controller, LawError> {
         gamma: g.gamma,
     };
     let variant = match cfg.variant {
-        quadtrack_sim::law::Variant::Exact => Variant::Exact,
-        quadtrack_sim::law::Variant::Paper => Variant::Paper,
+        crate::law::Variant::Exact => Variant::Exact,
+        crate::law::Variant::Paper => Variant::Paper,
     };
     let precision = if cfg.f32 {
         Precision::F32

@@ -1,0 +1,107 @@
+//! The generated law against the handwritten one (issue item 4b): `quadtrack_independent` was written
+//! from the paper and ERRATA.md without reading the generator, and takes its derivatives by runtime
+//! nested dual numbers. Every output of `exact::step` and `paper::step` must agree with it to
+//! `|a - b|_inf <= 1e-10 max(|b|_inf, 1)` at 1000 seeded points of the valid domain plus the
+//! paper's initial state; the figure reached is printed.
+//!
+//! Why 1e-10: both sides are exact formulas evaluated in f64 by different operation sequences (CasADi's
+//! expanded graph vs hand-written nested duals), so they differ only by rounding, amplified by the
+//! law's conditioning (divisions by Delta^2, det G1, Omega_3, f; alpha_omega' reaches O(100) rad/s^2
+//! with J ~ 5e-3). 1e-10 is ~5e5 eps: far above rounding (reached: ~1e-13) and far below any
+//! modelling difference (a dropped term is >= 1e-3 relative, ERRATA 6's term up to 28 % of |tau|).
+
+use quadtrack_generated::{exact, paper};
+use quadtrack_independent as ind;
+use quadtrack_verify::{domain, GeneratedLaw, Variant};
+
+fn independent_flat(o: &ind::StepOutput<f64>) -> Vec<f64> {
+    let mut v = Vec::with_capacity(44);
+    v.extend_from_slice(&o.omega_big);
+    v.push(o.f);
+    v.push(o.alpha_phi);
+    v.push(o.alpha_theta);
+    v.extend_from_slice(&o.alpha_q);
+    v.extend_from_slice(&o.chi);
+    v.push(o.z0);
+    v.extend_from_slice(&o.zbar);
+    v.extend_from_slice(&o.alpha_omega);
+    v.extend_from_slice(&o.alpha_omega_dot);
+    v.extend_from_slice(&o.omega_e);
+    v.extend_from_slice(&o.tau);
+    v.extend_from_slice(&o.rotors);
+    v.extend_from_slice(&o.eta1e);
+    v.extend_from_slice(&o.v1e);
+    v.extend_from_slice(&o.alpha_v1);
+    v.push(o.delta);
+    v.push(o.det_g1);
+    v
+}
+
+fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
+    let d = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let n = b.iter().map(|y| y.abs()).fold(1.0, f64::max);
+    d / n
+}
+
+fn sigma() -> ind::Sigma {
+    match quadtrack_generated::SIGMA {
+        "tanh" => ind::Sigma::Tanh,
+        "algebraic" => ind::Sigma::Algebraic,
+        s => panic!("the independent implementation has no sigma {s:?}"),
+    }
+}
+
+#[test]
+fn generated_step_matches_the_independent_implementation() {
+    let names = &exact::step::OUTPUT_NAMES;
+    let sizes = &exact::step::OUTPUT_SIZES;
+    assert_eq!(names, &paper::step::OUTPUT_NAMES);
+    let mut pts = domain::sample(&GeneratedLaw::new(Variant::Exact), 1000, 20261213);
+    pts.push(domain::Point {
+        x: domain::paper_initial_state(),
+        p: domain::PAPER_P,
+        fd: [0.0; 3],
+        reference: domain::Reference::PaperHelix,
+        t: 0.0,
+        label: "paper initial state".into(),
+    });
+    for (variant, iv) in [
+        ("exact", ind::Variant::Exact),
+        ("paper", ind::Variant::Paper),
+    ] {
+        let mut worst = vec![(0.0_f64, String::new()); names.len()];
+        for pt in &pts {
+            let r = pt.r();
+            let gen = match variant {
+                "exact" => exact::step(&pt.x, &r, &pt.p, &pt.fd).to_flat(),
+                _ => paper::step(&pt.x, &r, &pt.p, &pt.fd).to_flat(),
+            };
+            let reference = independent_flat(&ind::step(&pt.x, &r, &pt.p, &pt.fd, iv, sigma()));
+            assert_eq!(gen.len(), reference.len());
+            let mut off = 0;
+            for (k, (name, &n)) in names.iter().zip(sizes).enumerate() {
+                let e = rel_inf(&gen[off..off + n], &reference[off..off + n]);
+                assert!(
+                    e <= 1e-10,
+                    "{variant}::step output {name} at {}: relative error {e:e}\n generated   {:?}\n independent {:?}",
+                    pt.label,
+                    &gen[off..off + n],
+                    &reference[off..off + n]
+                );
+                if e > worst[k].0 {
+                    worst[k] = (e, pt.label.clone());
+                }
+                off += n;
+            }
+        }
+        let overall = worst.iter().map(|w| w.0).fold(0.0, f64::max);
+        println!("{variant}::step vs quadtrack-independent at {} points: worst relative error {overall:.2e}", pts.len());
+        for (name, (e, at)) in names.iter().zip(&worst) {
+            println!("  {name:<16} {e:.2e}  ({at})");
+        }
+    }
+}
