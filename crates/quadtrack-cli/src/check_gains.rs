@@ -1,8 +1,8 @@
 //! `quadtrack check-gains`: the paper's conditions, each with its margin (ERRATA 9).
 //!
-//! * (28) as printed; * the exact invertibility condition of G1; * (6) for the reference; * (41),
-//! reported as void when rho0 <= 0, with a numerically searched minimum of Omega_3 over the valid
-//! domain in its place (labelled numerical).
+//! (28) as printed; the exact invertibility condition of G1; (6) for the reference; (41), reported
+//! as void when rho0 <= 0, with a numerically searched minimum of Omega_3 over the valid domain in
+//! its place (labelled numerical).
 
 use quadtrack::conditions::{self, Condition41, ReferenceBounds};
 use quadtrack::Controller;
@@ -135,7 +135,7 @@ pub fn report(ctrl: &Controller, reference: RefFn, horizon: f64, name: &str) -> 
     let _ = writeln!(s, "  reference bounds (sampled over [0, {horizon}] s): rho1 = sup|eta1d'| = {:.6}, sup|eta1d''| = [{:.3e}, {:.3e}, {:.3e}]",
         b.rho1, b.rho2[0], b.rho2[1], b.rho2[2]);
     let _ = writeln!(s);
-    let _ = writeln!(s, "  {:<58} {:>12}  {}", "condition", "margin", "verdict");
+    let _ = writeln!(s, "  {:<58} {:>12}  verdict", "condition", "margin");
     let verdict = |ok: bool| if ok { "holds" } else { "FAILS" };
     let _ = writeln!(
         s,
