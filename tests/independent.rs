@@ -101,7 +101,11 @@ fn generated_step_matches_the_independent_implementation() {
         let overall = worst.iter().map(|w| w.0).fold(0.0, f64::max);
         println!("{variant}::step vs quadtrack-independent at {} points: worst relative error {overall:.2e}", pts.len());
         for (name, (e, at)) in names.iter().zip(&worst) {
-            println!("  {name:<16} {e:.2e}  ({at})");
+            if *e == 0.0 {
+                println!("  {name:<16} 0 (bitwise equal everywhere)");
+            } else {
+                println!("  {name:<16} {e:.2e}  ({at})");
+            }
         }
     }
 }

@@ -26,6 +26,45 @@ struct Inputs {
     fd: [f64; 3],
 }
 
+/// The outputs the properties look at, from either variant's `step`.
+struct Picked {
+    f: f64,
+    tau: [f64; 3],
+    rotors: [f64; 4],
+    z0: f64,
+    zbar: [f64; 3],
+    errors: Vec<f64>,
+}
+
+macro_rules! picked {
+    ($s:expr) => {{
+        let s = $s;
+        Picked {
+            f: s.f,
+            tau: s.tau,
+            rotors: s.rotors,
+            z0: s.z0,
+            zbar: s.zbar,
+            errors: s
+                .eta1e
+                .iter()
+                .chain(&s.v1e)
+                .chain(&s.omega_e)
+                .chain(&s.zbar)
+                .copied()
+                .collect(),
+        }
+    }};
+}
+
+/// Both variants' `step` at one point.
+fn both(x: &[f64; 13], i: &Inputs) -> [Picked; 2] {
+    [
+        picked!(exact::step(x, &i.r, &i.p, &i.fd)),
+        picked!(paper::step(x, &i.r, &i.p, &i.fd)),
+    ]
+}
+
 fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
     let d = a
         .iter()
@@ -135,11 +174,7 @@ proptest! {
         for v in &mut xn[6..10] {
             *v = -*v;
         }
-        let a = exact::step(&i.x, &i.r, &i.p, &i.fd);
-        let b = exact::step(&xn, &i.r, &i.p, &i.fd);
-        let pa = paper::step(&i.x, &i.r, &i.p, &i.fd);
-        let pb = paper::step(&xn, &i.r, &i.p, &i.fd);
-        for (u, v) in [(&a, &b), (&pa, &pb)] {
+        for (u, v) in both(&i.x, &i).iter().zip(&both(&xn, &i)) {
             prop_assert!(rel_inf(&[v.f], &[u.f]) <= 1e-14);
             prop_assert!(rel_inf(&v.tau, &u.tau) <= 1e-14, "{:?} vs {:?}", v.tau, u.tau);
             prop_assert!(rel_inf(&v.rotors, &u.rotors) <= 1e-14);
@@ -156,9 +191,8 @@ proptest! {
         x[6..10].copy_from_slice(&aq);
         let aw = common::alpha_omega(&x, &i.r, &i.p, &i.fd).alpha_omega;
         x[10..13].copy_from_slice(&aw);
-        for s in [exact::step(&x, &i.r, &i.p, &i.fd), paper::step(&x, &i.r, &i.p, &i.fd)] {
-            let all: Vec<f64> = s.eta1e.iter().chain(&s.v1e).chain(&s.omega_e).chain(&s.zbar).copied().collect();
-            prop_assert!(all.iter().all(|v| v.abs() <= 1e-12), "{all:?}");
+        for s in both(&x, &i) {
+            prop_assert!(s.errors.iter().all(|v| v.abs() <= 1e-12), "{:?}", s.errors);
             prop_assert!((s.z0 - 1.0).abs() <= 1e-12, "z0 = {}", s.z0);
         }
     }

@@ -7,6 +7,7 @@
 mod atomic;
 mod check_gains;
 mod eval;
+mod sweep;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use quadtrack::Variant;
@@ -93,12 +94,55 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
+    /// Monte Carlo over initial conditions (ranges in docs/VERIFICATION.md) until each run converges
+    /// or hits the cap; writes DIR/summary.json, runs.json, histogram.{png,svg}, failures/*.toml.
+    Sweep {
+        /// Number of runs (of the whole, unsharded sweep).
+        #[arg(long, default_value_t = 1000)]
+        runs: u64,
+        /// Seed: run k draws from (seed, k) alone.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Run only the k with k % K == I (0 <= I < K), written `I/K`.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<(u64, u64)>,
+        /// Simulated-time cap per run (s).
+        #[arg(long, default_value_t = 1500.0)]
+        cap: f64,
+        /// `paper` (built in) or a scenario TOML file: gains and reference.
+        #[arg(long, default_value = "paper")]
+        scenario: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Merge the runs.json of sweep shards into one sweep (identical to the unsharded one).
+    SweepMerge {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Shard folders (each holding a runs.json).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
     /// Evaluate the paper's conditions on gains and reference, each with its margin.
     CheckGains {
         /// `paper` (built in) or a scenario TOML file.
         #[arg(long, default_value = "paper")]
         scenario: String,
     },
+}
+
+fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (i, k) = s.split_once('/').ok_or("shard must be I/K, e.g. 0/4")?;
+    let (i, k): (u64, u64) = (
+        i.parse().map_err(|_| "shard I must be an integer")?,
+        k.parse().map_err(|_| "shard K must be an integer")?,
+    );
+    if k == 0 || i >= k {
+        return Err(format!("shard {i}/{k}: need 0 <= I < K"));
+    }
+    Ok((i, k))
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -138,6 +182,15 @@ fn main() -> ExitCode {
             run_simulate(&scenario, &out, &ov)
         }
         Command::CheckGains { scenario } => run_check_gains(&scenario),
+        Command::Sweep {
+            runs,
+            seed,
+            shard,
+            cap,
+            scenario,
+            out,
+        } => run_sweep(runs, seed, shard.unwrap_or((0, 1)), cap, &scenario, &out),
+        Command::SweepMerge { out, shards } => run_sweep_merge(&out, &shards),
     };
     match res {
         Ok(true) => ExitCode::SUCCESS,
@@ -162,6 +215,56 @@ fn run_eval(input: &Path, output: Option<&Path>, variant: Variant) -> Result<boo
         }
     }
     Ok(true)
+}
+
+fn scenario_text(name: &str) -> Result<String, String> {
+    if name == "paper" {
+        Ok(PAPER_SCENARIO.to_string())
+    } else {
+        std::fs::read_to_string(name).map_err(|e| format!("{name}: {e}"))
+    }
+}
+
+fn run_sweep(
+    runs: u64,
+    seed: u64,
+    shard: (u64, u64),
+    cap: f64,
+    name: &str,
+    out: &Path,
+) -> Result<bool, String> {
+    if !(cap.is_finite() && cap > 0.0) {
+        return Err(format!("--cap must be > 0, got {cap}"));
+    }
+    let sc = load_scenario(name)?;
+    let text = scenario_text(name)?;
+    let started = std::time::Instant::now();
+    let res = sweep::run_sweep(&sc, name, runs, seed, shard, cap);
+    let report = sweep::write(out, &res, &text)?;
+    print!("{report}");
+    println!(
+        "  {} runs in {:.1} s wall; wrote {}/summary.json",
+        res.records.len(),
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(res.records.iter().all(|r| r.converged))
+}
+
+fn run_sweep_merge(out: &Path, shards: &[PathBuf]) -> Result<bool, String> {
+    let mut parts = Vec::new();
+    for d in shards {
+        let p = d.join("runs.json");
+        let t = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        parts.push(
+            serde_json::from_str::<sweep::SweepRuns>(&t)
+                .map_err(|e| format!("{}: {e}", p.display()))?,
+        );
+    }
+    let all = sweep::merge(parts)?;
+    let text = scenario_text(&all.scenario)?;
+    print!("{}", sweep::write(out, &all, &text)?);
+    Ok(all.records.iter().all(|r| r.converged))
 }
 
 fn load_scenario(name: &str) -> Result<Scenario, String> {

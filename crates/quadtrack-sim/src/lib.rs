@@ -44,4 +44,4 @@ pub use law::{ControlLaw, LawConfig, LawError, LawErrorKind, LawFactory, LawOutp
 pub use plant::{RefSample, State};
 pub use reference::{Reference, Trajectory};
 pub use scenario::Scenario;
-pub use sim::{run, run_partial, run_with_reference, Progress, Row, SimResult, Summary};
+pub use sim::{run, run_partial, run_until, run_with_reference, Progress, Row, SimResult, Summary};

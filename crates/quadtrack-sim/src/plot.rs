@@ -433,3 +433,85 @@ pub fn write_figures(dir: &Path, result: &SimResult) -> Result<FigureFiles, SimE
         figure2: f2,
     })
 }
+
+/// A histogram: `counts[i]` values fell in `[edges[i], edges[i + 1])`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Histogram {
+    /// Bin edges (one more than `counts`).
+    pub edges: Vec<f64>,
+    /// Counts per bin.
+    pub counts: Vec<usize>,
+}
+
+impl Histogram {
+    /// `n` equal bins over `[0, max(values)]`.
+    pub fn new(values: &[f64], n: usize) -> Self {
+        let hi = values.iter().copied().fold(0.0_f64, f64::max).max(1e-9) * (1.0 + 1e-12);
+        let edges: Vec<f64> = (0..=n).map(|i| hi * i as f64 / n as f64).collect();
+        let mut counts = vec![0; n];
+        for &v in values {
+            let i = ((v / hi) * n as f64).floor() as usize;
+            counts[i.min(n - 1)] += 1;
+        }
+        Histogram { edges, counts }
+    }
+}
+
+fn draw_histogram<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    h: &Histogram,
+    title: &str,
+    xlabel: &str,
+) -> DResult<DB> {
+    root.fill(&WHITE)?;
+    let xmax = *h.edges.last().unwrap_or(&1.0);
+    let ymax = h.counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 24))
+        .margin(20)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc("runs")
+        .label_style(("sans-serif", 16))
+        .draw()?;
+    chart.draw_series(h.counts.iter().enumerate().map(|(i, &c)| {
+        Rectangle::new(
+            [(h.edges[i], 0.0), (h.edges[i + 1], c as f64)],
+            BLUE.mix(0.6).filled(),
+        )
+    }))?;
+    root.present()
+}
+
+/// Writes `dir/<stem>.png` and `dir/<stem>.svg` with a histogram (complete or absent).
+///
+/// # Errors
+/// [`SimError::Io`] or [`SimError::Plot`].
+pub fn write_histogram(
+    dir: &Path,
+    stem: &str,
+    h: &Histogram,
+    title: &str,
+    xlabel: &str,
+) -> Result<[PathBuf; 2], SimError> {
+    register_fonts();
+    std::fs::create_dir_all(dir).map_err(|e| SimError::Io {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    let files = [
+        dir.join(format!("{stem}.png")),
+        dir.join(format!("{stem}.svg")),
+    ];
+    png(&files[0], (900, 600), |root| {
+        draw_histogram(root, h, title, xlabel)
+    })?;
+    svg(&files[1], (900, 600), |root| {
+        draw_histogram(root, h, title, xlabel)
+    })?;
+    Ok(files)
+}

@@ -483,7 +483,31 @@ pub fn run_partial(
     scenario: &Scenario,
     reference: &dyn Reference,
     factory: &dyn LawFactory,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<PartialRun, SimError> {
+    run_inner(scenario, reference, factory, progress, None)
+}
+
+/// As [`run_partial`], but stops after the first output row for which `stop` returns true (the
+/// Monte Carlo sweep's convergence test); the run then ends before `duration`.
+///
+/// # Errors
+/// As [`run_partial`].
+pub fn run_until(
+    scenario: &Scenario,
+    reference: &dyn Reference,
+    factory: &dyn LawFactory,
+    stop: &mut dyn FnMut(&Row) -> bool,
+) -> Result<PartialRun, SimError> {
+    run_inner(scenario, reference, factory, None, Some(stop))
+}
+
+fn run_inner(
+    scenario: &Scenario,
+    reference: &dyn Reference,
+    factory: &dyn LawFactory,
     mut progress: Option<&mut dyn FnMut(Progress)>,
+    mut stop: Option<&mut dyn FnMut(&Row) -> bool>,
 ) -> Result<PartialRun, SimError> {
     let sc = scenario;
     let rho5 = check_condition_6(reference, sc.vehicle.g, None)?;
@@ -614,6 +638,11 @@ pub fn run_partial(
             k_out += 1;
             if let Some(cb) = progress.as_mut() {
                 cb(Progress { t, duration });
+            }
+            if let (Some(stop), Some(last)) = (stop.as_mut(), rows.last()) {
+                if stop(last) {
+                    break;
+                }
             }
         }
     }

@@ -168,7 +168,7 @@ pub(crate) fn integrate<L: Law>(
                 tr.rejected += 1;
                 h = hh * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
                 after_reject = true;
-                if !(h > 1e-12 * t.abs().max(1.0)) {
+                if h.is_nan() || h <= 1e-12 * t.abs().max(1.0) {
                     tr.failure = Some(format!("step size underflow at t = {t:.6} s"));
                     return tr;
                 }
@@ -440,4 +440,40 @@ pub(crate) fn check<L: Law>(
         })
         .collect();
     (rows, pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dormand_prince_meets_its_tolerance_on_the_paper_scenario() {
+        // The same run at a tolerance 1e3 tighter is the reference; the final state must agree to
+        // about the looser tolerance.
+        let law = crate::GeneratedLaw::default();
+        let x0 = paper_initial_state();
+        let a = integrate(
+            &law,
+            Reference::PaperHelix,
+            &PAPER_P,
+            &x0,
+            &[5.0],
+            1e-8,
+            1e-10,
+        );
+        let b = integrate(
+            &law,
+            Reference::PaperHelix,
+            &PAPER_P,
+            &x0,
+            &[5.0],
+            1e-11,
+            1e-13,
+        );
+        assert!(a.failure.is_none() && b.failure.is_none());
+        assert_eq!(*a.t.last().unwrap(), 5.0);
+        let e = rel_err(a.x.last().unwrap(), b.x.last().unwrap());
+        assert!(e < 1e-7, "{e:e}");
+        assert!(b.accepted > a.accepted);
+    }
 }

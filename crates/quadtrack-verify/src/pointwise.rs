@@ -602,3 +602,62 @@ fn h_of_33(q: &[f64; 4], aq: &[f64; 4]) -> ([f64; 9], [f64; 9]) {
     }
     (hp, hc)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn richardson_differences_are_exact_for_quartics() {
+        // D(h) has error h^2/6 g''' + h^4/120 g^(5): Richardson removes the first, quartics have no
+        // fifth derivative, so only rounding remains.
+        let g = |x: &[f64; 13], r: &[f64; 18]| {
+            let s = x[0] + 2.0 * r[0];
+            [s.powi(4) - 3.0 * s.powi(3) + s]
+        };
+        let (mut x, mut r) = ([0.0; 13], [0.0; 18]);
+        x[0] = 0.3;
+        r[0] = -0.1;
+        let (mut xd, mut rd) = ([0.0; 13], [0.0; 18]);
+        xd[0] = 4.0;
+        rd[0] = -0.5;
+        let d = fd_rate(g, &x, &r, &xd, &rd);
+        let s: f64 = 0.1;
+        let exact = (4.0 * s.powi(3) - 9.0 * s * s + 1.0) * 3.0;
+        assert!((d[0] - exact).abs() < 1e-11, "{} vs {exact}", d[0]);
+    }
+
+    #[test]
+    fn sigma_integral_differentiates_to_sigma() {
+        for sigma in [crate::Sigma::Tanh, crate::Sigma::Algebraic] {
+            for x in [-30.0, -2.0, -0.1, 0.0, 0.5, 3.0, 40.0] {
+                let v = sigma.integral(Dual64::new(x, 1.0));
+                assert!((v.eps - sigma.eval(x)).abs() < 1e-15, "{sigma:?} at {x}");
+                assert!(v.re >= 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn euler_matrix_maps_euler_rates_to_body_rates() {
+        // (4) ZYX: q(eta2) = qz(psi) qy(theta) qx(phi); its body rate for eta2' is W eta2'.
+        let q = |e: [Dual64; 3]| {
+            let h = Dual64::from(0.5);
+            let (c1, s1) = ((e[0] * h).cos(), (e[0] * h).sin());
+            let (c2, s2) = ((e[1] * h).cos(), (e[1] * h).sin());
+            let (c3, s3) = ((e[2] * h).cos(), (e[2] * h).sin());
+            [
+                c1 * c2 * c3 + s1 * s2 * s3,
+                s1 * c2 * c3 - c1 * s2 * s3,
+                c1 * s2 * c3 + s1 * c2 * s3,
+                c1 * c2 * s3 - s1 * s2 * c3,
+            ]
+        };
+        let (e, ed) = ([0.3, -0.7, 1.9], [0.2, 0.5, -0.4]);
+        let qq = q(dual(&e, &ed));
+        let (q0, qd) = (qq.map(|d| d.re), eps(&qq));
+        let w = crate::math::mat_vec(&euler_w(e[0], e[1]), &ed);
+        let k = quat_rate(&q0, &w);
+        assert!(rel_err(&k, &qd) < 1e-15, "{k:?} vs {qd:?}");
+    }
+}

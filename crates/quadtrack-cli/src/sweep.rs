@@ -1,0 +1,403 @@
+//! `quadtrack sweep`: Monte Carlo over initial conditions, to show the "global" (almost global,
+//! ERRATA 14) convergence of the law; `quadtrack sweep-merge` combines shards.
+//!
+//! Run k draws its initial condition from (seed, k) alone, so shards merge to exactly the unsharded
+//! result. Ranges (documented in docs/VERIFICATION.md): position error uniform in [-20, 20] m per
+//! axis around eta1d(0); velocity of uniform direction and magnitude uniform in [0, 5] m/s; attitude
+//! uniform on the unit sphere S^3 (upside down included); body rates uniform in [-3, 3] rad/s per
+//! axis. Each run is simulated in continuous control with the adaptive integrator (rtol 1e-8,
+//! atol 1e-10) until the convergence test holds at an output row (every 0.1 s):
+//! |eta1 - eta1d| < 1e-3 m, |psi - psid| < 1e-3 rad and |omega_e| < 1e-3 rad/s, or the cap is hit.
+
+use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
+use quadtrack_sim::{generated, Reference, Scenario};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The convergence test's thresholds.
+pub const TOL_POSITION: f64 = 1e-3;
+/// |psi - psid| threshold (rad).
+pub const TOL_YAW: f64 = 1e-3;
+/// |omega_e| threshold (rad/s).
+pub const TOL_OMEGA_E: f64 = 1e-3;
+
+/// One run of the sweep.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunRecord {
+    /// Run index k.
+    pub k: u64,
+    /// Initial state [eta1, v1, q, omega].
+    pub x0: [f64; 13],
+    /// z0 at t = 0 (52): starts near z0 = 0 are the slow ones (ERRATA 14).
+    pub z0_initial: f64,
+    /// |eta1(0) - eta1d(0)| (m).
+    pub initial_position_error: f64,
+    /// Whether the convergence test held before the cap.
+    pub converged: bool,
+    /// Time at which it first held (s).
+    pub t_converge: Option<f64>,
+    /// |eta1 - eta1d| at the end of the run (m).
+    pub final_position_error: f64,
+    /// Simulated time (s).
+    pub t_end: f64,
+    /// The law's error, if the run stopped on one.
+    pub error: Option<String>,
+}
+
+/// Everything a sweep (or a merge of shards) knows.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SweepRuns {
+    /// Seed.
+    pub seed: u64,
+    /// Total runs of the unsharded sweep.
+    pub runs_total: u64,
+    /// Cap (s).
+    pub cap: f64,
+    /// Scenario the gains and reference come from.
+    pub scenario: String,
+    /// The runs done, sorted by k.
+    pub records: Vec<RunRecord>,
+}
+
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        (splitmix(&mut self.0) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn gauss(&mut self) -> f64 {
+        // Box-Muller
+        let (a, b) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    }
+}
+
+/// The initial state of run k (depends on seed, k and eta1d(0) only).
+pub fn initial_state(seed: u64, k: u64, eta1d0: [f64; 3]) -> [f64; 13] {
+    let mut mix = k.wrapping_mul(0xd1b5_4a32_d192_ed03) ^ seed;
+    let mut rng = Rng(splitmix(&mut mix));
+    let mut x = [0.0; 13];
+    for i in 0..3 {
+        x[i] = eta1d0[i] + 40.0 * (rng.uniform() - 0.5);
+    }
+    let dir = [rng.gauss(), rng.gauss(), rng.gauss()];
+    let n = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2])
+        .sqrt()
+        .max(1e-300);
+    let speed = 5.0 * rng.uniform();
+    for i in 0..3 {
+        x[3 + i] = speed * dir[i] / n;
+    }
+    let q = [rng.gauss(), rng.gauss(), rng.gauss(), rng.gauss()];
+    let qn = q.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    for i in 0..4 {
+        x[6 + i] = q[i] / qn;
+    }
+    for i in 0..3 {
+        x[10 + i] = 6.0 * (rng.uniform() - 0.5);
+    }
+    x
+}
+
+/// Simulates run k of a sweep.
+pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
+    let reference = base.reference.build();
+    let r0 = reference.sample(0.0);
+    let x0 = initial_state(seed, k, [r0[0], r0[1], r0[2]]);
+    let mut sc = base.clone();
+    sc.initial = x0;
+    sc.simulation.duration = cap;
+    sc.simulation.control = ControlMode::Continuous;
+    sc.simulation.integrator = IntegratorConfig::Adaptive {
+        rtol: 1e-8,
+        atol: 1e-10,
+        h0: 1e-3,
+        h_max: 0.1,
+    };
+    sc.simulation.output_interval = 0.1;
+    let mut t_conv = None;
+    let mut stop = |row: &quadtrack_sim::Row| {
+        let n3 = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let ok = n3(row.e_pos) < TOL_POSITION
+            && row.e_psi.abs() < TOL_YAW
+            && n3(row.diag.omega_e) < TOL_OMEGA_E;
+        if ok {
+            t_conv = Some(row.t);
+        }
+        ok
+    };
+    let res = quadtrack_sim::run_until(&sc, &reference, &generated::factory, &mut stop);
+    let (rows, error) = match res {
+        Ok(p) => (p.result.rows, p.error.map(|e| e.to_string())),
+        Err(e) => (Vec::new(), Some(e.to_string())),
+    };
+    let z0 = rows.first().map_or(f64::NAN, |r| r.diag.z0);
+    let last = rows.last();
+    let n3 = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    RunRecord {
+        k,
+        x0,
+        z0_initial: z0,
+        initial_position_error: ((x0[0] - r0[0]).powi(2)
+            + (x0[1] - r0[1]).powi(2)
+            + (x0[2] - r0[2]).powi(2))
+        .sqrt(),
+        converged: t_conv.is_some(),
+        t_converge: t_conv,
+        final_position_error: last.map_or(f64::NAN, |r| n3(r.e_pos)),
+        t_end: last.map_or(0.0, |r| r.t),
+        error,
+    }
+}
+
+/// Runs the indices k < runs with k % shards == shard, in parallel, with a progress line on a terminal.
+pub fn run_sweep(
+    base: &Scenario,
+    name: &str,
+    runs: u64,
+    seed: u64,
+    shard: (u64, u64),
+    cap: f64,
+) -> SweepRuns {
+    let ks: Vec<u64> = (0..runs).filter(|k| k % shard.1 == shard.0).collect();
+    let done = AtomicUsize::new(0);
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let total = ks.len();
+    let mut records: Vec<RunRecord> = ks
+        .par_iter()
+        .map(|&k| {
+            let r = run_one(base, seed, k, cap);
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if tty {
+                eprint!("\rsweep: {d}/{total} runs");
+            }
+            r
+        })
+        .collect();
+    if tty {
+        eprintln!();
+    }
+    records.sort_by_key(|r| r.k);
+    SweepRuns {
+        seed,
+        runs_total: runs,
+        cap,
+        scenario: name.to_string(),
+        records,
+    }
+}
+
+/// Merges shard results (same seed, cap, scenario and total); errors name the mismatch.
+pub fn merge(parts: Vec<SweepRuns>) -> Result<SweepRuns, String> {
+    let mut it = parts.into_iter();
+    let mut all = it.next().ok_or("sweep-merge: no inputs")?;
+    for p in it {
+        if p.seed != all.seed
+            || p.cap != all.cap
+            || p.scenario != all.scenario
+            || p.runs_total != all.runs_total
+        {
+            return Err(format!(
+                "shards differ: seed {} vs {}, cap {} vs {}, scenario {} vs {}, runs {} vs {}",
+                p.seed,
+                all.seed,
+                p.cap,
+                all.cap,
+                p.scenario,
+                all.scenario,
+                p.runs_total,
+                all.runs_total
+            ));
+        }
+        all.records.extend(p.records);
+    }
+    all.records.sort_by_key(|r| r.k);
+    let before = all.records.len();
+    all.records.dedup_by_key(|r| r.k);
+    if all.records.len() != before {
+        return Err("sweep-merge: a run index appears in two shards".into());
+    }
+    Ok(all)
+}
+
+#[derive(Serialize)]
+struct Worst {
+    k: u64,
+    t_converge: Option<f64>,
+    z0_initial: f64,
+    initial_position_error: f64,
+}
+
+#[derive(Serialize)]
+struct TimeStats {
+    min: f64,
+    median: f64,
+    p90: f64,
+    p99: f64,
+    max: f64,
+    mean: f64,
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    runs: usize,
+    runs_total: u64,
+    complete: bool,
+    seed: u64,
+    cap: f64,
+    scenario: &'a str,
+    convergence_test: String,
+    initial_ranges: &'static str,
+    converged: usize,
+    converged_fraction: f64,
+    failures: Vec<u64>,
+    time_to_converge: Option<TimeStats>,
+    worst: Vec<Worst>,
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i]
+}
+
+/// Writes DIR/runs.json, DIR/summary.json, DIR/histogram.{png,svg} and each failure's initial
+/// condition as DIR/failures/run-K.toml (a scenario `simulate` replays); returns the report text.
+pub fn write(dir: &Path, s: &SweepRuns, base_toml: &str) -> Result<String, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let runs_json = serde_json::to_string(s).map_err(|e| e.to_string())?;
+    crate::atomic::write(&dir.join("runs.json"), runs_json.as_bytes())
+        .map_err(|e| e.to_string())?;
+    let mut times: Vec<f64> = s.records.iter().filter_map(|r| r.t_converge).collect();
+    times.sort_by(f64::total_cmp);
+    let failures: Vec<&RunRecord> = s.records.iter().filter(|r| !r.converged).collect();
+    let mut worst: Vec<&RunRecord> = s.records.iter().collect();
+    worst.sort_by(|a, b| {
+        let ta = a.t_converge.unwrap_or(f64::INFINITY);
+        let tb = b.t_converge.unwrap_or(f64::INFINITY);
+        tb.total_cmp(&ta)
+    });
+    let summary = Summary {
+        runs: s.records.len(),
+        runs_total: s.runs_total,
+        complete: s.records.len() as u64 == s.runs_total,
+        seed: s.seed,
+        cap: s.cap,
+        scenario: &s.scenario,
+        convergence_test: format!(
+            "|eta1 - eta1d| < {TOL_POSITION} m, |psi - psid| < {TOL_YAW} rad, |omega_e| < {TOL_OMEGA_E} rad/s at an output row (every 0.1 s)"
+        ),
+        initial_ranges: "position error U[-20,20] m per axis; |v1| U[0,5] m/s, direction uniform; q uniform on S^3; omega U[-3,3] rad/s per axis",
+        converged: times.len(),
+        converged_fraction: times.len() as f64 / s.records.len().max(1) as f64,
+        failures: failures.iter().map(|r| r.k).collect(),
+        time_to_converge: (!times.is_empty()).then(|| TimeStats {
+            min: times[0],
+            median: quantile(&times, 0.5),
+            p90: quantile(&times, 0.9),
+            p99: quantile(&times, 0.99),
+            max: times[times.len() - 1],
+            mean: times.iter().sum::<f64>() / times.len() as f64,
+        }),
+        worst: worst
+            .iter()
+            .take(10)
+            .map(|r| Worst { k: r.k, t_converge: r.t_converge, z0_initial: r.z0_initial, initial_position_error: r.initial_position_error })
+            .collect(),
+    };
+    let sj = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    crate::atomic::write(&dir.join("summary.json"), sj.as_bytes()).map_err(|e| e.to_string())?;
+    if !times.is_empty() {
+        let h = quadtrack_sim::plot::Histogram::new(&times, 30);
+        quadtrack_sim::plot::write_histogram(dir, "histogram", &h, "Time to converge", "t [s]")
+            .map_err(|e| e.to_string())?;
+    }
+    if !failures.is_empty() {
+        let fdir = dir.join("failures");
+        std::fs::create_dir_all(&fdir).map_err(|e| e.to_string())?;
+        for r in &failures {
+            let text = replay_scenario(base_toml, r, s.cap)?;
+            crate::atomic::write(&fdir.join(format!("run-{}.toml", r.k)), text.as_bytes())
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    let mut out = format!(
+        "sweep: {} of {} runs converged ({:.1} %), seed {}, cap {} s\n",
+        summary.converged,
+        summary.runs,
+        100.0 * summary.converged_fraction,
+        s.seed,
+        s.cap
+    );
+    if let Some(tc) = &summary.time_to_converge {
+        out += &format!(
+            "  time to converge: min {:.1} s, median {:.1} s, p90 {:.1} s, p99 {:.1} s, max {:.1} s, mean {:.1} s\n",
+            tc.min, tc.median, tc.p90, tc.p99, tc.max, tc.mean
+        );
+    }
+    out += "  slowest runs (k, time to converge, initial z0):\n";
+    for w in summary.worst.iter().take(5) {
+        out += &format!(
+            "    {:>6}  {:>10}  z0(0) = {:+.3e}\n",
+            w.k,
+            w.t_converge
+                .map_or("not".to_string(), |t| format!("{t:.1} s")),
+            w.z0_initial
+        );
+    }
+    for r in &failures {
+        out += &format!(
+            "  run {} did not converge by {} s (|eta1e| = {:.3e} m, z0(0) = {:+.3e}){}; replay: {}/failures/run-{}.toml\n",
+            r.k,
+            r.t_end,
+            r.final_position_error,
+            r.z0_initial,
+            r.error.as_ref().map_or(String::new(), |e| format!(", stopped: {e}")),
+            dir.display(),
+            r.k
+        );
+    }
+    Ok(out)
+}
+
+/// The base scenario with run k's initial state and the cap as duration (continuous, adaptive).
+fn replay_scenario(base_toml: &str, r: &RunRecord, cap: f64) -> Result<String, String> {
+    let mut v: toml::Table = base_toml.parse().map_err(|e| format!("scenario: {e}"))?;
+    let arr = |s: &[f64]| toml::Value::Array(s.iter().map(|&x| toml::Value::Float(x)).collect());
+    let mut init = toml::Table::new();
+    init.insert("eta1".into(), arr(&r.x0[0..3]));
+    init.insert("v1".into(), arr(&r.x0[3..6]));
+    init.insert("q".into(), arr(&r.x0[6..10]));
+    init.insert("omega".into(), arr(&r.x0[10..13]));
+    v.insert("initial".into(), toml::Value::Table(init));
+    let mut sim = toml::Table::new();
+    sim.insert("duration".into(), toml::Value::Float(cap));
+    sim.insert("integrator".into(), toml::Value::String("adaptive".into()));
+    sim.insert("rtol".into(), toml::Value::Float(1e-8));
+    sim.insert("atol".into(), toml::Value::Float(1e-10));
+    sim.insert("control".into(), toml::Value::String("continuous".into()));
+    sim.insert("output_interval".into(), toml::Value::Float(0.1));
+    v.insert("simulation".into(), toml::Value::Table(sim));
+    v.insert(
+        "name".into(),
+        toml::Value::String(format!("sweep-run-{}", r.k)),
+    );
+    v.insert(
+        "description".into(),
+        toml::Value::String(format!(
+            "Initial condition of sweep run {} (did not converge within the cap)",
+            r.k
+        )),
+    );
+    let body = toml::to_string(&v).map_err(|e| e.to_string())?;
+    Ok(format!("# Written by `quadtrack sweep`: replay with `quadtrack simulate --scenario <this file> --out DIR`.\n{body}"))
+}
