@@ -94,6 +94,22 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
+    /// Verify the generated law: finite differences, autodiff through the generated primal functions,
+    /// closed-loop identities; prints a table, exit status 1 when a check fails.
+    Verify {
+        /// Which generated variant to check (`paper` fails (64), as ERRATA 6 says).
+        #[arg(long, default_value = "exact", value_parser = parse_verify_variant)]
+        variant: quadtrack_verify::Variant,
+        /// Seeded points of the valid domain.
+        #[arg(long, default_value_t = 1000)]
+        points: usize,
+        /// Seed of the domain sample.
+        #[arg(long, default_value_t = 20261213)]
+        seed: u64,
+        /// Also print why each tolerance is what it is.
+        #[arg(long)]
+        explain: bool,
+    },
     /// Monte Carlo over initial conditions (ranges in docs/VERIFICATION.md) until each run converges
     /// or hits the cap; writes DIR/summary.json, runs.json, histogram.{png,svg}, failures/*.toml.
     Sweep {
@@ -145,6 +161,14 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     Ok((i, k))
 }
 
+fn parse_verify_variant(s: &str) -> Result<quadtrack_verify::Variant, String> {
+    match s {
+        "exact" => Ok(quadtrack_verify::Variant::Exact),
+        "paper" => Ok(quadtrack_verify::Variant::Paper),
+        _ => Err("variant must be `exact` or `paper`".into()),
+    }
+}
+
 fn parse_variant(s: &str) -> Result<Variant, String> {
     s.parse().map_err(|e: &str| e.to_string())
 }
@@ -182,6 +206,24 @@ fn main() -> ExitCode {
             run_simulate(&scenario, &out, &ov)
         }
         Command::CheckGains { scenario } => run_check_gains(&scenario),
+        Command::Verify {
+            variant,
+            points,
+            seed,
+            explain,
+        } => {
+            let report = quadtrack_verify::run(&quadtrack_verify::Config {
+                variant,
+                points,
+                seed,
+                ..quadtrack_verify::Config::default()
+            });
+            print!("{report}");
+            if explain {
+                println!("\n{}", quadtrack_verify::tolerance_reasoning());
+            }
+            Ok(report.ok())
+        }
         Command::Sweep {
             runs,
             seed,

@@ -16,8 +16,14 @@ use crate::validate::check_body;
 pub type Pass = fn(Function) -> Result<Function>;
 
 /// The passes the emitter runs, in order, with the names errors use.
-pub const DEFAULT_PASSES: &[(&str, Pass)] =
-    &[("lower-pow", lower_pow), ("dead-code", dead_code_pass)];
+///
+/// `dead-code` runs first as well, so that the rewrites only count live uses.
+pub const DEFAULT_PASSES: &[(&str, Pass)] = &[
+    ("lower-pow", lower_pow),
+    ("dead-code", dead_code_pass),
+    ("shared-recip", shared_reciprocals_pass),
+    ("dead-code", dead_code_pass),
+];
 
 /// Runs `passes` in order on every function of the law, checking the body after each.
 ///
@@ -95,6 +101,78 @@ pub fn lower_pow(mut f: Function) -> Result<Function> {
         }
     }
     Ok(f)
+}
+
+/// One reciprocal per repeated denominator: for every slot `d` that is the divisor of two or
+/// more `div` instructions, inserts `inv = 1 / d` (an `inv` instruction, emitted `S::recip(d)`)
+/// just before the first of them and rewrites each `a / d` into `a * inv`. Divisions by a slot
+/// used once are left alone.
+///
+/// CasADi's graph of the law divides by a few quantities many times (Delta, Delta^2, |Omega|,
+/// cos alpha_theta, ...): in `exact::step`, 101 divisions by 19 distinct slots. A division costs
+/// several multiplications of latency and throughput, so this turns most of them into
+/// multiplications.
+///
+/// It changes rounding: `a * (1/d)` is within about 1.5 ulp of the correctly rounded `a / d`,
+/// not equal to it. The golden test (`tests/golden.rs`, `|a - b|_inf <= 1e-12 max(|b|_inf, 1)`
+/// against CasADi's own evaluation) still passes; the worst error it reports is in
+/// `BENCHMARKS.md`. Signs are preserved exactly (`(-a) * inv == -(a * inv)`), so identities
+/// that hold bit for bit under `q -> -q` still do.
+///
+/// Slots for the reciprocals come from [`Function::fresh_slot`]; the pass is idempotent (the
+/// rewritten divisions are gone).
+pub fn shared_reciprocals(mut f: Function) -> Function {
+    let mut uses: HashMap<usize, usize> = HashMap::new();
+    for instr in &f.body {
+        if let Instr::Binary {
+            op: BinaryOp::Div,
+            rhs,
+            ..
+        } = *instr
+        {
+            *uses.entry(rhs).or_insert(0) += 1;
+        }
+    }
+    if uses.values().all(|&n| n < 2) {
+        return f;
+    }
+    let mut next = f.fresh_slot();
+    let mut recip: HashMap<usize, usize> = HashMap::new();
+    let mut body = Vec::with_capacity(f.body.len() + uses.len());
+    for instr in f.body {
+        match instr {
+            Instr::Binary {
+                op: BinaryOp::Div,
+                res,
+                lhs,
+                rhs,
+            } if uses[&rhs] >= 2 => {
+                let inv = *recip.entry(rhs).or_insert_with(|| {
+                    let slot = next;
+                    next += 1;
+                    body.push(Instr::Unary {
+                        op: UnaryOp::Inv,
+                        res: slot,
+                        arg: rhs,
+                    });
+                    slot
+                });
+                body.push(Instr::Binary {
+                    op: BinaryOp::Mul,
+                    res,
+                    lhs,
+                    rhs: inv,
+                });
+            }
+            other => body.push(other),
+        }
+    }
+    f.body = body;
+    f
+}
+
+fn shared_reciprocals_pass(f: Function) -> Result<Function> {
+    Ok(shared_reciprocals(f))
 }
 
 /// Removes every instruction whose result no output depends on, keeping the order of the rest.
@@ -282,6 +360,104 @@ mod tests {
         assert!(
             msg.contains("common::f, instruction 2") && msg.contains("not a const slot"),
             "{msg}"
+        );
+    }
+
+    fn input(res: usize, nz: usize) -> Instr {
+        Instr::Input { res, input: 0, nz }
+    }
+    fn div(res: usize, lhs: usize, rhs: usize) -> Instr {
+        Instr::Binary {
+            op: BinaryOp::Div,
+            res,
+            lhs,
+            rhs,
+        }
+    }
+    fn mul(res: usize, lhs: usize, rhs: usize) -> Instr {
+        Instr::Binary {
+            op: BinaryOp::Mul,
+            res,
+            lhs,
+            rhs,
+        }
+    }
+    fn out(arg: usize, nz: usize) -> Instr {
+        Instr::Output { arg, output: 0, nz }
+    }
+
+    #[test]
+    fn repeated_denominators_get_one_reciprocal() {
+        let mut f = func(vec![
+            input(0, 0),
+            input(1, 1),
+            Instr::Const { res: 2, value: 3.0 },
+            div(3, 0, 1), // x0 / x1
+            div(4, 2, 0), // 3 / x0: x0 is a divisor once, left alone
+            div(5, 3, 1), // (x0 / x1) / x1
+            Instr::Binary {
+                op: BinaryOp::Add,
+                res: 6,
+                lhs: 4,
+                rhs: 5,
+            },
+            out(6, 0),
+        ]);
+        f.outputs[0].size = 1;
+        let g = shared_reciprocals(f.clone());
+        assert_eq!(
+            g.body,
+            vec![
+                input(0, 0),
+                input(1, 1),
+                Instr::Const { res: 2, value: 3.0 },
+                Instr::Unary {
+                    op: UnaryOp::Inv,
+                    res: 7,
+                    arg: 1
+                },
+                mul(3, 0, 7),
+                div(4, 2, 0),
+                mul(5, 3, 7),
+                f.body[6].clone(),
+                out(6, 0),
+            ]
+        );
+        check_body(&g).unwrap();
+        // Idempotent; nothing to do without a repeated divisor.
+        assert_eq!(shared_reciprocals(g.clone()), g);
+        let h = func(vec![input(0, 0), input(1, 1), div(2, 0, 1), out(2, 0)]);
+        assert_eq!(shared_reciprocals(h.clone()), h);
+        // Same values up to rounding: x0 = 1.3, x1 = 0.7.
+        let (x0, x1) = (1.3_f64, 0.7_f64);
+        let exact = 3.0 / x0 + (x0 / x1) / x1;
+        let inv = 1.0 / x1;
+        let rewritten = 3.0 / x0 + (x0 * inv) * inv;
+        assert!((exact - rewritten).abs() <= 4.0 * f64::EPSILON * exact.abs());
+    }
+
+    #[test]
+    fn default_passes_share_reciprocals_of_live_divisions_only() {
+        // x0 / x1 twice, but one of them is dead: no reciprocal.
+        let f = func(vec![
+            input(0, 0),
+            input(1, 1),
+            div(2, 0, 1),
+            div(3, 2, 1), // dead
+            out(2, 0),
+        ]);
+        let law = Law {
+            format_version: 1,
+            generator: String::new(),
+            casadi_version: String::new(),
+            regenerate: String::new(),
+            options: vec![],
+            functions: vec![f],
+        };
+        let g = run_passes(law, DEFAULT_PASSES).unwrap();
+        assert_eq!(
+            g.functions[0].body,
+            vec![input(0, 0), input(1, 1), div(2, 0, 1), out(2, 0)]
         );
     }
 

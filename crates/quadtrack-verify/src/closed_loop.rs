@@ -219,6 +219,7 @@ pub(crate) fn check<L: Law>(
     );
     let (mut w64p, mut w64c) = (Worst::default(), Worst::default());
     let (mut rot_min, mut rot_max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut omega3_min = f64::INFINITY;
     let mut eta_at = Vec::new();
     for (&t, x) in tr.t.iter().zip(&tr.x) {
         let at = format!("t = {t:.4} s");
@@ -228,6 +229,7 @@ pub(crate) fn check<L: Law>(
         let tau = law.tau(x, &r, &p, &fd0);
         let xd = plant(x, &p, &fd0, th.f, &tau);
         let rot = law.rotors(th.f, &tau, &p);
+        omega3_min = omega3_min.min(th.omega_big[2]);
         for v in rot {
             rot_min = rot_min.min(v);
             rot_max = rot_max.max(v);
@@ -334,7 +336,8 @@ pub(crate) fn check<L: Law>(
         "{failure}{} accepted / {} rejected steps over {t_end} s, rtol {rtol:.0e}",
         tr.accepted, tr.rejected
     );
-    let ex = if paper { Expect::Fail } else { Expect::Pass };
+    // The paper variant is checked like any law: its derivative checks FAIL (ERRATA 6, in the note).
+    let ex = Expect::Pass;
     let note64 = if paper {
         format!(
             "variant paper: (55) misses + S(zbar) chi (ERRATA 6), so omega_e' = -K4 omega_e + k3 z0 S(zbar) chi; departure relative to |omega_e(0)|_inf = {n0:.3} rad/s, worst at {}; {run}",
@@ -389,7 +392,10 @@ pub(crate) fn check<L: Law>(
             w47.err,
             tol::RESIDUAL,
             Expect::Pass,
-            format!("ERRATA 1, 2 ((25), (29)) and 5b enter here; worst at {}", w47.at),
+            format!(
+                "ERRATA 1, 2 ((25), (29)) and 5b enter here; min Omega_3 along the run {omega3_min:.3} N (ERRATA 9); worst at {}",
+                w47.at
+            ),
         ),
         Row::new(
             Section::ClosedLoop,

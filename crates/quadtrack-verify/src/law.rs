@@ -76,6 +76,20 @@ impl Sigma {
         }
     }
 
+    /// `sigma'(x)` ((26)).
+    pub fn deriv<S: Scalar>(self, x: S) -> S {
+        match self {
+            Sigma::Tanh => {
+                let t = x.tanh();
+                S::cst(1.0) - t * t
+            }
+            Sigma::Algebraic => {
+                let s = S::cst(1.0) + x * x;
+                S::cst(1.0) / (s * s * s).sqrt()
+            }
+        }
+    }
+
     /// The integral `int_0^x sigma(s) ds` of (19), one component of `V1`.
     pub fn integral<S: Scalar>(self, x: S) -> S {
         match self {

@@ -143,6 +143,9 @@ pub(crate) struct Pointwise {
     ad_64: Worst,
     ad_64_corr: Worst,
     ad_2nd: Worst,
+    e25: Worst,
+    e25_printed: Worst,
+    e29_printed: Worst,
     dep: Worst,
     dep_paper_list: Worst,
     sym: Worst,
@@ -227,6 +230,31 @@ impl Pointwise {
         ];
         let chi_t = crate::math::mat_vec(&euler_w(phi, theta), &rates);
         self.ad_2nd.add(rel_err(&chi_d, &eps(&chi_t)), at);
+
+        // (25) with F1 of (29), ERRATA 1 and 2: v1e' (Dual64 through errors) against
+        // G1 v1' + F1 - eta1d'' (v1' = -g e3 + F_d_hat/m + f R1(q) e3/m, the flow), and as printed.
+        let e = law.errors(&xs, &rs, &ps, &fs);
+        let v1e_dot = eps(&e.v1e);
+        let sigma = law.sigma();
+        let (eta1e, delta) = (e.eta1e.map(|d| d.re), e.delta.re);
+        let v1 = [x[3], x[4], x[5]];
+        let k1 = [p[7], p[8], p[9]];
+        let g1_v1d: V3<f64> = {
+            let d = dot(&v1, &[xd[3], xd[4], xd[5]]);
+            core::array::from_fn(|i| xd[3 + i] - k1[i] * sigma.eval(eta1e[i]) * d / (delta * delta))
+        };
+        let f1 = |rel: &[f64]| -> V3<f64> {
+            core::array::from_fn(|i| k1[i] * sigma.deriv(eta1e[i]) * (v1[i] - rel[i]) / delta)
+        };
+        let (f1_ok, f1_printed) = (f1(&r[3..6]), f1(&r[0..3]));
+        let rhs = |f1: &V3<f64>, last: &[f64]| -> V3<f64> {
+            core::array::from_fn(|i| g1_v1d[i] + f1[i] - last[i])
+        };
+        self.e25.add(rel_err(&rhs(&f1_ok, &r[6..9]), &v1e_dot), at);
+        self.e25_printed
+            .add(rel_err(&rhs(&f1_ok, &r[3..6]), &v1e_dot), at);
+        self.e29_printed
+            .add(rel_err(&rhs(&f1_printed, &r[6..9]), &v1e_dot), at);
     }
 
     /// The algebraic properties and errata at one domain point.
@@ -331,7 +359,8 @@ impl Pointwise {
     /// The rows, in the order FD, AD, properties.
     pub fn rows(&self, variant: Variant) -> (Vec<Row>, Vec<Row>, Vec<Row>) {
         let paper = variant == Variant::Paper;
-        let ex = if paper { Expect::Fail } else { Expect::Pass };
+        // The paper variant is checked like any law: its derivative checks FAIL (ERRATA 6, in the note).
+        let ex = Expect::Pass;
         let why6 = "variant paper: (55) misses + S(zbar) chi (ERRATA 6), alpha_omega' is off by k3 z0 S(zbar) chi; ";
         let w = |w: &Worst| format!("worst at {}", w.at);
         let n_of = |w: &Worst| format!("{} points; ", w.count);
@@ -450,6 +479,30 @@ impl Pointwise {
         }
         let (min_det, min_at) = self.min_det.clone().unwrap_or((f64::NAN, String::new()));
         let props = vec![
+            Row::new(
+                Section::Properties,
+                "ERRATA 1, 2: (25) v1e' = G1 v1' + F1 - eta1d'', F1 = K1 sigma'(eta1e)(v1 - eta1d')/Delta (29) [Dual64 through errors]",
+                self.e25.err,
+                tol::AD,
+                Expect::Pass,
+                format!("{}v1' = -g e3 + F_d_hat/m + f R1(q) e3/m; worst at {}", n_of(&self.e25), self.e25.at),
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 1: (25) as printed (last term eta1d')",
+                self.e25_printed.err,
+                tol::AD,
+                Expect::Fail,
+                "the last term is eta1d''",
+            ),
+            Row::new(
+                Section::Properties,
+                "ERRATA 2: (29) as printed (factor v1 - eta1d)",
+                self.e29_printed.err,
+                tol::AD,
+                Expect::Fail,
+                "the factor is v1 - eta1d'",
+            ),
             Row::new(
                 Section::Properties,
                 "ERRATA 8: chi, alpha_omega, z independent of omega, eta1d'''', psid''",
@@ -628,11 +681,13 @@ mod tests {
     }
 
     #[test]
-    fn sigma_integral_differentiates_to_sigma() {
+    fn sigma_integral_and_derivative_are_consistent() {
         for sigma in [crate::Sigma::Tanh, crate::Sigma::Algebraic] {
             for x in [-30.0, -2.0, -0.1, 0.0, 0.5, 3.0, 40.0] {
                 let v = sigma.integral(Dual64::new(x, 1.0));
                 assert!((v.eps - sigma.eval(x)).abs() < 1e-15, "{sigma:?} at {x}");
+                let d = sigma.eval(Dual64::new(x, 1.0)).eps;
+                assert!((d - sigma.deriv(x)).abs() < 1e-15, "{sigma:?}' at {x}");
                 assert!(v.re >= 0.0);
             }
         }

@@ -194,6 +194,14 @@ impl fmt::Display for Report {
             for r in bad {
                 writeln!(f, "  {}: {}", r.verdict(), r.check)?;
             }
+            if self.variant == crate::Variant::Paper {
+                writeln!(
+                    f,
+                    "why: the paper variant reads (62)-(63) literally with the kinematics (55), which miss + S(zbar) chi \
+                     in zbar' (ERRATA 6), so its alpha_omega' is off by k3 z0 S(zbar) chi and tau does not give \
+                     omega_e' = -K4 omega_e (64)"
+                )?;
+            }
             Ok(())
         }
     }

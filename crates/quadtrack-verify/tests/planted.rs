@@ -46,7 +46,15 @@ fn generated_paper_law_fails_64_by_the_amount_of_errata_6() {
         ..Config::default()
     });
     println!("{report}");
-    assert!(report.ok(), "{report}");
+    // `quadtrack verify --variant paper` exits non-zero: exactly the alpha_omega' and (64) checks fail.
+    assert!(!report.ok(), "{report}");
+    for r in report.unexpected() {
+        assert!(
+            r.check.contains("(64)") || r.check.starts_with("alpha_omega'"),
+            "{r:?}"
+        );
+    }
+    assert!(report.to_string().contains("ERRATA 6"));
     let r = report.row("(64) omega_e(t) = expm").unwrap();
     assert!(!r.pass, "{r:?}");
     // ERRATA 6: about 1.6 % of |omega_e(0)|.

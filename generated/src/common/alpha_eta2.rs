@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (44), (45).
 //!
-//! Emitted from CasADi's algorithm of 141 instructions; 139 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 141 instructions; 141 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -109,7 +109,8 @@ pub fn alpha_eta2<S: Scalar>(
     let w21 = w18 + w20;
     let w22 = w14 * w21;
     let w23 = w13 + w22;
-    let w24 = w12 / w23;
+    let w139 = S::recip(w23);
+    let w24 = w12 * w139;
     let w25 = w6 - w24;
     let w26 = w5 - w25;
     let w27 = S::tanh(w26);
@@ -119,14 +120,15 @@ pub fn alpha_eta2<S: Scalar>(
     let w31 = w5 - w6;
     let w32 = w30 * w31;
     let w33 = w7 * w32;
-    let w34 = w33 / w23;
+    let w34 = w33 * w139;
     let w35 = w28 + w34;
     let w36 = p[17];
     let w37 = w36 * w11;
     let w38 = w35 + w37;
     let w39 = w3 - w38;
     let w40 = S::sq(w23);
-    let w41 = w12 / w40;
+    let w140 = S::recip(w40);
+    let w41 = w12 * w140;
     let w42 = w5 * w39;
     let w43 = r[7];
     let w44 = p[11];
@@ -137,7 +139,7 @@ pub fn alpha_eta2<S: Scalar>(
     let w49 = w47 - w48;
     let w50 = S::tanh(w49);
     let w51 = w46 * w50;
-    let w52 = w51 / w23;
+    let w52 = w51 * w139;
     let w53 = w45 - w52;
     let w54 = w16 - w53;
     let w55 = S::tanh(w54);
@@ -147,7 +149,7 @@ pub fn alpha_eta2<S: Scalar>(
     let w59 = w16 - w45;
     let w60 = w58 * w59;
     let w61 = w46 * w60;
-    let w62 = w61 / w23;
+    let w62 = w61 * w139;
     let w63 = w56 + w62;
     let w64 = w36 * w50;
     let w65 = w63 + w64;
@@ -163,7 +165,7 @@ pub fn alpha_eta2<S: Scalar>(
     let w75 = w73 - w74;
     let w76 = S::tanh(w75);
     let w77 = w72 * w76;
-    let w78 = w77 / w23;
+    let w78 = w77 * w139;
     let w79 = w71 - w78;
     let w80 = w19 - w79;
     let w81 = S::tanh(w80);
@@ -173,7 +175,7 @@ pub fn alpha_eta2<S: Scalar>(
     let w85 = w19 - w71;
     let w86 = w84 * w85;
     let w87 = w72 * w86;
-    let w88 = w87 / w23;
+    let w88 = w87 * w139;
     let w89 = w82 + w88;
     let w90 = w36 * w76;
     let w91 = w89 + w90;
@@ -181,10 +183,10 @@ pub fn alpha_eta2<S: Scalar>(
     let w93 = w19 * w92;
     let w94 = w68 + w93;
     let w95 = w5 * w41;
-    let w96 = w51 / w40;
+    let w96 = w51 * w140;
     let w97 = w16 * w96;
     let w98 = w95 + w97;
-    let w99 = w77 / w40;
+    let w99 = w77 * w140;
     let w100 = w19 * w99;
     let w101 = w98 + w100;
     let w102 = w13 - w101;

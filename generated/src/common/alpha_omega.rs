@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (44), (45), (50), (52), (56), (59), (48).
 //!
-//! Emitted from CasADi's algorithm of 449 instructions; 439 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 449 instructions; 446 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -124,7 +124,8 @@ pub fn alpha_omega<S: Scalar>(
     let w19 = w16 + w18;
     let w20 = w12 * w19;
     let w21 = w11 + w20;
-    let w22 = w10 / w21;
+    let w439 = S::recip(w21);
+    let w22 = w10 * w439;
     let w23 = w4 - w22;
     let w24 = w3 - w23;
     let w25 = S::tanh(w24);
@@ -134,14 +135,15 @@ pub fn alpha_omega<S: Scalar>(
     let w29 = w3 - w4;
     let w30 = w28 * w29;
     let w31 = w5 * w30;
-    let w32 = w31 / w21;
+    let w32 = w31 * w439;
     let w33 = w26 + w32;
     let w34 = p[17];
     let w35 = w34 * w9;
     let w36 = w33 + w35;
     let w37 = w1 - w36;
     let w38 = S::sq(w21);
-    let w39 = w10 / w38;
+    let w440 = S::recip(w38);
+    let w39 = w10 * w440;
     let w40 = w3 * w37;
     let w41 = r[7];
     let w42 = p[11];
@@ -152,7 +154,7 @@ pub fn alpha_omega<S: Scalar>(
     let w47 = w45 - w46;
     let w48 = S::tanh(w47);
     let w49 = w44 * w48;
-    let w50 = w49 / w21;
+    let w50 = w49 * w439;
     let w51 = w43 - w50;
     let w52 = w14 - w51;
     let w53 = S::tanh(w52);
@@ -162,7 +164,7 @@ pub fn alpha_omega<S: Scalar>(
     let w57 = w14 - w43;
     let w58 = w56 * w57;
     let w59 = w44 * w58;
-    let w60 = w59 / w21;
+    let w60 = w59 * w439;
     let w61 = w54 + w60;
     let w62 = w34 * w48;
     let w63 = w61 + w62;
@@ -178,7 +180,7 @@ pub fn alpha_omega<S: Scalar>(
     let w73 = w71 - w72;
     let w74 = S::tanh(w73);
     let w75 = w70 * w74;
-    let w76 = w75 / w21;
+    let w76 = w75 * w439;
     let w77 = w69 - w76;
     let w78 = w17 - w77;
     let w79 = S::tanh(w78);
@@ -188,7 +190,7 @@ pub fn alpha_omega<S: Scalar>(
     let w83 = w17 - w69;
     let w84 = w82 * w83;
     let w85 = w70 * w84;
-    let w86 = w85 / w21;
+    let w86 = w85 * w439;
     let w87 = w80 + w86;
     let w88 = w34 * w74;
     let w89 = w87 + w88;
@@ -196,14 +198,15 @@ pub fn alpha_omega<S: Scalar>(
     let w91 = w17 * w90;
     let w92 = w66 + w91;
     let w93 = w3 * w39;
-    let w94 = w49 / w38;
+    let w94 = w49 * w440;
     let w95 = w14 * w94;
     let w96 = w93 + w95;
-    let w97 = w75 / w38;
+    let w97 = w75 * w440;
     let w98 = w17 * w97;
     let w99 = w96 + w98;
     let w100 = w11 - w99;
-    let w101 = w92 / w100;
+    let w441 = S::recip(w100);
+    let w101 = w92 * w441;
     let w102 = w39 * w101;
     let w103 = w37 + w102;
     let w104 = w0 * w103;
@@ -218,7 +221,8 @@ pub fn alpha_omega<S: Scalar>(
     let w113 = r[9];
     let w114 = S::sq(w25);
     let w115 = w11 - w114;
-    let w116 = w105 / w0;
+    let w442 = S::recip(w0);
+    let w116 = w105 * w442;
     let w117 = S::sq(w106);
     let w118 = w94 * w101;
     let w119 = w64 + w118;
@@ -248,24 +252,24 @@ pub fn alpha_omega<S: Scalar>(
     let w143 = w141 * w142;
     let w144 = w139 + w143;
     let w145 = w135 * w144;
-    let w146 = w145 / w0;
+    let w146 = w145 * w442;
     let w147 = w116 + w146;
-    let w148 = w22 / w21;
+    let w148 = w22 * w439;
     let w149 = w3 + w3;
     let w150 = w149 * w147;
     let w151 = w14 + w14;
-    let w152 = w121 / w0;
+    let w152 = w121 * w442;
     let w153 = w142 * w137;
     let w154 = w153 + w153;
     let w155 = w141 * w136;
     let w156 = w154 - w155;
     let w157 = w135 * w156;
-    let w158 = w157 / w0;
+    let w158 = w157 * w442;
     let w159 = w152 + w158;
     let w160 = w151 * w159;
     let w161 = w150 + w160;
     let w162 = w17 + w17;
-    let w163 = w131 / w0;
+    let w163 = w131 * w442;
     let w164 = w163 - w128;
     let w165 = S::sq(w140);
     let w166 = S::sq(w136);
@@ -277,7 +281,7 @@ pub fn alpha_omega<S: Scalar>(
     let w172 = w169 + w169;
     let w173 = w171 + w172;
     let w174 = w135 * w173;
-    let w175 = w174 / w0;
+    let w175 = w174 * w442;
     let w176 = w164 + w175;
     let w177 = w162 * w176;
     let w178 = w161 + w177;
@@ -295,16 +299,16 @@ pub fn alpha_omega<S: Scalar>(
     let w190 = w29 * w189;
     let w191 = w187 - w190;
     let w192 = w5 * w191;
-    let w193 = w192 / w21;
-    let w194 = w32 / w21;
+    let w193 = w192 * w439;
+    let w194 = w32 * w439;
     let w195 = w194 * w179;
     let w196 = w193 - w195;
     let w197 = w185 + w196;
     let w198 = w34 * w30;
     let w199 = w197 + w198;
     let w200 = w113 - w199;
-    let w201 = w31 / w38;
-    let w202 = w39 / w38;
+    let w201 = w31 * w440;
+    let w202 = w39 * w440;
     let w203 = w21 + w21;
     let w204 = w203 * w179;
     let w205 = w202 * w204;
@@ -317,7 +321,7 @@ pub fn alpha_omega<S: Scalar>(
     let w212 = r[10];
     let w213 = S::sq(w53);
     let w214 = w11 - w213;
-    let w215 = w50 / w21;
+    let w215 = w50 * w439;
     let w216 = w215 * w179;
     let w217 = w60 - w216;
     let w218 = w41 - w217;
@@ -331,8 +335,8 @@ pub fn alpha_omega<S: Scalar>(
     let w226 = w57 * w225;
     let w227 = w223 - w226;
     let w228 = w44 * w227;
-    let w229 = w228 / w21;
-    let w230 = w60 / w21;
+    let w229 = w228 * w439;
+    let w230 = w60 * w439;
     let w231 = w230 * w179;
     let w232 = w229 - w231;
     let w233 = w221 + w232;
@@ -346,7 +350,7 @@ pub fn alpha_omega<S: Scalar>(
     let w241 = r[11];
     let w242 = S::sq(w79);
     let w243 = w11 - w242;
-    let w244 = w76 / w21;
+    let w244 = w76 * w439;
     let w245 = w244 * w179;
     let w246 = w86 - w245;
     let w247 = w67 - w246;
@@ -360,8 +364,8 @@ pub fn alpha_omega<S: Scalar>(
     let w255 = w83 * w254;
     let w256 = w252 - w255;
     let w257 = w70 * w256;
-    let w258 = w257 / w21;
-    let w259 = w86 / w21;
+    let w258 = w257 * w439;
+    let w259 = w86 * w439;
     let w260 = w259 * w179;
     let w261 = w258 - w260;
     let w262 = w250 + w261;
@@ -371,22 +375,22 @@ pub fn alpha_omega<S: Scalar>(
     let w266 = w17 * w265;
     let w267 = w240 + w266;
     let w268 = w239 + w267;
-    let w269 = w268 / w100;
-    let w270 = w101 / w100;
+    let w269 = w268 * w441;
+    let w270 = w101 * w441;
     let w271 = w39 * w147;
     let w272 = w3 * w206;
     let w273 = w271 + w272;
     let w274 = w94 * w159;
-    let w275 = w59 / w38;
-    let w276 = w94 / w38;
+    let w275 = w59 * w440;
+    let w276 = w94 * w440;
     let w277 = w276 * w204;
     let w278 = w275 - w277;
     let w279 = w14 * w278;
     let w280 = w274 + w279;
     let w281 = w273 + w280;
     let w282 = w97 * w176;
-    let w283 = w85 / w38;
-    let w284 = w97 / w38;
+    let w283 = w85 * w440;
+    let w284 = w97 * w440;
     let w285 = w284 * w204;
     let w286 = w283 - w285;
     let w287 = w17 * w286;
@@ -410,12 +414,13 @@ pub fn alpha_omega<S: Scalar>(
     let w305 = w122 * w304;
     let w306 = w303 - w305;
     let w307 = w297 - w306;
-    let w308 = w307 / w135;
+    let w443 = S::recip(w135);
+    let w308 = w307 * w443;
     let w309 = w112 * w106;
     let w310 = w108 * w122;
     let w311 = w309 - w310;
-    let w312 = w311 / w135;
-    let w313 = w312 / w135;
+    let w312 = w311 * w443;
+    let w313 = w312 * w443;
     let w314 = w106 + w106;
     let w315 = w314 * w295;
     let w316 = w122 + w122;
@@ -440,7 +445,8 @@ pub fn alpha_omega<S: Scalar>(
     let w335 = w108 * w106;
     let w336 = w112 * w122;
     let w337 = w335 + w336;
-    let w338 = w337 / w132;
+    let w444 = S::recip(w132);
+    let w338 = w337 * w444;
     let w339 = S::atan(w338);
     let w340 = S::sin(w339);
     let w341 = w340 * w109;
@@ -448,12 +454,13 @@ pub fn alpha_omega<S: Scalar>(
     let w343 = p[13];
     let w344 = S::asin(w312);
     let w345 = S::cst(2.0f64);
-    let w346 = w344 / w345;
+    let w445 = S::recip(w345);
+    let w346 = w344 * w445;
     let w347 = S::cos(w346);
-    let w348 = w339 / w345;
+    let w348 = w339 * w445;
     let w349 = S::cos(w348);
     let w350 = w347 * w349;
-    let w351 = w107 / w345;
+    let w351 = w107 * w445;
     let w352 = S::cos(w351);
     let w353 = w350 * w352;
     let w354 = S::sin(w346);
@@ -498,8 +505,8 @@ pub fn alpha_omega<S: Scalar>(
     let w393 = w112 * w302;
     let w394 = w392 + w393;
     let w395 = w391 + w394;
-    let w396 = w395 / w132;
-    let w397 = w338 / w132;
+    let w396 = w395 * w444;
+    let w397 = w338 * w444;
     let w398 = w397 * w324;
     let w399 = w396 - w398;
     let w400 = S::sq(w338);

@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (34), (36), (4), (44), (45).
 //!
-//! Emitted from CasADi's algorithm of 169 instructions; 165 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 169 instructions; 168 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -106,7 +106,8 @@ pub fn alpha_q<S: Scalar>(
     let w21 = w18 + w20;
     let w22 = w14 * w21;
     let w23 = w13 + w22;
-    let w24 = w12 / w23;
+    let w165 = S::recip(w23);
+    let w24 = w12 * w165;
     let w25 = w6 - w24;
     let w26 = w5 - w25;
     let w27 = S::tanh(w26);
@@ -116,14 +117,15 @@ pub fn alpha_q<S: Scalar>(
     let w31 = w5 - w6;
     let w32 = w30 * w31;
     let w33 = w7 * w32;
-    let w34 = w33 / w23;
+    let w34 = w33 * w165;
     let w35 = w28 + w34;
     let w36 = p[17];
     let w37 = w36 * w11;
     let w38 = w35 + w37;
     let w39 = w3 - w38;
     let w40 = S::sq(w23);
-    let w41 = w12 / w40;
+    let w166 = S::recip(w40);
+    let w41 = w12 * w166;
     let w42 = w5 * w39;
     let w43 = r[7];
     let w44 = p[11];
@@ -134,7 +136,7 @@ pub fn alpha_q<S: Scalar>(
     let w49 = w47 - w48;
     let w50 = S::tanh(w49);
     let w51 = w46 * w50;
-    let w52 = w51 / w23;
+    let w52 = w51 * w165;
     let w53 = w45 - w52;
     let w54 = w16 - w53;
     let w55 = S::tanh(w54);
@@ -144,7 +146,7 @@ pub fn alpha_q<S: Scalar>(
     let w59 = w16 - w45;
     let w60 = w58 * w59;
     let w61 = w46 * w60;
-    let w62 = w61 / w23;
+    let w62 = w61 * w165;
     let w63 = w56 + w62;
     let w64 = w36 * w50;
     let w65 = w63 + w64;
@@ -160,7 +162,7 @@ pub fn alpha_q<S: Scalar>(
     let w75 = w73 - w74;
     let w76 = S::tanh(w75);
     let w77 = w72 * w76;
-    let w78 = w77 / w23;
+    let w78 = w77 * w165;
     let w79 = w71 - w78;
     let w80 = w19 - w79;
     let w81 = S::tanh(w80);
@@ -170,7 +172,7 @@ pub fn alpha_q<S: Scalar>(
     let w85 = w19 - w71;
     let w86 = w84 * w85;
     let w87 = w72 * w86;
-    let w88 = w87 / w23;
+    let w88 = w87 * w165;
     let w89 = w82 + w88;
     let w90 = w36 * w76;
     let w91 = w89 + w90;
@@ -178,10 +180,10 @@ pub fn alpha_q<S: Scalar>(
     let w93 = w19 * w92;
     let w94 = w68 + w93;
     let w95 = w5 * w41;
-    let w96 = w51 / w40;
+    let w96 = w51 * w166;
     let w97 = w16 * w96;
     let w98 = w95 + w97;
-    let w99 = w77 / w40;
+    let w99 = w77 * w166;
     let w100 = w19 * w99;
     let w101 = w98 + w100;
     let w102 = w13 - w101;
@@ -217,17 +219,18 @@ pub fn alpha_q<S: Scalar>(
     let w132 = w117 / w131;
     let w133 = S::asin(w132);
     let w134 = S::cst(2.0f64);
-    let w135 = w133 / w134;
+    let w167 = S::recip(w134);
+    let w135 = w133 * w167;
     let w136 = S::cos(w135);
     let w137 = w110 * w108;
     let w138 = w1 * w115;
     let w139 = w137 + w138;
     let w140 = w139 / w128;
     let w141 = S::atan(w140);
-    let w142 = w141 / w134;
+    let w142 = w141 * w167;
     let w143 = S::cos(w142);
     let w144 = w136 * w143;
-    let w145 = w0 / w134;
+    let w145 = w0 * w167;
     let w146 = S::cos(w145);
     let w147 = w144 * w146;
     let w148 = S::sin(w135);

@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (27).
 //!
-//! Emitted from CasADi's algorithm of 63 instructions; 52 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 63 instructions; 54 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -131,30 +131,32 @@ pub fn errors<S: Scalar>(
     let w22 = w19 + w21;
     let w23 = w15 * w22;
     let w24 = w14 + w23;
-    let w25 = w13 / w24;
+    let w52 = S::recip(w24);
+    let w25 = w13 * w52;
     let w26 = w10 - w25;
     let w27 = w9 - w26;
     let w28 = r[4];
     let w29 = p[8];
     let w30 = S::tanh(w5);
     let w31 = w29 * w30;
-    let w32 = w31 / w24;
+    let w32 = w31 * w52;
     let w33 = w28 - w32;
     let w34 = w17 - w33;
     let w35 = r[5];
     let w36 = p[9];
     let w37 = S::tanh(w8);
     let w38 = w36 * w37;
-    let w39 = w38 / w24;
+    let w39 = w38 * w52;
     let w40 = w35 - w39;
     let w41 = w20 - w40;
     let w42 = S::sq(w24);
-    let w43 = w13 / w42;
+    let w53 = S::recip(w42);
+    let w43 = w13 * w53;
     let w44 = w9 * w43;
-    let w45 = w31 / w42;
+    let w45 = w31 * w53;
     let w46 = w17 * w45;
     let w47 = w44 + w46;
-    let w48 = w38 / w42;
+    let w48 = w38 * w53;
     let w49 = w20 * w48;
     let w50 = w47 + w49;
     let w51 = w14 - w50;

@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42).
 //!
-//! Emitted from CasADi's algorithm of 130 instructions; 126 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 130 instructions; 128 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -107,7 +107,8 @@ pub fn f<S: Scalar>(
     let w19 = w16 + w18;
     let w20 = w12 * w19;
     let w21 = w11 + w20;
-    let w22 = w10 / w21;
+    let w126 = S::recip(w21);
+    let w22 = w10 * w126;
     let w23 = w4 - w22;
     let w24 = w3 - w23;
     let w25 = S::tanh(w24);
@@ -117,14 +118,15 @@ pub fn f<S: Scalar>(
     let w29 = w3 - w4;
     let w30 = w28 * w29;
     let w31 = w5 * w30;
-    let w32 = w31 / w21;
+    let w32 = w31 * w126;
     let w33 = w26 + w32;
     let w34 = p[17];
     let w35 = w34 * w9;
     let w36 = w33 + w35;
     let w37 = w1 - w36;
     let w38 = S::sq(w21);
-    let w39 = w10 / w38;
+    let w127 = S::recip(w38);
+    let w39 = w10 * w127;
     let w40 = w3 * w37;
     let w41 = r[7];
     let w42 = p[11];
@@ -135,7 +137,7 @@ pub fn f<S: Scalar>(
     let w47 = w45 - w46;
     let w48 = S::tanh(w47);
     let w49 = w44 * w48;
-    let w50 = w49 / w21;
+    let w50 = w49 * w126;
     let w51 = w43 - w50;
     let w52 = w14 - w51;
     let w53 = S::tanh(w52);
@@ -145,7 +147,7 @@ pub fn f<S: Scalar>(
     let w57 = w14 - w43;
     let w58 = w56 * w57;
     let w59 = w44 * w58;
-    let w60 = w59 / w21;
+    let w60 = w59 * w126;
     let w61 = w54 + w60;
     let w62 = w34 * w48;
     let w63 = w61 + w62;
@@ -161,7 +163,7 @@ pub fn f<S: Scalar>(
     let w73 = w71 - w72;
     let w74 = S::tanh(w73);
     let w75 = w70 * w74;
-    let w76 = w75 / w21;
+    let w76 = w75 * w126;
     let w77 = w69 - w76;
     let w78 = w17 - w77;
     let w79 = S::tanh(w78);
@@ -171,7 +173,7 @@ pub fn f<S: Scalar>(
     let w83 = w17 - w69;
     let w84 = w82 * w83;
     let w85 = w70 * w84;
-    let w86 = w85 / w21;
+    let w86 = w85 * w126;
     let w87 = w80 + w86;
     let w88 = w34 * w74;
     let w89 = w87 + w88;
@@ -179,10 +181,10 @@ pub fn f<S: Scalar>(
     let w91 = w17 * w90;
     let w92 = w66 + w91;
     let w93 = w3 * w39;
-    let w94 = w49 / w38;
+    let w94 = w49 * w127;
     let w95 = w14 * w94;
     let w96 = w93 + w95;
-    let w97 = w75 / w38;
+    let w97 = w75 * w127;
     let w98 = w17 * w97;
     let w99 = w96 + w98;
     let w100 = w11 - w99;

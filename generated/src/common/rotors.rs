@@ -7,7 +7,7 @@
 //!
 //! Equations (3), (66).
 //!
-//! Emitted from CasADi's algorithm of 25 instructions; 21 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 25 instructions; 22 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -82,7 +82,8 @@ pub fn rotors<S: Scalar>(f: S, tau: &[S; 3], p: &[S; 18]) -> RotorsOutput<S> {
     let w3 = tau[1];
     let w4 = p[2];
     let w5 = w4 + w4;
-    let w6 = w3 / w5;
+    let w21 = S::recip(w5);
+    let w6 = w3 * w21;
     let w7 = w2 - w6;
     let w8 = tau[2];
     let w9 = p[3];
@@ -90,7 +91,7 @@ pub fn rotors<S: Scalar>(f: S, tau: &[S; 3], p: &[S; 18]) -> RotorsOutput<S> {
     let w11 = w8 / w10;
     let w12 = w7 - w11;
     let w13 = tau[0];
-    let w14 = w13 / w5;
+    let w14 = w13 * w21;
     let w15 = w2 - w14;
     let w16 = w15 + w11;
     let w17 = w2 + w6;
