@@ -98,8 +98,8 @@ enum Command {
     /// closed-loop identities; prints a table, exit status 1 when a check fails.
     Verify {
         /// Which generated variant to check (`paper` fails (64), as ERRATA 6 says).
-        #[arg(long, default_value = "exact", value_parser = parse_verify_variant)]
-        variant: quadtrack_verify::Variant,
+        #[arg(long, default_value = "exact", value_parser = parse_variant)]
+        variant: Variant,
         /// Seeded points of the valid domain.
         #[arg(long, default_value_t = 1000)]
         points: usize,
@@ -159,14 +159,6 @@ fn parse_shard(s: &str) -> Result<(u64, u64), String> {
         return Err(format!("shard {i}/{k}: need 0 <= I < K"));
     }
     Ok((i, k))
-}
-
-fn parse_verify_variant(s: &str) -> Result<quadtrack_verify::Variant, String> {
-    match s {
-        "exact" => Ok(quadtrack_verify::Variant::Exact),
-        "paper" => Ok(quadtrack_verify::Variant::Paper),
-        _ => Err("variant must be `exact` or `paper`".into()),
-    }
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -341,10 +333,7 @@ fn positive(name: &str, v: Option<f64>) -> Result<Option<f64>, String> {
 fn apply(sc: &mut Scenario, ov: &Overrides) -> Result<(), String> {
     let sim = &mut sc.simulation;
     if let Some(v) = ov.variant {
-        sim.variant = match v {
-            Variant::Exact => quadtrack_sim::law::Variant::Exact,
-            Variant::Paper => quadtrack_sim::law::Variant::Paper,
-        };
+        sim.variant = v;
     }
     if let Some(d) = positive("duration", ov.duration)? {
         sim.duration = d;

@@ -35,10 +35,7 @@ pub fn controller(cfg: &LawConfig) -> Result<Controller, LawError> {
         k4: Vector3::from(g.k4),
         gamma: g.gamma,
     };
-    let variant = match cfg.variant {
-        crate::law::Variant::Exact => Variant::Exact,
-        crate::law::Variant::Paper => Variant::Paper,
-    };
+    let variant: Variant = cfg.variant;
     let precision = if cfg.f32 {
         Precision::F32
     } else {

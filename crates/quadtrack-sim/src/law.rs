@@ -154,26 +154,8 @@ pub struct Gains {
     pub gamma: f64,
 }
 
-/// Which reading of `alpha_omega'` the law uses (ERRATA item 6).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Variant {
-    /// The total time derivative along the true plant (1) (the default).
-    #[default]
-    Exact,
-    /// The literal reading of (62)-(63) with (55).
-    Paper,
-}
-
-impl Variant {
-    /// `"exact"` or `"paper"`.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Variant::Exact => "exact",
-            Variant::Paper => "paper",
-        }
-    }
-}
+/// Which reading of `alpha_omega'` the law uses (ERRATA item 6): the runtime's [`quadtrack::Variant`].
+pub use quadtrack::Variant;
 
 /// Everything a [`LawFactory`] needs to build a law for a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -3,49 +3,11 @@
 //! planted on purpose, [`Planted`]).
 
 use core::fmt;
-use core::str::FromStr;
 use quadtrack_generated::{common, exact, paper};
 use quadtrack_scalar::Scalar;
 
-/// Which reading of `alpha_omega'` (62)-(63) a law implements (codegen/README.md, "Variants").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Variant {
-    /// The total time derivative of `alpha_omega` along the plant (1): (64) holds.
-    #[default]
-    Exact,
-    /// (62)-(63) read literally with the kinematics (55), which miss `+ S(zbar) chi` (ERRATA 6):
-    /// (64) does not hold, `alpha_omega'` is off by `k3 z0 S(zbar) chi`.
-    Paper,
-}
-
-impl Variant {
-    /// `"exact"` or `"paper"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Variant::Exact => "exact",
-            Variant::Paper => "paper",
-        }
-    }
-}
-
-impl fmt::Display for Variant {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl FromStr for Variant {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "exact" => Ok(Variant::Exact),
-            "paper" => Ok(Variant::Paper),
-            _ => Err(format!(
-                "unknown variant {s:?} (expected \"exact\" or \"paper\")"
-            )),
-        }
-    }
-}
+/// Which reading of `alpha_omega'` (62)-(63) a law implements: the runtime's [`quadtrack::Variant`].
+pub use quadtrack::Variant;
 
 /// The smooth saturation sigma of Definition 3.1 that the law was generated with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -41,6 +41,11 @@ pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 
 /// Which alpha_omega' the moment (63) uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 pub enum Variant {
     /// Total time derivative along the plant (1): omega_e' = -K4 omega_e exactly (64).
     #[default]
