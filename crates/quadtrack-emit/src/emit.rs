@@ -11,7 +11,7 @@ use proc_macro2::{Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::error::{Error, Result};
-use crate::ir::{BinaryOp, Function, Instr, Law, Port, Slot, UnaryOp};
+use crate::ir::{BinaryOp, Function, Instr, LaneFn, Law, Port, Slot, UnaryOp, MAX_LANES};
 use crate::naming::{camel_case, snake_case, upper_case};
 
 /// The first words of every header line 1 (after the comment opener): what marks a file as
@@ -369,8 +369,53 @@ fn statement(instr: &Instr, f: &Function) -> Result<Option<TokenStream>> {
             let (r, a, c) = (w(res), w(base), f64_tokens(exponent)?);
             quote!(let #r = S::powf(#a, #c);)
         }
+        Instr::Lanes {
+            func,
+            ref args,
+            ref res,
+        } => lanes_statement(func, args, res)?,
     };
     Ok(Some(s))
+}
+
+/// `let` of an [`Instr::Lanes`]: `S::sin_cos(a)` for one `SinCos` lane, else the `_x4` method
+/// with the unused lanes repeating the first argument and their results bound to `_`.
+fn lanes_statement(func: LaneFn, args: &[Slot], res: &[Option<Slot>]) -> Result<TokenStream> {
+    let pat = |r: &Option<Slot>| match r {
+        Some(slot) => {
+            let id = w(*slot);
+            quote!(#id)
+        }
+        None => quote!(_),
+    };
+    let per = func.results_per_lane();
+    if args.is_empty() || args.len() > MAX_LANES || res.len() != args.len() * per {
+        return Err(Error::Internal(format!(
+            "lanes instruction with {} lanes and {} results",
+            args.len(),
+            res.len()
+        )));
+    }
+    if func == LaneFn::SinCos && args.len() == 1 {
+        let (a, s, c) = (w(args[0]), pat(&res[0]), pat(&res[1]));
+        return Ok(quote!(let (#s, #c) = S::sin_cos(#a);));
+    }
+    let lane_args = (0..MAX_LANES).map(|k| w(*args.get(k).unwrap_or(&args[0])));
+    let lane_res = |j: usize| {
+        (0..MAX_LANES)
+            .map(|k| res.get(k * per + j).map_or(quote!(_), pat))
+            .collect::<Vec<_>>()
+    };
+    Ok(match func {
+        LaneFn::Tanh => {
+            let t = lane_res(0);
+            quote!(let [#(#t),*] = S::tanh_x4([#(#lane_args),*]);)
+        }
+        LaneFn::SinCos => {
+            let (s, c) = (lane_res(0), lane_res(1));
+            quote!(let ([#(#s),*], [#(#c),*]) = S::sin_cos_x4([#(#lane_args),*]);)
+        }
+    })
 }
 
 /// The tokens of `src/<module>/<fn>.rs` for one function (after the passes).
@@ -382,7 +427,7 @@ pub fn function_tokens(f: &Function) -> Result<TokenStream> {
     let fn_name = format_ident!("{}", snake_case(&f.name));
     let out_name = format_ident!("{}", output_struct_name(f));
     let sig = signature(f);
-    let n_lets = f.body.iter().filter(|i| i.res().is_some()).count();
+    let n_lets = f.body.iter().filter(|i| i.is_statement()).count();
 
     // Module docs.
     let mut mdoc = vec![format!("`{sig}`"), String::new()];

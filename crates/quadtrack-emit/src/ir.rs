@@ -68,7 +68,7 @@ impl Function {
     pub fn fresh_slot(&self) -> Slot {
         self.body
             .iter()
-            .flat_map(|i| i.res().into_iter().chain(i.args()))
+            .flat_map(|i| i.results().chain(i.args()))
             .max()
             .map_or(0, |m| m + 1)
     }
@@ -190,6 +190,29 @@ impl Op {
     }
 }
 
+/// Elementwise functions that [`Instr::Lanes`] evaluates for several arguments in one call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LaneFn {
+    /// Hyperbolic tangent: one result per lane (`S::tanh_x4`).
+    Tanh,
+    /// Sine and cosine of the same argument: two results per lane, sine first (`S::sin_cos`
+    /// for one lane, `S::sin_cos_x4` for two to four).
+    SinCos,
+}
+
+impl LaneFn {
+    /// Results per lane.
+    pub fn results_per_lane(self) -> usize {
+        match self {
+            LaneFn::Tanh => 1,
+            LaneFn::SinCos => 2,
+        }
+    }
+}
+
+/// Most lanes of one [`Instr::Lanes`] (the `_x4` methods of `Scalar`).
+pub const MAX_LANES: usize = 4;
+
 /// One instruction.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Instr {
@@ -247,10 +270,22 @@ pub enum Instr {
         /// A finite constant exponent.
         exponent: f64,
     },
+    /// `func` of up to [`MAX_LANES`] independent arguments in one call (written by the
+    /// `group-calls` pass, never by the export).
+    Lanes {
+        /// The function.
+        func: LaneFn,
+        /// One argument slot per lane, 1 to [`MAX_LANES`] of them.
+        args: Vec<Slot>,
+        /// `func.results_per_lane()` entries per lane, lane by lane (for `SinCos`: sine, then
+        /// cosine); `None` where the result is not needed.
+        res: Vec<Option<Slot>>,
+    },
 }
 
 impl Instr {
-    /// The slot the instruction writes, if any (`Output` writes none).
+    /// The slot a single-result instruction writes; `None` for `Output` (writes none) and for
+    /// `Lanes` (writes several: see [`Instr::results`]).
     pub fn res(&self) -> Option<Slot> {
         match *self {
             Instr::Input { res, .. }
@@ -258,19 +293,34 @@ impl Instr {
             | Instr::Unary { res, .. }
             | Instr::Binary { res, .. }
             | Instr::Powf { res, .. } => Some(res),
-            Instr::Output { .. } => None,
+            Instr::Output { .. } | Instr::Lanes { .. } => None,
         }
     }
 
-    /// The slots the instruction reads, in order.
-    pub fn args(&self) -> impl Iterator<Item = Slot> {
-        let a: [Option<Slot>; 2] = match *self {
-            Instr::Input { .. } | Instr::Const { .. } => [None, None],
-            Instr::Output { arg, .. } | Instr::Unary { arg, .. } => [Some(arg), None],
-            Instr::Powf { base, .. } => [Some(base), None],
-            Instr::Binary { lhs, rhs, .. } => [Some(lhs), Some(rhs)],
+    /// Every slot the instruction writes.
+    pub fn results(&self) -> impl Iterator<Item = Slot> + '_ {
+        let many: &[Option<Slot>] = match self {
+            Instr::Lanes { res, .. } => res,
+            _ => &[],
         };
-        a.into_iter().flatten()
+        self.res().into_iter().chain(many.iter().flatten().copied())
+    }
+
+    /// Whether the instruction writes a slot (it becomes a `let` statement).
+    pub fn is_statement(&self) -> bool {
+        !matches!(self, Instr::Output { .. })
+    }
+
+    /// The slots the instruction reads, in order.
+    pub fn args(&self) -> impl Iterator<Item = Slot> + '_ {
+        let (a, many): ([Option<Slot>; 2], &[Slot]) = match self {
+            Instr::Input { .. } | Instr::Const { .. } => ([None, None], &[]),
+            Instr::Output { arg, .. } | Instr::Unary { arg, .. } => ([Some(*arg), None], &[]),
+            Instr::Powf { base, .. } => ([Some(*base), None], &[]),
+            Instr::Binary { lhs, rhs, .. } => ([Some(*lhs), Some(*rhs)], &[]),
+            Instr::Lanes { args, .. } => ([None, None], args),
+        };
+        a.into_iter().flatten().chain(many.iter().copied())
     }
 
     /// A short name for messages: the export op name, or `powf`.
@@ -282,6 +332,20 @@ impl Instr {
             Instr::Unary { op, .. } => Op::Unary(op).name(),
             Instr::Binary { op, .. } => Op::Binary(op).name(),
             Instr::Powf { .. } => "powf",
+            Instr::Lanes {
+                func: LaneFn::Tanh, ..
+            } => "tanh_x4",
+            Instr::Lanes {
+                func: LaneFn::SinCos,
+                ref args,
+                ..
+            } => {
+                if args.len() == 1 {
+                    "sin_cos"
+                } else {
+                    "sin_cos_x4"
+                }
+            }
         }
     }
 }

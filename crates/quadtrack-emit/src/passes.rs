@@ -9,7 +9,7 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::error::{Error, Result};
-use crate::ir::{BinaryOp, Function, Instr, Law, UnaryOp};
+use crate::ir::{BinaryOp, Function, Instr, LaneFn, Law, Slot, UnaryOp, MAX_LANES};
 use crate::validate::check_body;
 
 /// An IR -> IR pass over one function.
@@ -22,6 +22,7 @@ pub const DEFAULT_PASSES: &[(&str, Pass)] = &[
     ("lower-pow", lower_pow),
     ("dead-code", dead_code_pass),
     ("shared-recip", shared_reciprocals_pass),
+    ("group-calls", group_calls_pass),
     ("dead-code", dead_code_pass),
 ];
 
@@ -175,15 +176,203 @@ fn shared_reciprocals_pass(f: Function) -> Result<Function> {
     Ok(shared_reciprocals(f))
 }
 
+/// Groups independent calls of the same elementwise function into one [`Instr::Lanes`]:
+/// `tanh` into `S::tanh_x4` (two to four lanes), and `sin`/`cos` of the same argument into
+/// one lane of `S::sin_cos` (one lane: the fused pair) or `S::sin_cos_x4` (two to four).
+///
+/// libm calls are most of the law's cost (in `exact::step`: 6 `tanh`, 6 `sin` and 6 `cos` of 6
+/// arguments, one `asin`, one `atan`, against about 900 arithmetic operations). `f64` evaluates
+/// the `_x4` methods as one `wide::f64x4` call, which costs about as much as one scalar call,
+/// and a call also forces every live floating-point value out of registers (the System V ABI
+/// saves none), so fewer calls mean fewer spills too.
+///
+/// How lanes are chosen: each call gets a *level*, 0 when its argument depends on no other call
+/// of the same kind, else one more than the highest level among the calls it depends on
+/// (through any chain of instructions). Calls of one level are independent of each other, and a
+/// group only depends on groups of lower levels, so grouping them, in body order and at most
+/// [`MAX_LANES`] at a time, never creates a cycle. In `exact::step` this gives
+/// `tanh(eta1e)` (3 lanes), `tanh(v1e)` (3 lanes), `sin_cos(psid)` with `sin_cos(psid/2)`, and
+/// `sin_cos` of `alpha_phi`, `alpha_theta` and their halves (4 lanes).
+///
+/// Where the group goes: the instructions between its first and its last member are split into
+/// those that (transitively) read a member's result, which move after the group in their order,
+/// and the rest, which stay before it in their order; the members themselves are replaced by the
+/// group. Every instruction still reads only slots written before it.
+///
+/// A level with a single `tanh` is left alone; a single `sin` or `cos` without its partner too.
+/// Rounding: `f64`'s `_x4` methods are within 2 ulp of std's functions (tested in
+/// `quadtrack-scalar`), so results move in the last bits; the golden test still passes at
+/// 1e-12, and `BENCHMARKS.md` has the worst error.
+pub fn group_calls(f: Function) -> Function {
+    let f = group_kind(f, LaneFn::Tanh);
+    group_kind(f, LaneFn::SinCos)
+}
+
+/// One lane to be: the argument, and the body indices and result slots of the calls it replaces
+/// (`[tanh]`, or `[sin, cos]` with either missing).
+struct Lane {
+    arg: Slot,
+    calls: Vec<(usize, usize)>, // (result position in the lane, body index)
+    res: Vec<Option<Slot>>,
+}
+
+fn lane_of(instr: &Instr, func: LaneFn) -> Option<(Slot, usize, Slot)> {
+    let Instr::Unary { op, res, arg } = *instr else {
+        return None;
+    };
+    match (op, func) {
+        (UnaryOp::Tanh, LaneFn::Tanh) | (UnaryOp::Sin, LaneFn::SinCos) => Some((arg, 0, res)),
+        (UnaryOp::Cos, LaneFn::SinCos) => Some((arg, 1, res)),
+        _ => None,
+    }
+}
+
+fn group_kind(mut f: Function, func: LaneFn) -> Function {
+    // The lanes, in body order of their first call.
+    let mut lanes: Vec<Lane> = Vec::new();
+    let mut lane_by_arg: HashMap<Slot, usize> = HashMap::new();
+    for (index, instr) in f.body.iter().enumerate() {
+        if let Some((arg, pos, res)) = lane_of(instr, func) {
+            let k = *lane_by_arg.entry(arg).or_insert_with(|| {
+                lanes.push(Lane {
+                    arg,
+                    calls: Vec::new(),
+                    res: vec![None; func.results_per_lane()],
+                });
+                lanes.len() - 1
+            });
+            if lanes[k].res[pos].is_some() {
+                continue; // the same call twice (the export is CSE'd; keep it as it is)
+            }
+            lanes[k].res[pos] = Some(res);
+            lanes[k].calls.push((pos, index));
+        }
+    }
+    // Levels: the highest level of the lanes each slot depends on, through the body.
+    let mut slot_level: HashMap<Slot, Option<usize>> = HashMap::new(); // level of lanes above
+    let mut lane_level = vec![0usize; lanes.len()];
+    let mut lane_of_res: HashMap<Slot, usize> = HashMap::new();
+    for (k, lane) in lanes.iter().enumerate() {
+        for r in lane.res.iter().flatten() {
+            lane_of_res.insert(*r, k);
+        }
+    }
+    let mut lane_started = vec![false; lanes.len()];
+    for instr in &f.body {
+        let above = instr
+            .args()
+            .filter_map(|a| slot_level.get(&a).copied().flatten())
+            .max();
+        for r in instr.results() {
+            if let Some(&k) = lane_of_res.get(&r) {
+                if !lane_started[k] {
+                    lane_started[k] = true;
+                    lane_level[k] = above.map_or(0, |l| l + 1);
+                }
+                slot_level.insert(r, Some(lane_level[k]));
+            } else {
+                slot_level.insert(r, above);
+            }
+        }
+    }
+    // Groups: lanes of one level, in order, MAX_LANES at a time.
+    let mut by_level: Vec<Vec<usize>> = Vec::new();
+    for (k, lane) in lanes.iter().enumerate() {
+        let worth = match func {
+            LaneFn::Tanh => true,
+            LaneFn::SinCos => lane.res.iter().all(Option::is_some),
+        };
+        if !worth {
+            continue;
+        }
+        let l = lane_level[k];
+        if by_level.len() <= l {
+            by_level.resize(l + 1, Vec::new());
+        }
+        by_level[l].push(k);
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for level in by_level {
+        let mut rest: &[usize] = &level;
+        // Singles that are not worth a lanes call are dropped below.
+        while !rest.is_empty() {
+            let n = rest.len().min(MAX_LANES);
+            groups.push(rest[..n].to_vec());
+            rest = &rest[n..];
+        }
+    }
+    groups.retain(|g| match func {
+        LaneFn::Tanh => g.len() >= 2,
+        LaneFn::SinCos => true, // a complete pair: one sin_cos call instead of two
+    });
+    for g in groups {
+        let members: Vec<&Lane> = g.iter().map(|&k| &lanes[k]).collect();
+        let args: Vec<Slot> = members.iter().map(|l| l.arg).collect();
+        let res: Vec<Option<Slot>> = members.iter().flat_map(|l| l.res.clone()).collect();
+        let calls: HashSet<Slot> = members
+            .iter()
+            .flat_map(|l| l.res.iter().flatten().copied())
+            .collect();
+        f.body = place_group(f.body, Instr::Lanes { func, args, res }, &calls);
+    }
+    f
+}
+
+/// Replaces the instructions writing `calls` by `group`, moving what reads their results (in the
+/// window between the first and the last of them) after it.
+fn place_group(body: Vec<Instr>, group: Instr, calls: &HashSet<Slot>) -> Vec<Instr> {
+    let is_member = |i: &Instr| i.res().is_some_and(|r| calls.contains(&r));
+    let lo = body.iter().position(is_member);
+    let hi = body.iter().rposition(is_member);
+    let (Some(lo), Some(hi)) = (lo, hi) else {
+        return body;
+    };
+    let mut down: HashSet<Slot> = calls.clone();
+    let mut out = Vec::with_capacity(body.len());
+    let mut before = Vec::new();
+    let mut after = Vec::new();
+    let mut it = body.into_iter();
+    out.extend(it.by_ref().take(lo));
+    for instr in it.by_ref().take(hi - lo + 1) {
+        if is_member(&instr) {
+            continue;
+        }
+        if instr.args().any(|a| down.contains(&a)) {
+            down.extend(instr.results());
+            after.push(instr);
+        } else {
+            before.push(instr);
+        }
+    }
+    out.extend(before);
+    out.push(group);
+    out.extend(after);
+    out.extend(it);
+    out
+}
+
+fn group_calls_pass(f: Function) -> Result<Function> {
+    Ok(group_calls(f))
+}
+
 /// Removes every instruction whose result no output depends on, keeping the order of the rest.
-/// `output` instructions are always kept.
+/// `output` instructions are always kept; a `lanes` instruction is kept when one of its results
+/// is live, and its dead results become `None` (emitted `_`).
 pub fn eliminate_dead_code(mut f: Function) -> Function {
     let mut live: HashSet<usize> = HashSet::new();
     let mut keep = vec![false; f.body.len()];
-    for (index, instr) in f.body.iter().enumerate().rev() {
-        let needed = match instr.res() {
-            None => true,
-            Some(res) => live.contains(&res),
+    for (index, instr) in f.body.iter_mut().enumerate().rev() {
+        let needed = match instr {
+            Instr::Output { .. } => true,
+            Instr::Lanes { res, .. } => {
+                for r in res.iter_mut() {
+                    if r.is_some_and(|slot| !live.contains(&slot)) {
+                        *r = None;
+                    }
+                }
+                res.iter().any(Option::is_some)
+            }
+            _ => instr.results().any(|r| live.contains(&r)),
         };
         if needed {
             keep[index] = true;

@@ -289,7 +289,24 @@ pub fn check_body(f: &Function) -> Result<()> {
             }
             _ => {}
         }
-        if let Some(res) = instr.res() {
+        if let Instr::Lanes { func, args, res } = instr {
+            if args.is_empty()
+                || args.len() > crate::ir::MAX_LANES
+                || res.len() != args.len() * func.results_per_lane()
+            {
+                return Err(Error::instr(
+                    &path,
+                    index,
+                    format!(
+                        "{} has {} lanes and {} results",
+                        instr.op_name(),
+                        args.len(),
+                        res.len()
+                    ),
+                ));
+            }
+        }
+        for res in instr.results() {
             if let Some(first) = written.insert(res, index) {
                 return Err(Error::instr(
                     &path,

@@ -77,15 +77,49 @@ pub trait Scalar:
     fn recip(self) -> Self {
         Self::cst(1.0) / self
     }
+    /// `tanh` of four independent arguments at once.
+    ///
+    /// The emitter's `group-calls` pass writes one call for up to four `tanh` of the law that do
+    /// not depend on each other (unused lanes repeat an argument). The default is four calls;
+    /// `f64` overrides it with one `wide::f64x4` evaluation (within 2 ulp of std's, see the
+    /// tests), which costs about as much as one scalar call.
+    #[inline(always)]
+    fn tanh_x4(x: [Self; 4]) -> [Self; 4] {
+        x.map(Self::tanh)
+    }
+    /// `(sin, cos)` of four independent arguments at once, as `tanh_x4`.
+    #[inline(always)]
+    fn sin_cos_x4(x: [Self; 4]) -> ([Self; 4], [Self; 4]) {
+        let sc = x.map(Self::sin_cos);
+        (sc.map(|p| p.0), sc.map(|p| p.1))
+    }
+}
+
+/// `f64`'s lane-wise functions: one `wide::f64x4` evaluation (AVX where the target has it, two
+/// SSE2 halves on baseline x86-64, plain arrays elsewhere; no_std).
+mod lanes_f64 {
+    use wide::f64x4;
+
+    #[inline(always)]
+    pub fn tanh_x4(x: [f64; 4]) -> [f64; 4] {
+        f64x4::from(x).tanh().to_array()
+    }
+
+    #[inline(always)]
+    pub fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+        let (s, c) = f64x4::from(x).sin_cos();
+        (s.to_array(), c.to_array())
+    }
 }
 
 macro_rules! float_impl {
-    ($t:ty, $libm:ident, $($fn:ident => $lf:ident),*) => {
+    ($t:ty, $libm:ident, [$($lanes:tt)*], $($fn:ident => $lf:ident),*) => {
         impl Scalar for $t {
             #[inline(always)]
             fn cst(v: f64) -> Self {
                 v as $t
             }
+            $($lanes)*
             $(
                 #[inline(always)]
                 fn $fn(self) -> Self {
@@ -154,9 +188,18 @@ mod libm32 {
     };
 }
 
-float_impl!(f64, libm64, sqrt => sqrt, sin => sin, cos => cos, tan => tan, tanh => tanh, asin => asin,
+float_impl!(f64, libm64, [
+    #[inline(always)]
+    fn tanh_x4(x: [f64; 4]) -> [f64; 4] {
+        lanes_f64::tanh_x4(x)
+    }
+    #[inline(always)]
+    fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+        lanes_f64::sin_cos_x4(x)
+    }
+], sqrt => sqrt, sin => sin, cos => cos, tan => tan, tanh => tanh, asin => asin,
     acos => acos, atan => atan, exp => exp, ln => ln, abs => abs);
-float_impl!(f32, libm32, sqrt => sqrt, sin => sin, cos => cos, tan => tan, tanh => tanh, asin => asin,
+float_impl!(f32, libm32, [], sqrt => sqrt, sin => sin, cos => cos, tan => tan, tanh => tanh, asin => asin,
     acos => acos, atan => atan, exp => exp, ln => ln, abs => abs);
 
 #[cfg(feature = "num-dual")]
@@ -344,6 +387,27 @@ mod tests {
             let y = x as f32;
             assert_eq!(Scalar::sin_cos(y), (y.sin(), y.cos()));
         }
+    }
+
+    #[test]
+    fn f64_lanes_match_std() {
+        let mut worst: f64 = 0.0;
+        for k in 0..5000 {
+            let x: [f64; 4] =
+                core::array::from_fn(|i| (k as f64 - 2500.0) * 0.0071 + i as f64 * 0.3);
+            let t = f64::tanh_x4(x);
+            let (s, c) = f64::sin_cos_x4(x);
+            for i in 0..4 {
+                for (a, b) in [(t[i], x[i].tanh()), (s[i], x[i].sin()), (c[i], x[i].cos())] {
+                    worst = worst.max((a - b).abs() / b.abs().max(1.0));
+                }
+            }
+        }
+        assert!(worst <= 4e-16, "{worst:e}");
+        // The defaults are the scalar functions, lane by lane.
+        let y = [0.1_f32, -2.0, 0.0, 7.0];
+        assert_eq!(f32::tanh_x4(y), y.map(f32::tanh));
+        assert_eq!(f32::sin_cos_x4(y), (y.map(f32::sin), y.map(f32::cos)));
     }
 
     /// The vectorised functions of `wide` against std, lane by lane, on the ranges the law uses

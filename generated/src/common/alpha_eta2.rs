@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (44), (45).
 //!
-//! Emitted from CasADi's algorithm of 141 instructions; 141 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 141 instructions; 136 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -86,7 +86,6 @@ pub fn alpha_eta2<S: Scalar>(
     f_d_hat: &[S; 3],
 ) -> AlphaEta2Output<S> {
     let w0 = r[15];
-    let w1 = S::sin(w0);
     let w2 = p[0];
     let w3 = r[6];
     let w4 = p[10];
@@ -96,8 +95,6 @@ pub fn alpha_eta2<S: Scalar>(
     let w8 = x[0];
     let w9 = r[0];
     let w10 = w8 - w9;
-    let w11 = S::tanh(w10);
-    let w12 = w7 * w11;
     let w13 = S::cst(1.0f64);
     let w14 = S::cst(0.5f64);
     let w15 = S::sq(w5);
@@ -110,26 +107,10 @@ pub fn alpha_eta2<S: Scalar>(
     let w22 = w14 * w21;
     let w23 = w13 + w22;
     let w139 = S::recip(w23);
-    let w24 = w12 * w139;
-    let w25 = w6 - w24;
-    let w26 = w5 - w25;
-    let w27 = S::tanh(w26);
-    let w28 = w4 * w27;
-    let w29 = S::sq(w11);
-    let w30 = w13 - w29;
     let w31 = w5 - w6;
-    let w32 = w30 * w31;
-    let w33 = w7 * w32;
-    let w34 = w33 * w139;
-    let w35 = w28 + w34;
     let w36 = p[17];
-    let w37 = w36 * w11;
-    let w38 = w35 + w37;
-    let w39 = w3 - w38;
     let w40 = S::sq(w23);
     let w140 = S::recip(w40);
-    let w41 = w12 * w140;
-    let w42 = w5 * w39;
     let w43 = r[7];
     let w44 = p[11];
     let w45 = r[4];
@@ -137,25 +118,7 @@ pub fn alpha_eta2<S: Scalar>(
     let w47 = x[1];
     let w48 = r[1];
     let w49 = w47 - w48;
-    let w50 = S::tanh(w49);
-    let w51 = w46 * w50;
-    let w52 = w51 * w139;
-    let w53 = w45 - w52;
-    let w54 = w16 - w53;
-    let w55 = S::tanh(w54);
-    let w56 = w44 * w55;
-    let w57 = S::sq(w50);
-    let w58 = w13 - w57;
     let w59 = w16 - w45;
-    let w60 = w58 * w59;
-    let w61 = w46 * w60;
-    let w62 = w61 * w139;
-    let w63 = w56 + w62;
-    let w64 = w36 * w50;
-    let w65 = w63 + w64;
-    let w66 = w43 - w65;
-    let w67 = w16 * w66;
-    let w68 = w42 + w67;
     let w69 = r[8];
     let w70 = p[12];
     let w71 = r[5];
@@ -163,12 +126,44 @@ pub fn alpha_eta2<S: Scalar>(
     let w73 = x[2];
     let w74 = r[2];
     let w75 = w73 - w74;
-    let w76 = S::tanh(w75);
+    let [w11, w50, w76, _] = S::tanh_x4([w10, w49, w75, w10]);
+    let w12 = w7 * w11;
+    let w24 = w12 * w139;
+    let w25 = w6 - w24;
+    let w26 = w5 - w25;
+    let w29 = S::sq(w11);
+    let w30 = w13 - w29;
+    let w32 = w30 * w31;
+    let w33 = w7 * w32;
+    let w34 = w33 * w139;
+    let w37 = w36 * w11;
+    let w41 = w12 * w140;
+    let w51 = w46 * w50;
+    let w52 = w51 * w139;
+    let w53 = w45 - w52;
+    let w54 = w16 - w53;
+    let w57 = S::sq(w50);
+    let w58 = w13 - w57;
+    let w60 = w58 * w59;
+    let w61 = w46 * w60;
+    let w62 = w61 * w139;
+    let w64 = w36 * w50;
     let w77 = w72 * w76;
     let w78 = w77 * w139;
     let w79 = w71 - w78;
     let w80 = w19 - w79;
-    let w81 = S::tanh(w80);
+    let [w27, w55, w81, _] = S::tanh_x4([w26, w54, w80, w26]);
+    let w28 = w4 * w27;
+    let w35 = w28 + w34;
+    let w38 = w35 + w37;
+    let w39 = w3 - w38;
+    let w42 = w5 * w39;
+    let w56 = w44 * w55;
+    let w63 = w56 + w62;
+    let w65 = w63 + w64;
+    let w66 = w43 - w65;
+    let w67 = w16 * w66;
+    let w68 = w42 + w67;
     let w82 = w70 * w81;
     let w83 = S::sq(w76);
     let w84 = w13 - w83;
@@ -196,8 +191,8 @@ pub fn alpha_eta2<S: Scalar>(
     let w106 = w2 * w105;
     let w107 = f_d_hat[0];
     let w108 = w106 - w107;
+    let (w1, w110) = S::sin_cos(w0);
     let w109 = w1 * w108;
-    let w110 = S::cos(w0);
     let w111 = w96 * w103;
     let w112 = w66 + w111;
     let w113 = w2 * w112;

@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (44), (45), (50), (52), (56), (59), (48).
 //!
-//! Emitted from CasADi's algorithm of 449 instructions; 446 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 449 instructions; 432 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -111,8 +111,6 @@ pub fn alpha_omega<S: Scalar>(
     let w6 = x[0];
     let w7 = r[0];
     let w8 = w6 - w7;
-    let w9 = S::tanh(w8);
-    let w10 = w5 * w9;
     let w11 = S::cst(1.0f64);
     let w12 = S::cst(0.5f64);
     let w13 = S::sq(w3);
@@ -125,26 +123,10 @@ pub fn alpha_omega<S: Scalar>(
     let w20 = w12 * w19;
     let w21 = w11 + w20;
     let w439 = S::recip(w21);
-    let w22 = w10 * w439;
-    let w23 = w4 - w22;
-    let w24 = w3 - w23;
-    let w25 = S::tanh(w24);
-    let w26 = w2 * w25;
-    let w27 = S::sq(w9);
-    let w28 = w11 - w27;
     let w29 = w3 - w4;
-    let w30 = w28 * w29;
-    let w31 = w5 * w30;
-    let w32 = w31 * w439;
-    let w33 = w26 + w32;
     let w34 = p[17];
-    let w35 = w34 * w9;
-    let w36 = w33 + w35;
-    let w37 = w1 - w36;
     let w38 = S::sq(w21);
     let w440 = S::recip(w38);
-    let w39 = w10 * w440;
-    let w40 = w3 * w37;
     let w41 = r[7];
     let w42 = p[11];
     let w43 = r[4];
@@ -152,25 +134,7 @@ pub fn alpha_omega<S: Scalar>(
     let w45 = x[1];
     let w46 = r[1];
     let w47 = w45 - w46;
-    let w48 = S::tanh(w47);
-    let w49 = w44 * w48;
-    let w50 = w49 * w439;
-    let w51 = w43 - w50;
-    let w52 = w14 - w51;
-    let w53 = S::tanh(w52);
-    let w54 = w42 * w53;
-    let w55 = S::sq(w48);
-    let w56 = w11 - w55;
     let w57 = w14 - w43;
-    let w58 = w56 * w57;
-    let w59 = w44 * w58;
-    let w60 = w59 * w439;
-    let w61 = w54 + w60;
-    let w62 = w34 * w48;
-    let w63 = w61 + w62;
-    let w64 = w41 - w63;
-    let w65 = w14 * w64;
-    let w66 = w40 + w65;
     let w67 = r[8];
     let w68 = p[12];
     let w69 = r[5];
@@ -178,12 +142,44 @@ pub fn alpha_omega<S: Scalar>(
     let w71 = x[2];
     let w72 = r[2];
     let w73 = w71 - w72;
-    let w74 = S::tanh(w73);
+    let [w9, w48, w74, _] = S::tanh_x4([w8, w47, w73, w8]);
+    let w10 = w5 * w9;
+    let w22 = w10 * w439;
+    let w23 = w4 - w22;
+    let w24 = w3 - w23;
+    let w27 = S::sq(w9);
+    let w28 = w11 - w27;
+    let w30 = w28 * w29;
+    let w31 = w5 * w30;
+    let w32 = w31 * w439;
+    let w35 = w34 * w9;
+    let w39 = w10 * w440;
+    let w49 = w44 * w48;
+    let w50 = w49 * w439;
+    let w51 = w43 - w50;
+    let w52 = w14 - w51;
+    let w55 = S::sq(w48);
+    let w56 = w11 - w55;
+    let w58 = w56 * w57;
+    let w59 = w44 * w58;
+    let w60 = w59 * w439;
+    let w62 = w34 * w48;
     let w75 = w70 * w74;
     let w76 = w75 * w439;
     let w77 = w69 - w76;
     let w78 = w17 - w77;
-    let w79 = S::tanh(w78);
+    let [w25, w53, w79, _] = S::tanh_x4([w24, w52, w78, w24]);
+    let w26 = w2 * w25;
+    let w33 = w26 + w32;
+    let w36 = w33 + w35;
+    let w37 = w1 - w36;
+    let w40 = w3 * w37;
+    let w54 = w42 * w53;
+    let w61 = w54 + w60;
+    let w63 = w61 + w62;
+    let w64 = w41 - w63;
+    let w65 = w14 * w64;
+    let w66 = w40 + w65;
     let w80 = w68 * w79;
     let w81 = S::sq(w74);
     let w82 = w11 - w81;
@@ -213,11 +209,7 @@ pub fn alpha_omega<S: Scalar>(
     let w105 = f_d_hat[0];
     let w106 = w104 - w105;
     let w107 = r[15];
-    let w108 = S::cos(w107);
     let w109 = r[16];
-    let w110 = w108 * w109;
-    let w111 = w106 * w110;
-    let w112 = S::sin(w107);
     let w113 = r[9];
     let w114 = S::sq(w25);
     let w115 = w11 - w114;
@@ -402,25 +394,12 @@ pub fn alpha_omega<S: Scalar>(
     let w293 = w207 + w292;
     let w294 = w200 + w293;
     let w295 = w0 * w294;
-    let w296 = w112 * w295;
-    let w297 = w111 + w296;
     let w298 = w101 * w278;
     let w299 = w94 * w291;
     let w300 = w298 + w299;
     let w301 = w236 + w300;
     let w302 = w0 * w301;
-    let w303 = w108 * w302;
-    let w304 = w112 * w109;
-    let w305 = w122 * w304;
-    let w306 = w303 - w305;
-    let w307 = w297 - w306;
     let w443 = S::recip(w135);
-    let w308 = w307 * w443;
-    let w309 = w112 * w106;
-    let w310 = w108 * w122;
-    let w311 = w309 - w310;
-    let w312 = w311 * w443;
-    let w313 = w312 * w443;
     let w314 = w106 + w106;
     let w315 = w314 * w295;
     let w316 = w122 + w122;
@@ -436,6 +415,32 @@ pub fn alpha_omega<S: Scalar>(
     let w326 = w318 + w325;
     let w327 = w135 + w135;
     let w328 = w326 / w327;
+    let w444 = S::recip(w132);
+    let w343 = p[13];
+    let w345 = S::cst(2.0f64);
+    let w445 = S::recip(w345);
+    let w351 = w107 * w445;
+    let ([w112, w357, _, _], [w108, w352, _, _]) = S::sin_cos_x4([
+        w107,
+        w351,
+        w107,
+        w107,
+    ]);
+    let w110 = w108 * w109;
+    let w111 = w106 * w110;
+    let w296 = w112 * w295;
+    let w297 = w111 + w296;
+    let w303 = w108 * w302;
+    let w304 = w112 * w109;
+    let w305 = w122 * w304;
+    let w306 = w303 - w305;
+    let w307 = w297 - w306;
+    let w308 = w307 * w443;
+    let w309 = w112 * w106;
+    let w310 = w108 * w122;
+    let w311 = w309 - w310;
+    let w312 = w311 * w443;
+    let w313 = w312 * w443;
     let w329 = w313 * w328;
     let w330 = w308 - w329;
     let w331 = S::sq(w312);
@@ -445,28 +450,36 @@ pub fn alpha_omega<S: Scalar>(
     let w335 = w108 * w106;
     let w336 = w112 * w122;
     let w337 = w335 + w336;
-    let w444 = S::recip(w132);
     let w338 = w337 * w444;
     let w339 = S::atan(w338);
-    let w340 = S::sin(w339);
+    let w344 = S::asin(w312);
+    let w346 = w344 * w445;
+    let w348 = w339 * w445;
+    let w389 = w108 * w295;
+    let w390 = w106 * w304;
+    let w391 = w389 - w390;
+    let w392 = w122 * w110;
+    let w393 = w112 * w302;
+    let w394 = w392 + w393;
+    let w395 = w391 + w394;
+    let w396 = w395 * w444;
+    let w397 = w338 * w444;
+    let w398 = w397 * w324;
+    let w399 = w396 - w398;
+    let w400 = S::sq(w338);
+    let w401 = w11 + w400;
+    let w402 = w399 / w401;
+    let ([w340, w354, w355, w405], [w404, w347, w349, w388]) = S::sin_cos_x4([
+        w339,
+        w346,
+        w348,
+        w344,
+    ]);
     let w341 = w340 * w109;
     let w342 = w334 - w341;
-    let w343 = p[13];
-    let w344 = S::asin(w312);
-    let w345 = S::cst(2.0f64);
-    let w445 = S::recip(w345);
-    let w346 = w344 * w445;
-    let w347 = S::cos(w346);
-    let w348 = w339 * w445;
-    let w349 = S::cos(w348);
     let w350 = w347 * w349;
-    let w351 = w107 * w445;
-    let w352 = S::cos(w351);
     let w353 = w350 * w352;
-    let w354 = S::sin(w346);
-    let w355 = S::sin(w348);
     let w356 = w354 * w355;
-    let w357 = S::sin(w351);
     let w358 = w356 * w357;
     let w359 = w353 + w358;
     let w360 = w359 * w140;
@@ -497,24 +510,7 @@ pub fn alpha_omega<S: Scalar>(
     let w385 = w377 * w384;
     let w386 = w343 * w385;
     let w387 = w342 - w386;
-    let w388 = S::cos(w344);
-    let w389 = w108 * w295;
-    let w390 = w106 * w304;
-    let w391 = w389 - w390;
-    let w392 = w122 * w110;
-    let w393 = w112 * w302;
-    let w394 = w392 + w393;
-    let w395 = w391 + w394;
-    let w396 = w395 * w444;
-    let w397 = w338 * w444;
-    let w398 = w397 * w324;
-    let w399 = w396 - w398;
-    let w400 = S::sq(w338);
-    let w401 = w11 + w400;
-    let w402 = w399 / w401;
     let w403 = w388 * w402;
-    let w404 = S::cos(w339);
-    let w405 = S::sin(w344);
     let w406 = w404 * w405;
     let w407 = w406 * w109;
     let w408 = w403 + w407;

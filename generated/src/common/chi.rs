@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (44), (45), (49), (50).
 //!
-//! Emitted from CasADi's algorithm of 372 instructions; 375 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 372 instructions; 367 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -91,8 +91,6 @@ pub fn chi<S: Scalar>(
     let w6 = x[0];
     let w7 = r[0];
     let w8 = w6 - w7;
-    let w9 = S::tanh(w8);
-    let w10 = w5 * w9;
     let w11 = S::cst(1.0f64);
     let w12 = S::cst(0.5f64);
     let w13 = S::sq(w3);
@@ -105,26 +103,10 @@ pub fn chi<S: Scalar>(
     let w20 = w12 * w19;
     let w21 = w11 + w20;
     let w369 = S::recip(w21);
-    let w22 = w10 * w369;
-    let w23 = w4 - w22;
-    let w24 = w3 - w23;
-    let w25 = S::tanh(w24);
-    let w26 = w2 * w25;
-    let w27 = S::sq(w9);
-    let w28 = w11 - w27;
     let w29 = w3 - w4;
-    let w30 = w28 * w29;
-    let w31 = w5 * w30;
-    let w32 = w31 * w369;
-    let w33 = w26 + w32;
     let w34 = p[17];
-    let w35 = w34 * w9;
-    let w36 = w33 + w35;
-    let w37 = w1 - w36;
     let w38 = S::sq(w21);
     let w370 = S::recip(w38);
-    let w39 = w10 * w370;
-    let w40 = w3 * w37;
     let w41 = r[7];
     let w42 = p[11];
     let w43 = r[4];
@@ -132,25 +114,7 @@ pub fn chi<S: Scalar>(
     let w45 = x[1];
     let w46 = r[1];
     let w47 = w45 - w46;
-    let w48 = S::tanh(w47);
-    let w49 = w44 * w48;
-    let w50 = w49 * w369;
-    let w51 = w43 - w50;
-    let w52 = w14 - w51;
-    let w53 = S::tanh(w52);
-    let w54 = w42 * w53;
-    let w55 = S::sq(w48);
-    let w56 = w11 - w55;
     let w57 = w14 - w43;
-    let w58 = w56 * w57;
-    let w59 = w44 * w58;
-    let w60 = w59 * w369;
-    let w61 = w54 + w60;
-    let w62 = w34 * w48;
-    let w63 = w61 + w62;
-    let w64 = w41 - w63;
-    let w65 = w14 * w64;
-    let w66 = w40 + w65;
     let w67 = r[8];
     let w68 = p[12];
     let w69 = r[5];
@@ -158,12 +122,44 @@ pub fn chi<S: Scalar>(
     let w71 = x[2];
     let w72 = r[2];
     let w73 = w71 - w72;
-    let w74 = S::tanh(w73);
+    let [w9, w48, w74, _] = S::tanh_x4([w8, w47, w73, w8]);
+    let w10 = w5 * w9;
+    let w22 = w10 * w369;
+    let w23 = w4 - w22;
+    let w24 = w3 - w23;
+    let w27 = S::sq(w9);
+    let w28 = w11 - w27;
+    let w30 = w28 * w29;
+    let w31 = w5 * w30;
+    let w32 = w31 * w369;
+    let w35 = w34 * w9;
+    let w39 = w10 * w370;
+    let w49 = w44 * w48;
+    let w50 = w49 * w369;
+    let w51 = w43 - w50;
+    let w52 = w14 - w51;
+    let w55 = S::sq(w48);
+    let w56 = w11 - w55;
+    let w58 = w56 * w57;
+    let w59 = w44 * w58;
+    let w60 = w59 * w369;
+    let w62 = w34 * w48;
     let w75 = w70 * w74;
     let w76 = w75 * w369;
     let w77 = w69 - w76;
     let w78 = w17 - w77;
-    let w79 = S::tanh(w78);
+    let [w25, w53, w79, _] = S::tanh_x4([w24, w52, w78, w24]);
+    let w26 = w2 * w25;
+    let w33 = w26 + w32;
+    let w36 = w33 + w35;
+    let w37 = w1 - w36;
+    let w40 = w3 * w37;
+    let w54 = w42 * w53;
+    let w61 = w54 + w60;
+    let w63 = w61 + w62;
+    let w64 = w41 - w63;
+    let w65 = w14 * w64;
+    let w66 = w40 + w65;
     let w80 = w68 * w79;
     let w81 = S::sq(w74);
     let w82 = w11 - w81;
@@ -193,11 +189,10 @@ pub fn chi<S: Scalar>(
     let w105 = f_d_hat[0];
     let w106 = w104 - w105;
     let w107 = r[15];
-    let w108 = S::cos(w107);
     let w109 = r[16];
+    let (w112, w108) = S::sin_cos(w107);
     let w110 = w108 * w109;
     let w111 = w106 * w110;
-    let w112 = S::sin(w107);
     let w113 = r[9];
     let w114 = S::sq(w25);
     let w115 = w11 - w114;
@@ -428,11 +423,7 @@ pub fn chi<S: Scalar>(
     let w374 = S::recip(w132);
     let w338 = w337 * w374;
     let w339 = S::atan(w338);
-    let w340 = S::sin(w339);
-    let w341 = w340 * w109;
-    let w342 = w334 - w341;
     let w343 = S::asin(w312);
-    let w344 = S::cos(w343);
     let w345 = w108 * w295;
     let w346 = w106 * w304;
     let w347 = w345 - w346;
@@ -447,9 +438,15 @@ pub fn chi<S: Scalar>(
     let w356 = S::sq(w338);
     let w357 = w11 + w356;
     let w358 = w355 / w357;
+    let ([w340, w361, _, _], [w360, w344, _, _]) = S::sin_cos_x4([
+        w339,
+        w343,
+        w339,
+        w339,
+    ]);
+    let w341 = w340 * w109;
+    let w342 = w334 - w341;
     let w359 = w344 * w358;
-    let w360 = S::cos(w339);
-    let w361 = S::sin(w343);
     let w362 = w360 * w361;
     let w363 = w362 * w109;
     let w364 = w359 + w363;

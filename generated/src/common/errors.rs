@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (27).
 //!
-//! Emitted from CasADi's algorithm of 63 instructions; 54 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 63 instructions; 52 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -118,8 +118,6 @@ pub fn errors<S: Scalar>(
     let w9 = x[3];
     let w10 = r[3];
     let w11 = p[7];
-    let w12 = S::tanh(w2);
-    let w13 = w11 * w12;
     let w14 = S::cst(1.0f64);
     let w15 = S::cst(0.5f64);
     let w16 = S::sq(w9);
@@ -132,19 +130,19 @@ pub fn errors<S: Scalar>(
     let w23 = w15 * w22;
     let w24 = w14 + w23;
     let w52 = S::recip(w24);
+    let w28 = r[4];
+    let w29 = p[8];
+    let w35 = r[5];
+    let w36 = p[9];
+    let [w12, w30, w37, _] = S::tanh_x4([w2, w5, w8, w2]);
+    let w13 = w11 * w12;
     let w25 = w13 * w52;
     let w26 = w10 - w25;
     let w27 = w9 - w26;
-    let w28 = r[4];
-    let w29 = p[8];
-    let w30 = S::tanh(w5);
     let w31 = w29 * w30;
     let w32 = w31 * w52;
     let w33 = w28 - w32;
     let w34 = w17 - w33;
-    let w35 = r[5];
-    let w36 = p[9];
-    let w37 = S::tanh(w8);
     let w38 = w36 * w37;
     let w39 = w38 * w52;
     let w40 = w35 - w39;

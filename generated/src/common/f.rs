@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42).
 //!
-//! Emitted from CasADi's algorithm of 130 instructions; 128 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 130 instructions; 124 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -94,8 +94,6 @@ pub fn f<S: Scalar>(
     let w6 = x[0];
     let w7 = r[0];
     let w8 = w6 - w7;
-    let w9 = S::tanh(w8);
-    let w10 = w5 * w9;
     let w11 = S::cst(1.0f64);
     let w12 = S::cst(0.5f64);
     let w13 = S::sq(w3);
@@ -108,26 +106,10 @@ pub fn f<S: Scalar>(
     let w20 = w12 * w19;
     let w21 = w11 + w20;
     let w126 = S::recip(w21);
-    let w22 = w10 * w126;
-    let w23 = w4 - w22;
-    let w24 = w3 - w23;
-    let w25 = S::tanh(w24);
-    let w26 = w2 * w25;
-    let w27 = S::sq(w9);
-    let w28 = w11 - w27;
     let w29 = w3 - w4;
-    let w30 = w28 * w29;
-    let w31 = w5 * w30;
-    let w32 = w31 * w126;
-    let w33 = w26 + w32;
     let w34 = p[17];
-    let w35 = w34 * w9;
-    let w36 = w33 + w35;
-    let w37 = w1 - w36;
     let w38 = S::sq(w21);
     let w127 = S::recip(w38);
-    let w39 = w10 * w127;
-    let w40 = w3 * w37;
     let w41 = r[7];
     let w42 = p[11];
     let w43 = r[4];
@@ -135,25 +117,7 @@ pub fn f<S: Scalar>(
     let w45 = x[1];
     let w46 = r[1];
     let w47 = w45 - w46;
-    let w48 = S::tanh(w47);
-    let w49 = w44 * w48;
-    let w50 = w49 * w126;
-    let w51 = w43 - w50;
-    let w52 = w14 - w51;
-    let w53 = S::tanh(w52);
-    let w54 = w42 * w53;
-    let w55 = S::sq(w48);
-    let w56 = w11 - w55;
     let w57 = w14 - w43;
-    let w58 = w56 * w57;
-    let w59 = w44 * w58;
-    let w60 = w59 * w126;
-    let w61 = w54 + w60;
-    let w62 = w34 * w48;
-    let w63 = w61 + w62;
-    let w64 = w41 - w63;
-    let w65 = w14 * w64;
-    let w66 = w40 + w65;
     let w67 = r[8];
     let w68 = p[12];
     let w69 = r[5];
@@ -161,12 +125,44 @@ pub fn f<S: Scalar>(
     let w71 = x[2];
     let w72 = r[2];
     let w73 = w71 - w72;
-    let w74 = S::tanh(w73);
+    let [w9, w48, w74, _] = S::tanh_x4([w8, w47, w73, w8]);
+    let w10 = w5 * w9;
+    let w22 = w10 * w126;
+    let w23 = w4 - w22;
+    let w24 = w3 - w23;
+    let w27 = S::sq(w9);
+    let w28 = w11 - w27;
+    let w30 = w28 * w29;
+    let w31 = w5 * w30;
+    let w32 = w31 * w126;
+    let w35 = w34 * w9;
+    let w39 = w10 * w127;
+    let w49 = w44 * w48;
+    let w50 = w49 * w126;
+    let w51 = w43 - w50;
+    let w52 = w14 - w51;
+    let w55 = S::sq(w48);
+    let w56 = w11 - w55;
+    let w58 = w56 * w57;
+    let w59 = w44 * w58;
+    let w60 = w59 * w126;
+    let w62 = w34 * w48;
     let w75 = w70 * w74;
     let w76 = w75 * w126;
     let w77 = w69 - w76;
     let w78 = w17 - w77;
-    let w79 = S::tanh(w78);
+    let [w25, w53, w79, _] = S::tanh_x4([w24, w52, w78, w24]);
+    let w26 = w2 * w25;
+    let w33 = w26 + w32;
+    let w36 = w33 + w35;
+    let w37 = w1 - w36;
+    let w40 = w3 * w37;
+    let w54 = w42 * w53;
+    let w61 = w54 + w60;
+    let w63 = w61 + w62;
+    let w64 = w41 - w63;
+    let w65 = w14 * w64;
+    let w66 = w40 + w65;
     let w80 = w68 * w79;
     let w81 = S::sq(w74);
     let w82 = w11 - w81;

@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (29), (39), (42), (44), (45), (50), (52), (56), (59), (48), (55), (62), (63), (66).
 //!
-//! Emitted from CasADi's algorithm of 1045 instructions; 1012 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 1045 instructions; 998 statements remain after dead-code elimination.
 
 use quadtrack_scalar::Scalar;
 
@@ -208,8 +208,6 @@ pub fn step<S: Scalar>(
     let w6 = x[0];
     let w7 = r[0];
     let w8 = w6 - w7;
-    let w9 = S::tanh(w8);
-    let w10 = w5 * w9;
     let w11 = S::cst(1.0f64);
     let w12 = S::cst(0.5f64);
     let w13 = S::sq(w3);
@@ -222,26 +220,10 @@ pub fn step<S: Scalar>(
     let w20 = w12 * w19;
     let w21 = w11 + w20;
     let w1001 = S::recip(w21);
-    let w22 = w10 * w1001;
-    let w23 = w4 - w22;
-    let w24 = w3 - w23;
-    let w25 = S::tanh(w24);
-    let w26 = w2 * w25;
-    let w27 = S::sq(w9);
-    let w28 = w11 - w27;
     let w29 = w3 - w4;
-    let w30 = w28 * w29;
-    let w31 = w5 * w30;
-    let w32 = w31 * w1001;
-    let w33 = w26 + w32;
     let w34 = p[17];
-    let w35 = w34 * w9;
-    let w36 = w33 + w35;
-    let w37 = w1 - w36;
     let w38 = S::sq(w21);
     let w1002 = S::recip(w38);
-    let w39 = w10 * w1002;
-    let w40 = w3 * w37;
     let w41 = r[7];
     let w42 = p[11];
     let w43 = r[4];
@@ -249,25 +231,7 @@ pub fn step<S: Scalar>(
     let w45 = x[1];
     let w46 = r[1];
     let w47 = w45 - w46;
-    let w48 = S::tanh(w47);
-    let w49 = w44 * w48;
-    let w50 = w49 * w1001;
-    let w51 = w43 - w50;
-    let w52 = w14 - w51;
-    let w53 = S::tanh(w52);
-    let w54 = w42 * w53;
-    let w55 = S::sq(w48);
-    let w56 = w11 - w55;
     let w57 = w14 - w43;
-    let w58 = w56 * w57;
-    let w59 = w44 * w58;
-    let w60 = w59 * w1001;
-    let w61 = w54 + w60;
-    let w62 = w34 * w48;
-    let w63 = w61 + w62;
-    let w64 = w41 - w63;
-    let w65 = w14 * w64;
-    let w66 = w40 + w65;
     let w67 = r[8];
     let w68 = p[12];
     let w69 = r[5];
@@ -275,12 +239,44 @@ pub fn step<S: Scalar>(
     let w71 = x[2];
     let w72 = r[2];
     let w73 = w71 - w72;
-    let w74 = S::tanh(w73);
+    let [w9, w48, w74, _] = S::tanh_x4([w8, w47, w73, w8]);
+    let w10 = w5 * w9;
+    let w22 = w10 * w1001;
+    let w23 = w4 - w22;
+    let w24 = w3 - w23;
+    let w27 = S::sq(w9);
+    let w28 = w11 - w27;
+    let w30 = w28 * w29;
+    let w31 = w5 * w30;
+    let w32 = w31 * w1001;
+    let w35 = w34 * w9;
+    let w39 = w10 * w1002;
+    let w49 = w44 * w48;
+    let w50 = w49 * w1001;
+    let w51 = w43 - w50;
+    let w52 = w14 - w51;
+    let w55 = S::sq(w48);
+    let w56 = w11 - w55;
+    let w58 = w56 * w57;
+    let w59 = w44 * w58;
+    let w60 = w59 * w1001;
+    let w62 = w34 * w48;
     let w75 = w70 * w74;
     let w76 = w75 * w1001;
     let w77 = w69 - w76;
     let w78 = w17 - w77;
-    let w79 = S::tanh(w78);
+    let [w25, w53, w79, _] = S::tanh_x4([w24, w52, w78, w24]);
+    let w26 = w2 * w25;
+    let w33 = w26 + w32;
+    let w36 = w33 + w35;
+    let w37 = w1 - w36;
+    let w40 = w3 * w37;
+    let w54 = w42 * w53;
+    let w61 = w54 + w60;
+    let w63 = w61 + w62;
+    let w64 = w41 - w63;
+    let w65 = w14 * w64;
+    let w66 = w40 + w65;
     let w80 = w68 * w79;
     let w81 = S::sq(w74);
     let w82 = w11 - w81;
@@ -329,47 +325,29 @@ pub fn step<S: Scalar>(
     let w124 = w122 + w123;
     let w125 = S::sqrt(w124);
     let w126 = r[15];
-    let w127 = S::sin(w126);
+    let w1004 = S::recip(w125);
+    let w1005 = S::recip(w119);
+    let w139 = S::cst(2.0f64);
+    let w1006 = S::recip(w139);
+    let w145 = w126 * w1006;
+    let ([w127, w151, _, _], [w129, w146, _, _]) = S::sin_cos_x4([
+        w126,
+        w145,
+        w126,
+        w126,
+    ]);
     let w128 = w127 * w106;
-    let w129 = S::cos(w126);
     let w130 = w129 * w111;
     let w131 = w128 - w130;
-    let w1004 = S::recip(w125);
     let w132 = w131 * w1004;
     let w133 = S::asin(w132);
     let w134 = w129 * w106;
     let w135 = w127 * w111;
     let w136 = w134 + w135;
-    let w1005 = S::recip(w119);
     let w137 = w136 * w1005;
     let w138 = S::atan(w137);
-    let w139 = S::cst(2.0f64);
-    let w1006 = S::recip(w139);
     let w140 = w133 * w1006;
-    let w141 = S::cos(w140);
     let w142 = w138 * w1006;
-    let w143 = S::cos(w142);
-    let w144 = w141 * w143;
-    let w145 = w126 * w1006;
-    let w146 = S::cos(w145);
-    let w147 = w144 * w146;
-    let w148 = S::sin(w140);
-    let w149 = S::sin(w142);
-    let w150 = w148 * w149;
-    let w151 = S::sin(w145);
-    let w152 = w150 * w151;
-    let w153 = w147 + w152;
-    let w154 = w148 * w143;
-    let w155 = w154 * w146;
-    let w156 = w141 * w149;
-    let w157 = w156 * w151;
-    let w158 = w155 - w157;
-    let w159 = w156 * w146;
-    let w160 = w154 * w151;
-    let w161 = w159 + w160;
-    let w162 = w144 * w151;
-    let w163 = w150 * w146;
-    let w164 = w162 - w163;
     let w165 = r[16];
     let w166 = w129 * w165;
     let w167 = w106 * w166;
@@ -575,10 +553,6 @@ pub fn step<S: Scalar>(
     let w365 = S::sqrt(w364);
     let w1009 = S::recip(w365);
     let w366 = w362 * w1009;
-    let w367 = S::sin(w138);
-    let w368 = w367 * w165;
-    let w369 = w366 - w368;
-    let w370 = S::cos(w133);
     let w371 = w129 * w331;
     let w372 = w106 * w340;
     let w373 = w371 - w372;
@@ -594,9 +568,31 @@ pub fn step<S: Scalar>(
     let w383 = w11 + w382;
     let w1010 = S::recip(w383);
     let w384 = w381 * w1010;
+    let ([w148, w149, w367, w387], [w141, w143, w386, w370]) = S::sin_cos_x4([
+        w140,
+        w142,
+        w138,
+        w133,
+    ]);
+    let w144 = w141 * w143;
+    let w147 = w144 * w146;
+    let w150 = w148 * w149;
+    let w152 = w150 * w151;
+    let w153 = w147 + w152;
+    let w154 = w148 * w143;
+    let w155 = w154 * w146;
+    let w156 = w141 * w149;
+    let w157 = w156 * w151;
+    let w158 = w155 - w157;
+    let w159 = w156 * w146;
+    let w160 = w154 * w151;
+    let w161 = w159 + w160;
+    let w162 = w144 * w151;
+    let w163 = w150 * w146;
+    let w164 = w162 - w163;
+    let w368 = w367 * w165;
+    let w369 = w366 - w368;
     let w385 = w370 * w384;
-    let w386 = S::cos(w138);
-    let w387 = S::sin(w133);
     let w388 = w386 * w387;
     let w389 = w388 * w165;
     let w390 = w385 + w389;
