@@ -33,7 +33,7 @@ use std::ffi::c_int;
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{criterion_group, Criterion, Throughput};
 use quadtrack_generated::{common, exact};
 use quadtrack_independent as ind;
 use quadtrack_sim::reference::{Reference as _, Trajectory};
@@ -141,6 +141,54 @@ fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     d / b.iter().map(|y| y.abs()).fold(1.0, f64::max)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The alternatives of `controller_step` as out-of-line functions: like CasADi's C, each is one
+// call, so its machine code does not depend on the loop it is timed in (inlined into criterion's
+// loop, the generated step came out up to 20 % slower or faster depending on the surrounding
+// code; out of line, criterion and the interleaved rounds agree).
+
+type P32 = ([f32; 13], [f32; 18], [f32; 18], [f32; 3]);
+
+#[inline(never)]
+fn generated_f64(pt: &Point) -> exact::StepOutput<f64> {
+    exact::step(&pt.x, &pt.r, &pt.p, &pt.fd)
+}
+
+#[inline(never)]
+fn generated_f32(pt: &P32) -> exact::StepOutput<f32> {
+    exact::step(&pt.0, &pt.1, &pt.2, &pt.3)
+}
+
+#[inline(never)]
+fn num_dual(pt: &Point) -> ind::StepOutput<f64> {
+    ind::step(
+        &pt.x,
+        &pt.r,
+        &pt.p,
+        &pt.fd,
+        ind::Variant::Exact,
+        ind::Sigma::Tanh,
+    )
+}
+
+#[inline(never)]
+fn finite_diff(pt: &Point) -> (f64, [f64; 3], [f64; 4]) {
+    fd::step(&pt.x, &pt.r, &pt.p, &pt.fd)
+}
+
+fn to_f32(pts: &[Point]) -> Vec<P32> {
+    pts.iter()
+        .map(|p| {
+            (
+                p.x.map(|v| v as f32),
+                p.r.map(|v| v as f32),
+                p.p.map(|v| v as f32),
+                p.fd.map(|v| v as f32),
+            )
+        })
+        .collect()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -491,9 +539,12 @@ fn controller_step(c: &mut Criterion) {
 
     g.bench_function("generated_f64", |b| {
         let mut it = Cycle::new(&pts);
+        b.iter(|| generated_f64(black_box(it.next())))
+    });
+    g.bench_function("generated_f64_unit", |b| {
+        let mut it = Cycle::new(&pts);
         b.iter(|| {
-            let pt = black_box(it.next());
-            black_box(exact::step(&pt.x, &pt.r, &pt.p, &pt.fd))
+            black_box(generated_f64(black_box(it.next())));
         })
     });
     g.bench_function("casadi_c", |b| {
@@ -513,23 +564,9 @@ fn controller_step(c: &mut Criterion) {
         })
     });
     g.bench_function("generated_f32", |b| {
-        type P32 = ([f32; 13], [f32; 18], [f32; 18], [f32; 3]);
-        let p32: Vec<P32> = pts
-            .iter()
-            .map(|p| {
-                (
-                    p.x.map(|v| v as f32),
-                    p.r.map(|v| v as f32),
-                    p.p.map(|v| v as f32),
-                    p.fd.map(|v| v as f32),
-                )
-            })
-            .collect();
+        let p32 = to_f32(&pts);
         let mut it = Cycle::new(&p32);
-        b.iter(|| {
-            let (x, r, p, fd) = black_box(it.next());
-            black_box(exact::step(x, r, p, fd))
-        })
+        b.iter(|| generated_f32(black_box(it.next())))
     });
     g.bench_function("controller_api", |b| {
         // Controller::step_array validates its inputs: use the points with the paper's p.
@@ -553,24 +590,11 @@ fn controller_step(c: &mut Criterion) {
     });
     g.bench_function("num_dual", |b| {
         let mut it = Cycle::new(&pts);
-        b.iter(|| {
-            let pt = black_box(it.next());
-            black_box(ind::step(
-                &pt.x,
-                &pt.r,
-                &pt.p,
-                &pt.fd,
-                ind::Variant::Exact,
-                ind::Sigma::Tanh,
-            ))
-        })
+        b.iter(|| num_dual(black_box(it.next())))
     });
     g.bench_function("finite_diff", |b| {
         let mut it = Cycle::new(&pts);
-        b.iter(|| {
-            let pt = black_box(it.next());
-            black_box(fd::step(&pt.x, &pt.r, &pt.p, &pt.fd))
-        })
+        b.iter(|| finite_diff(black_box(it.next())))
     });
     g.finish();
 }
@@ -871,6 +895,69 @@ fn batch(c: &mut Criterion) {
     g.finish();
 }
 
+/// `QUADTRACK_INTERLEAVED=ROUNDS`: before criterion, times the `controller_step` alternatives
+/// in interleaved rounds (each round: 2000 calls of each, in turn) and prints, per alternative,
+/// the fastest round and the median round, and the ratios to `casadi_c` of the fastest rounds.
+/// On a shared machine the fastest round is the least disturbed one, and interleaving puts every
+/// alternative under the same load, so these ratios are stable where criterion's are not.
+fn interleaved() {
+    let Some(rounds) = std::env::var("QUADTRACK_INTERLEAVED")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    else {
+        return;
+    };
+    let pts = shuffled_points();
+    let (mut c, mut cf) = (casadi_c(), casadi_c_fastmath());
+    const CALLS: usize = 2000;
+    fn round(pts: &[Point], f: &mut dyn FnMut(&Point)) -> f64 {
+        let t = std::time::Instant::now();
+        for k in 0..CALLS {
+            f(black_box(&pts[k % pts.len()]));
+        }
+        t.elapsed().as_secs_f64() * 1e9 / CALLS as f64
+    }
+    let names = [
+        "generated_f64",
+        "casadi_c",
+        "casadi_c_fastmath",
+        "generated_f32",
+    ];
+    let p32 = to_f32(&pts);
+    let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(rounds); names.len()];
+    let mut i32 = 0usize;
+    for _ in 0..rounds {
+        times[0].push(round(&pts, &mut |pt| {
+            black_box(generated_f64(pt));
+        }));
+        times[1].push(round(&pts, &mut |pt| {
+            black_box(c.call(pt));
+        }));
+        times[2].push(round(&pts, &mut |pt| {
+            black_box(cf.call(pt));
+        }));
+        times[3].push(round(&pts, &mut |_| {
+            black_box(generated_f32(black_box(&p32[i32 % p32.len()])));
+            i32 += 1;
+        }));
+    }
+    let stats: Vec<(f64, f64)> = times
+        .iter_mut()
+        .map(|t| {
+            t.sort_by(f64::total_cmp);
+            (t[0], t[t.len() / 2])
+        })
+        .collect();
+    for (n, (min, med)) in names.iter().zip(&stats) {
+        eprintln!(
+            "interleaved: controller_step/{n:<18} fastest round {min:7.1} ns  median round {med:7.1} ns  \
+             fastest / casadi_c {:.3}  fastest / casadi_c_fastmath {:.3}",
+            min / stats[1].0,
+            min / stats[2].0
+        );
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
@@ -878,4 +965,8 @@ criterion_group! {
         .measurement_time(Duration::from_secs(4));
     targets = controller_step, functions, plant_and_sim, batch
 }
-criterion_main!(benches);
+fn main() {
+    interleaved();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -23,9 +23,12 @@ struct Counts {
     recip: usize,
     /// `sqrt`
     sqrt: usize,
-    /// libm calls: tanh, sin, cos, tan, asin, acos, atan, atan2, exp, log, pow; a fused
-    /// `sin_cos` is one call
+    /// transcendental calls: tanh, sin, cos, tan, asin, acos, atan, atan2, exp, log, pow; a
+    /// grouped call (`tanh_x4`, `sin_cos`, `sin_cos_x4`) counts once
     transcendental: usize,
+    /// of which grouped calls, and the scalar calls they replace
+    grouped: usize,
+    lanes: usize,
     /// `neg`, `fabs`, `assign`
     other: usize,
     /// statements of the emitted body (every instruction but `output`)
@@ -35,7 +38,7 @@ struct Counts {
 fn count(f: &Function) -> Counts {
     let mut c = Counts::default();
     for instr in &f.body {
-        if instr.res().is_some() {
+        if instr.is_statement() {
             c.statements += 1;
         }
         match instr {
@@ -62,6 +65,11 @@ fn count(f: &Function) -> Counts {
                 BinaryOp::Atan2 | BinaryOp::Pow | BinaryOp::ConstPow => c.transcendental += 1,
             },
             Instr::Powf { .. } => c.transcendental += 1,
+            Instr::Lanes { res, .. } => {
+                c.transcendental += 1;
+                c.grouped += 1;
+                c.lanes += res.iter().flatten().count();
+            }
             Instr::Input { .. } | Instr::Output { .. } | Instr::Const { .. } => {}
         }
     }
@@ -74,15 +82,20 @@ fn op_counts_of_the_generated_functions() {
     let text = std::fs::read_to_string(path).expect("generated/export/law.json");
     let law = quadtrack_emit::parse::parse_export(&text).expect("export parses");
     let emitted = quadtrack_emit::compile(&text).expect("export compiles");
-    let header = "| function | source | statements | mul | add | div | recip | sqrt | transcendental | other |";
+    let header = "| function | source | statements | mul | add | div | recip | sqrt | transcendental calls (grouped: scalar calls replaced) | other |";
     println!("{header}\n|---|---|---|---|---|---|---|---|---|---|");
     for (raw, out) in law.functions.iter().zip(&emitted.functions) {
         assert_eq!(raw.path(), out.path());
         let base = passes::eliminate_dead_code(passes::lower_pow(raw.clone()).expect("lower-pow"));
         let (a, b) = (count(&base), count(out));
         for (source, c) in [("CasADi", a), ("emitted", b)] {
+            let calls = if c.grouped > 0 {
+                format!("{} ({}: {})", c.transcendental, c.grouped, c.lanes)
+            } else {
+                c.transcendental.to_string()
+            };
             println!(
-                "| `{}` | {source} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| `{}` | {source} | {} | {} | {} | {} | {} | {} | {calls} | {} |",
                 raw.path(),
                 c.statements,
                 c.mul,
@@ -90,7 +103,6 @@ fn op_counts_of_the_generated_functions() {
                 c.div,
                 c.recip,
                 c.sqrt,
-                c.transcendental,
                 c.other
             );
         }
@@ -102,6 +114,12 @@ fn op_counts_of_the_generated_functions() {
             raw.path()
         );
         assert!(b.transcendental <= a.transcendental, "{}", raw.path());
+        assert_eq!(
+            b.transcendental - b.grouped + b.lanes,
+            a.transcendental,
+            "{}: every scalar call is kept or in one lane",
+            raw.path()
+        );
         assert_eq!(b.sqrt, a.sqrt, "{}", raw.path());
         assert!(b.add <= a.add, "{}", raw.path());
     }

@@ -8,7 +8,8 @@
 //! 2. [`validate::validate`]: names usable in Rust and not colliding, SSA bodies, every output
 //!    entry written exactly once;
 //! 3. [`passes::run_passes`] with [`passes::DEFAULT_PASSES`]: IR -> IR rewrites
-//!    ([`passes::lower_pow`], [`passes::eliminate_dead_code`]; optimisations go here);
+//!    ([`passes::lower_pow`], [`passes::eliminate_dead_code`], the optimisations
+//!    [`passes::shared_reciprocals`] and [`passes::group_calls`]);
 //! 4. [`emit::emit_crate`]: IR -> the files' text, every Rust file through
 //!    [`emit::render_rust`] (syn + prettyplease) and every file behind [`emit::header`];
 //! 5. [`write::write_files`]: atomic writes, skipped when unchanged, stale generated files removed.

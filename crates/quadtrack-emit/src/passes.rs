@@ -2,9 +2,13 @@
 //!
 //! Every pass has the type [`Pass`] and must keep the body valid in the sense of
 //! [`check_body`]; [`run_passes`] checks that after each pass, so a broken pass is reported as an
-//! internal error naming it rather than as wrong code. To add an optimisation (say, one reciprocal
-//! per repeated denominator), write it as a [`Pass`], unit-test it, and add it to
-//! [`DEFAULT_PASSES`] before `dead-code`, which then removes what the rewrite left unused.
+//! internal error naming it rather than as wrong code. To add an optimisation, write it as a
+//! [`Pass`], unit-test it, and add it to [`DEFAULT_PASSES`] before the last `dead-code`, which
+//! then removes what the rewrite left unused.
+//!
+//! The default chain: [`lower_pow`], [`eliminate_dead_code`], [`shared_reciprocals`] (one
+//! `1/d` per repeated divisor), [`group_calls`] (independent `tanh` into `S::tanh_x4`, `sin`/`cos`
+//! pairs into `S::sin_cos` / `S::sin_cos_x4`), [`eliminate_dead_code`].
 
 use std::collections::{HashMap, HashSet};
 
@@ -110,9 +114,9 @@ pub fn lower_pow(mut f: Function) -> Result<Function> {
 /// used once are left alone.
 ///
 /// CasADi's graph of the law divides by a few quantities many times (Delta, Delta^2, |Omega|,
-/// cos alpha_theta, ...): in `exact::step`, 101 divisions by 19 distinct slots. A division costs
-/// several multiplications of latency and throughput, so this turns most of them into
-/// multiplications.
+/// m, ...): in `exact::step`, 98 of the 101 divisions go to 11 slots, which become 11
+/// reciprocals and 98 multiplications. A division costs several multiplications of latency and
+/// throughput (and does not pipeline as well).
 ///
 /// It changes rounding: `a * (1/d)` is within about 1.5 ulp of the correctly rounded `a / d`,
 /// not equal to it. The golden test (`tests/golden.rs`, `|a - b|_inf <= 1e-12 max(|b|_inf, 1)`
@@ -648,6 +652,169 @@ mod tests {
             g.functions[0].body,
             vec![input(0, 0), input(1, 1), div(2, 0, 1), out(2, 0)]
         );
+    }
+
+    fn un(op: UnaryOp, res: usize, arg: usize) -> Instr {
+        Instr::Unary { op, res, arg }
+    }
+    fn add(res: usize, lhs: usize, rhs: usize) -> Instr {
+        Instr::Binary {
+            op: BinaryOp::Add,
+            res,
+            lhs,
+            rhs,
+        }
+    }
+
+    #[test]
+    fn independent_tanh_calls_share_one_lanes_call_by_level() {
+        // t2 = tanh(x0), t3 = tanh(x1) are independent (level 0); s4 = t2 + x1 and
+        // t5 = tanh(s4) depends on t2 (level 1); t6 = tanh(x2) is level 0 again.
+        let mut f = func(vec![
+            input(0, 0),
+            input(1, 1),
+            un(UnaryOp::Tanh, 2, 0),
+            add(4, 2, 1),
+            un(UnaryOp::Tanh, 5, 4),
+            un(UnaryOp::Tanh, 3, 1),
+            input(7, 2),
+            un(UnaryOp::Tanh, 6, 7),
+            add(8, 5, 3),
+            add(9, 8, 6),
+            out(9, 0),
+        ]);
+        f.inputs[0].size = 3;
+        let g = group_calls(f.clone());
+        check_body(&g).unwrap();
+        // Level 0 (x0, x1, x2) is one call, placed after its last member; what read t2 in
+        // between (s4, tanh(s4)) moved after it. tanh(s4) is alone on level 1 and stays.
+        assert_eq!(
+            g.body,
+            vec![
+                input(0, 0),
+                input(1, 1),
+                input(7, 2),
+                Instr::Lanes {
+                    func: LaneFn::Tanh,
+                    args: vec![0, 1, 7],
+                    res: vec![Some(2), Some(3), Some(6)],
+                },
+                add(4, 2, 1),
+                un(UnaryOp::Tanh, 5, 4),
+                add(8, 5, 3),
+                add(9, 8, 6),
+                out(9, 0),
+            ]
+        );
+        assert_eq!(group_calls(g.clone()), g, "idempotent");
+        // Nothing to group: one tanh per level.
+        let h = func(vec![
+            input(0, 0),
+            un(UnaryOp::Tanh, 1, 0),
+            un(UnaryOp::Tanh, 2, 1),
+            out(2, 0),
+        ]);
+        assert_eq!(group_calls(h.clone()), h);
+    }
+
+    #[test]
+    fn sin_and_cos_pairs_fuse_and_group() {
+        // sin/cos of x0 (level 0), of x1 (level 0), of a = asin(sin x0) (level 1, alone: fused
+        // pair), and a lone sin of x1 * x1 (not fused: no cos).
+        let f = func(vec![
+            input(0, 0),
+            input(1, 1),
+            un(UnaryOp::Sin, 2, 0),
+            un(UnaryOp::Asin, 3, 2),
+            un(UnaryOp::Cos, 4, 0),
+            un(UnaryOp::Cos, 5, 1),
+            un(UnaryOp::Sin, 6, 1),
+            un(UnaryOp::Sin, 7, 3),
+            un(UnaryOp::Cos, 8, 3),
+            Instr::Binary {
+                op: BinaryOp::Mul,
+                res: 9,
+                lhs: 1,
+                rhs: 1,
+            },
+            un(UnaryOp::Sin, 10, 9),
+            add(11, 4, 5),
+            add(12, 11, 6),
+            add(13, 12, 7),
+            add(14, 13, 8),
+            add(15, 14, 10),
+            out(15, 0),
+        ]);
+        let g = group_calls(f);
+        check_body(&g).unwrap();
+        assert_eq!(
+            g.body[..6],
+            [
+                input(0, 0),
+                input(1, 1),
+                Instr::Lanes {
+                    func: LaneFn::SinCos,
+                    args: vec![0, 1],
+                    res: vec![Some(2), Some(4), Some(6), Some(5)],
+                },
+                un(UnaryOp::Asin, 3, 2),
+                Instr::Lanes {
+                    func: LaneFn::SinCos,
+                    args: vec![3],
+                    res: vec![Some(7), Some(8)],
+                },
+                Instr::Binary {
+                    op: BinaryOp::Mul,
+                    res: 9,
+                    lhs: 1,
+                    rhs: 1
+                },
+            ]
+        );
+        assert_eq!(g.body[6], un(UnaryOp::Sin, 10, 9));
+        assert_eq!(g.body.len(), 13);
+    }
+
+    #[test]
+    fn more_than_four_lanes_split_and_dead_lanes_are_dropped() {
+        let mut body: Vec<Instr> = (0..6).map(|k| input(k, k)).collect();
+        body.extend((0..6).map(|k| un(UnaryOp::Tanh, 10 + k, k)));
+        // Only tanh(x0..x4) are used; tanh(x5) is dead.
+        body.push(add(20, 10, 11));
+        body.push(add(21, 20, 12));
+        body.push(add(22, 21, 13));
+        body.push(add(23, 22, 14));
+        body.push(out(23, 0));
+        let mut f = func(body);
+        f.inputs[0].size = 6;
+        let g = eliminate_dead_code(group_calls(f));
+        check_body(&g).unwrap();
+        let lanes: Vec<&Instr> = g
+            .body
+            .iter()
+            .filter(|i| matches!(i, Instr::Lanes { .. }))
+            .collect();
+        assert_eq!(
+            lanes,
+            vec![
+                &Instr::Lanes {
+                    func: LaneFn::Tanh,
+                    args: vec![0, 1, 2, 3],
+                    res: vec![Some(10), Some(11), Some(12), Some(13)],
+                },
+                &Instr::Lanes {
+                    func: LaneFn::Tanh,
+                    args: vec![4, 5],
+                    res: vec![Some(14), None],
+                },
+            ]
+        );
+        // A lanes call with no live result goes away.
+        let mut h = g.clone();
+        h.body.retain(|i| !matches!(i, Instr::Output { .. }));
+        h.body.push(out(0, 0));
+        let h = eliminate_dead_code(h);
+        assert_eq!(h.body, vec![input(0, 0), out(0, 0)]);
     }
 
     #[test]
