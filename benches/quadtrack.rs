@@ -541,12 +541,6 @@ fn controller_step(c: &mut Criterion) {
         let mut it = Cycle::new(&pts);
         b.iter(|| generated_f64(black_box(it.next())))
     });
-    g.bench_function("generated_f64_unit", |b| {
-        let mut it = Cycle::new(&pts);
-        b.iter(|| {
-            black_box(generated_f64(black_box(it.next())));
-        })
-    });
     g.bench_function("casadi_c", |b| {
         let mut cas = casadi_c();
         let mut it = Cycle::new(&pts);

@@ -1,10 +1,12 @@
 //! The generated Rust reproduces CasADi's own evaluation (the golden vectors of the build step):
 //! |a - b|_inf <= 1e-12 max(|b|_inf, 1) per output, at every golden point, for every function.
 //!
-//! Why 1e-12: the emitted code performs CasADi's operations in CasADi's order, so the only
-//! differences are the last bits of libm's transcendental functions (host libm vs CasADi's), propagated
-//! through at most ~1000 operations with condition numbers of the law's order; the figure reached is
-//! printed.
+//! Why 1e-12: without the emitter's optimisation passes the emitted code performs CasADi's
+//! operations in CasADi's order and matches bit for bit. The default passes (shared reciprocals:
+//! `a / d` becomes `a * (1 / d)`; grouped tanh and sin/cos calls evaluated in SIMD lanes) change the
+//! rounding of single operations by about 1 ulp, propagated through at most ~1000 operations with
+//! condition numbers of the law's order (divisions by Delta^2, det G1, Omega_3, f): a bound of a few
+//! 1e-13. The figure reached (about 4e-15) is printed.
 
 mod common;
 use common::*;
