@@ -63,14 +63,8 @@ pub fn search_min_omega3(
             f64::INFINITY
         }
     };
-    let mut rng = seed ^ 0x9e37_79b9_7f4a_7c15;
-    let mut uni = move || {
-        rng = rng.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = crate::rng::Rng(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut uni = move || rng.uniform();
     let mut starts: Vec<(f64, [f64; 7])> = (0..20_000)
         .map(|_| {
             let scale = 10f64.powf(-2.0 * uni());

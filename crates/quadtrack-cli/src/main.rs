@@ -4,9 +4,9 @@
 //! * `simulate`: run a scenario (the paper's Section 6 by default) and write CSV, summary and plots;
 //! * `check-gains`: the paper's conditions (28), (6), (41) and the exact G1 condition, with margins.
 
-mod atomic;
 mod check_gains;
 mod eval;
+mod rng;
 mod sweep;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -39,7 +39,7 @@ enum ControlArg {
     Zoh,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum IntegratorArg {
     /// Fixed-step RK4 (step --dt).
     Rk4,
@@ -240,7 +240,9 @@ fn run_eval(input: &Path, output: Option<&Path>, variant: Variant) -> Result<boo
     let text = std::fs::read_to_string(input).map_err(|e| format!("{}: {e}", input.display()))?;
     let out = eval::eval_str(&text, variant).map_err(|e| format!("{}: {e}", input.display()))?;
     match output {
-        Some(p) => atomic::write(p, out.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?,
+        Some(p) => {
+            quadtrack_sim::output::write_atomic(p, out.as_bytes()).map_err(|e| e.to_string())?
+        }
         None => {
             use std::io::Write;
             std::io::stdout()
@@ -398,16 +400,6 @@ fn apply(sc: &mut Scenario, ov: &Overrides) -> Result<(), String> {
         );
     }
     Ok(())
-}
-
-impl PartialEq for IntegratorArg {
-    fn eq(&self, other: &Self) -> bool {
-        matches!(
-            (self, other),
-            (IntegratorArg::Rk4, IntegratorArg::Rk4)
-                | (IntegratorArg::Adaptive, IntegratorArg::Adaptive)
-        )
-    }
 }
 
 fn run_simulate(name: &str, out: &Path, ov: &Overrides) -> Result<bool, String> {

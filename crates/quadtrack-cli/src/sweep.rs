@@ -9,6 +9,7 @@
 //! atol 1e-10) until the convergence test holds at an output row (every 0.1 s):
 //! |eta1 - eta1d| < 1e-3 m, |psi - psid| < 1e-3 rad and |omega_e| < 1e-3 rad/s, or the cap is hit.
 
+use crate::rng::{splitmix, Rng};
 use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
 use quadtrack_sim::{generated, Reference, Scenario};
 use rayon::prelude::*;
@@ -59,27 +60,6 @@ pub struct SweepRuns {
     pub scenario: String,
     /// The runs done, sorted by k.
     pub records: Vec<RunRecord>,
-}
-
-fn splitmix(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        (splitmix(&mut self.0) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        // Box-Muller
-        let (a, b) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    }
 }
 
 /// The initial state of run k (depends on seed, k and eta1d(0) only).
@@ -275,7 +255,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 pub fn write(dir: &Path, s: &SweepRuns, base_toml: &str) -> Result<String, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let runs_json = serde_json::to_string(s).map_err(|e| e.to_string())?;
-    crate::atomic::write(&dir.join("runs.json"), runs_json.as_bytes())
+    quadtrack_sim::output::write_atomic(&dir.join("runs.json"), runs_json.as_bytes())
         .map_err(|e| e.to_string())?;
     let mut times: Vec<f64> = s.records.iter().filter_map(|r| r.t_converge).collect();
     times.sort_by(f64::total_cmp);
@@ -315,7 +295,8 @@ pub fn write(dir: &Path, s: &SweepRuns, base_toml: &str) -> Result<String, Strin
             .collect(),
     };
     let sj = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    crate::atomic::write(&dir.join("summary.json"), sj.as_bytes()).map_err(|e| e.to_string())?;
+    quadtrack_sim::output::write_atomic(&dir.join("summary.json"), sj.as_bytes())
+        .map_err(|e| e.to_string())?;
     if !times.is_empty() {
         let h = quadtrack_sim::plot::Histogram::new(&times, 30);
         quadtrack_sim::plot::write_histogram(dir, "histogram", &h, "Time to converge", "t [s]")
@@ -326,8 +307,11 @@ pub fn write(dir: &Path, s: &SweepRuns, base_toml: &str) -> Result<String, Strin
         std::fs::create_dir_all(&fdir).map_err(|e| e.to_string())?;
         for r in &failures {
             let text = replay_scenario(base_toml, r, s.cap)?;
-            crate::atomic::write(&fdir.join(format!("run-{}.toml", r.k)), text.as_bytes())
-                .map_err(|e| e.to_string())?;
+            quadtrack_sim::output::write_atomic(
+                &fdir.join(format!("run-{}.toml", r.k)),
+                text.as_bytes(),
+            )
+            .map_err(|e| e.to_string())?;
         }
     }
     let mut out = format!(

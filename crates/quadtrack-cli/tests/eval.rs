@@ -4,6 +4,7 @@
 use serde_json::{json, Value};
 use std::path::PathBuf;
 use std::process::Command;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 fn golden() -> Value {
     let path = concat!(
@@ -21,10 +22,9 @@ fn tmp(name: &str) -> PathBuf {
 
 /// Runs `quadtrack eval` on a document; returns (success, stdout, stderr).
 fn eval(doc: &str, args: &[&str]) -> (bool, String, String) {
-    let input = tmp(&format!(
-        "in-{:x}.json",
-        doc.len() ^ (doc.as_bytes().iter().map(|&b| b as usize).sum::<usize>() << 8)
-    ));
+    // One input file per call: the tests run in parallel threads.
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let input = tmp(&format!("in-{}.json", N.fetch_add(1, Ordering::Relaxed)));
     std::fs::write(&input, doc).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_quadtrack"))
         .arg("eval")
