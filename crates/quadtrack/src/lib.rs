@@ -498,25 +498,12 @@ fn check_output(o: &Output) -> Result<(), Error> {
     Ok(())
 }
 
-trait FromF64: Scalar {
-    fn from_f64(v: f64) -> Self;
-}
-impl FromF64 for f64 {
-    fn from_f64(v: f64) -> Self {
-        v
-    }
-}
-impl FromF64 for f32 {
-    fn from_f64(v: f64) -> Self {
-        v as f32
-    }
+/// The generated law's inputs in the evaluation precision (`Scalar::cst` rounds to f32 for f32).
+fn conv<S: Scalar, const N: usize>(a: &[f64; N]) -> [S; N] {
+    a.map(S::cst)
 }
 
-fn conv<S: FromF64, const N: usize>(a: &[f64; N]) -> [S; N] {
-    a.map(S::from_f64)
-}
-
-fn eval<S: FromF64>(
+fn eval<S: Scalar>(
     variant: Variant,
     x: &[f64; 13],
     r: &[f64; 18],
