@@ -10,6 +10,7 @@
 //! |eta1 - eta1d| < 1e-3 m, |psi - psid| < 1e-3 rad and |omega_e| < 1e-3 rad/s, or the cap is hit.
 
 use crate::rng::{splitmix, Rng};
+use quadtrack_sim::math::norm;
 use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
 use quadtrack_sim::{generated, Reference, Scenario};
 use rayon::prelude::*;
@@ -107,10 +108,9 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
     sc.simulation.output_interval = 0.1;
     let mut t_conv = None;
     let mut stop = |row: &quadtrack_sim::Row| {
-        let n3 = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let ok = n3(row.e_pos) < TOL_POSITION
+        let ok = norm(&row.e_pos) < TOL_POSITION
             && row.e_psi.abs() < TOL_YAW
-            && n3(row.diag.omega_e) < TOL_OMEGA_E;
+            && norm(&row.diag.omega_e) < TOL_OMEGA_E;
         if ok {
             t_conv = Some(row.t);
         }
@@ -123,7 +123,6 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
     };
     let z0 = rows.first().map_or(f64::NAN, |r| r.diag.z0);
     let last = rows.last();
-    let n3 = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     RunRecord {
         k,
         x0,
@@ -134,7 +133,7 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
         .sqrt(),
         converged: t_conv.is_some(),
         t_converge: t_conv,
-        final_position_error: last.map_or(f64::NAN, |r| n3(r.e_pos)),
+        final_position_error: last.map_or(f64::NAN, |r| norm(&r.e_pos)),
         t_end: last.map_or(0.0, |r| r.t),
         error,
     }
