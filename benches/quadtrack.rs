@@ -151,6 +151,16 @@ fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
 
 type P32 = ([f32; 13], [f32; 18], [f32; 18], [f32; 3]);
 
+/// Keeps a routine's result observable the way `casadi_c` is kept (`black_box` of a reference
+/// to outputs in memory). Returning the 352-byte `StepOutput` to criterion's `iter` instead
+/// makes it copy the value (a `memcpy` per iteration, which reads the step's just-written
+/// outputs back), a cost of the harness, not of the step: 215 ns against 172 ns for the same
+/// machine code (native build, one run).
+#[inline(always)]
+fn keep<T>(value: T) {
+    black_box(&value);
+}
+
 #[inline(never)]
 fn generated_f64(pt: &Point) -> exact::StepOutput<f64> {
     exact::step(&pt.x, &pt.r, &pt.p, &pt.fd)
@@ -499,7 +509,13 @@ fn check_alternatives(pts: &[Point]) {
         worst[2] = worst[2].max(rel_inf(&n.tau, &g.tau));
         let (f, tau, rot) = fd::step(&pt.x, &pt.r, &pt.p, &pt.fd);
         worst[3] = worst[3].max(rel_inf(&tau, &g.tau).max(rel_inf(&rot, &g.rotors)));
-        assert_eq!(f, g.f, "finite_diff's f is the generated one");
+        // The same expression as step's f, through `common::f`; the emitter's passes order each
+        // function's operations on its own, so the two may differ in the last bits.
+        assert!(
+            (f - g.f).abs() <= 1e-14 * g.f.abs(),
+            "finite_diff's f is the generated one: {f} vs {}",
+            g.f
+        );
         let x32 = pt.x.map(|v| v as f32);
         let r32 = pt.r.map(|v| v as f32);
         let p32 = pt.p.map(|v| v as f32);
@@ -539,7 +555,7 @@ fn controller_step(c: &mut Criterion) {
 
     g.bench_function("generated_f64", |b| {
         let mut it = Cycle::new(&pts);
-        b.iter(|| generated_f64(black_box(it.next())))
+        b.iter(|| keep(generated_f64(black_box(it.next()))))
     });
     g.bench_function("casadi_c", |b| {
         let mut cas = casadi_c();
@@ -560,7 +576,7 @@ fn controller_step(c: &mut Criterion) {
     g.bench_function("generated_f32", |b| {
         let p32 = to_f32(&pts);
         let mut it = Cycle::new(&p32);
-        b.iter(|| generated_f32(black_box(it.next())))
+        b.iter(|| keep(generated_f32(black_box(it.next()))))
     });
     g.bench_function("controller_api", |b| {
         // Controller::step_array validates its inputs: use the points with the paper's p.
@@ -579,16 +595,16 @@ fn controller_step(c: &mut Criterion) {
         let mut it = Cycle::new(&mine);
         b.iter(|| {
             let pt = black_box(it.next());
-            black_box(paper.step_array(&pt.x, &pt.r, &pt.fd).expect("valid point"))
+            keep(paper.step_array(&pt.x, &pt.r, &pt.fd).expect("valid point"));
         })
     });
     g.bench_function("num_dual", |b| {
         let mut it = Cycle::new(&pts);
-        b.iter(|| num_dual(black_box(it.next())))
+        b.iter(|| keep(num_dual(black_box(it.next()))))
     });
     g.bench_function("finite_diff", |b| {
         let mut it = Cycle::new(&pts);
-        b.iter(|| finite_diff(black_box(it.next())))
+        b.iter(|| keep(finite_diff(black_box(it.next()))))
     });
     g.finish();
 }
@@ -903,14 +919,17 @@ fn interleaved() {
     };
     let pts = shuffled_points();
     let (mut c, mut cf) = (casadi_c(), casadi_c_fastmath());
-    const CALLS: usize = 2000;
-    fn round(pts: &[Point], f: &mut dyn FnMut(&Point)) -> f64 {
+    let calls: usize = std::env::var("QUADTRACK_INTERLEAVED_CALLS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2000);
+    let round = |pts: &[Point], f: &mut dyn FnMut(&Point)| -> f64 {
         let t = std::time::Instant::now();
-        for k in 0..CALLS {
+        for k in 0..calls {
             f(black_box(&pts[k % pts.len()]));
         }
-        t.elapsed().as_secs_f64() * 1e9 / CALLS as f64
-    }
+        t.elapsed().as_secs_f64() * 1e9 / calls as f64
+    };
     let names = [
         "generated_f64",
         "casadi_c",

@@ -17,6 +17,8 @@ struct Counts {
     mul: usize,
     /// `add`, `sub`, `twice`
     add: usize,
+    /// fused `mul_add` (one multiplication and one addition)
+    fma: usize,
     /// `div`
     div: usize,
     /// `inv` (one reciprocal)
@@ -42,21 +44,13 @@ fn count(f: &Function) -> Counts {
             c.statements += 1;
         }
         match instr {
+            Instr::Unary { op, .. } if op.is_transcendental() => c.transcendental += 1,
             Instr::Unary { op, .. } => match op {
                 UnaryOp::Sq => c.mul += 1,
                 UnaryOp::Twice => c.add += 1,
                 UnaryOp::Inv => c.recip += 1,
                 UnaryOp::Sqrt => c.sqrt += 1,
-                UnaryOp::Neg | UnaryOp::Fabs | UnaryOp::Assign => c.other += 1,
-                UnaryOp::Exp
-                | UnaryOp::Log
-                | UnaryOp::Sin
-                | UnaryOp::Cos
-                | UnaryOp::Tan
-                | UnaryOp::Asin
-                | UnaryOp::Acos
-                | UnaryOp::Atan
-                | UnaryOp::Tanh => c.transcendental += 1,
+                _ => c.other += 1, // neg, fabs, assign
             },
             Instr::Binary { op, .. } => match op {
                 BinaryOp::Add | BinaryOp::Sub => c.add += 1,
@@ -65,6 +59,7 @@ fn count(f: &Function) -> Counts {
                 BinaryOp::Atan2 | BinaryOp::Pow | BinaryOp::ConstPow => c.transcendental += 1,
             },
             Instr::Powf { .. } => c.transcendental += 1,
+            Instr::MulAdd { .. } => c.fma += 1,
             Instr::Lanes { res, .. } => {
                 c.transcendental += 1;
                 c.grouped += 1;
@@ -82,8 +77,8 @@ fn op_counts_of_the_generated_functions() {
     let text = std::fs::read_to_string(path).expect("generated/export/law.json");
     let law = quadtrack_emit::parse::parse_export(&text).expect("export parses");
     let emitted = quadtrack_emit::compile(&text).expect("export compiles");
-    let header = "| function | source | statements | mul | add | div | recip | sqrt | transcendental calls (grouped: scalar calls replaced) | other |";
-    println!("{header}\n|---|---|---|---|---|---|---|---|---|---|");
+    let header = "| function | source | statements | mul | add | mul_add | div | recip | sqrt | transcendental calls (grouped: scalar calls replaced) | other |";
+    println!("{header}\n|---|---|---|---|---|---|---|---|---|---|---|");
     for (raw, out) in law.functions.iter().zip(&emitted.functions) {
         assert_eq!(raw.path(), out.path());
         let base = passes::eliminate_dead_code(passes::lower_pow(raw.clone()).expect("lower-pow"));
@@ -95,11 +90,12 @@ fn op_counts_of_the_generated_functions() {
                 c.transcendental.to_string()
             };
             println!(
-                "| `{}` | {source} | {} | {} | {} | {} | {} | {} | {calls} | {} |",
+                "| `{}` | {source} | {} | {} | {} | {} | {} | {} | {} | {calls} | {} |",
                 raw.path(),
                 c.statements,
                 c.mul,
                 c.add,
+                c.fma,
                 c.div,
                 c.recip,
                 c.sqrt,
@@ -121,6 +117,12 @@ fn op_counts_of_the_generated_functions() {
             raw.path()
         );
         assert_eq!(b.sqrt, a.sqrt, "{}", raw.path());
-        assert!(b.add <= a.add, "{}", raw.path());
+        // A fused mul_add is one of each; reassociation keeps n - 1 operations for n terms.
+        assert!(b.add + b.fma <= a.add, "{}", raw.path());
+        assert!(
+            b.mul + b.fma <= a.mul + (a.div - b.div),
+            "{}: {a:?} -> {b:?}",
+            raw.path()
+        );
     }
 }

@@ -369,6 +369,25 @@ fn statement(instr: &Instr, f: &Function) -> Result<Option<TokenStream>> {
             let (r, a, c) = (w(res), w(base), f64_tokens(exponent)?);
             quote!(let #r = S::powf(#a, #c);)
         }
+        Instr::MulAdd {
+            res,
+            a,
+            b,
+            c,
+            neg_product,
+            neg_addend,
+        } => {
+            let signed = |negate: bool, slot: Slot| {
+                let id = w(slot);
+                if negate {
+                    quote!(-#id)
+                } else {
+                    quote!(#id)
+                }
+            };
+            let (r, a, b, c) = (w(res), signed(neg_product, a), w(b), signed(neg_addend, c));
+            quote!(let #r = S::mul_add(#a, #b, #c);)
+        }
         Instr::Lanes {
             func,
             ref args,
@@ -440,7 +459,7 @@ pub fn function_tokens(f: &Function) -> Result<TokenStream> {
         mdoc.push(String::new());
     }
     mdoc.push(format!(
-        "Emitted from CasADi's algorithm of {} instructions; {n_lets} statements remain after dead-code elimination.",
+        "Emitted from CasADi's algorithm of {} instructions; {n_lets} statements remain after the emitter's passes (see quadtrack-emit's README).",
         f.n_instructions
     ));
     let mdoc = doc_attrs(&mdoc, true);

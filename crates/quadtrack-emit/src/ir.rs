@@ -111,6 +111,26 @@ pub enum UnaryOp {
     Fabs,
 }
 
+impl UnaryOp {
+    /// Whether the op is an elementary function evaluated by a libm routine (`exp`, `log`,
+    /// trigonometric and inverse trigonometric, `tanh`), as opposed to arithmetic, `sqrt` (one
+    /// instruction) and `fabs`.
+    pub fn is_transcendental(self) -> bool {
+        matches!(
+            self,
+            UnaryOp::Exp
+                | UnaryOp::Log
+                | UnaryOp::Sin
+                | UnaryOp::Cos
+                | UnaryOp::Tan
+                | UnaryOp::Asin
+                | UnaryOp::Acos
+                | UnaryOp::Atan
+                | UnaryOp::Tanh
+        )
+    }
+}
+
 /// Binary ops of the export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BinaryOp {
@@ -270,6 +290,22 @@ pub enum Instr {
         /// A finite constant exponent.
         exponent: f64,
     },
+    /// `res = (±a) * b + (±c)` with one rounding where the target has FMA (written by the
+    /// `fuse-mul-add` pass, never by the export; emitted `S::mul_add`).
+    MulAdd {
+        /// Result slot.
+        res: Slot,
+        /// First factor slot.
+        a: Slot,
+        /// Second factor slot.
+        b: Slot,
+        /// Addend slot.
+        c: Slot,
+        /// Whether the product is negated (`c - a * b`).
+        neg_product: bool,
+        /// Whether the addend is negated (`a * b - c`).
+        neg_addend: bool,
+    },
     /// `func` of up to [`MAX_LANES`] independent arguments in one call (written by the
     /// `group-calls` pass, never by the export).
     Lanes {
@@ -292,7 +328,8 @@ impl Instr {
             | Instr::Const { res, .. }
             | Instr::Unary { res, .. }
             | Instr::Binary { res, .. }
-            | Instr::Powf { res, .. } => Some(res),
+            | Instr::Powf { res, .. }
+            | Instr::MulAdd { res, .. } => Some(res),
             Instr::Output { .. } | Instr::Lanes { .. } => None,
         }
     }
@@ -313,12 +350,13 @@ impl Instr {
 
     /// The slots the instruction reads, in order.
     pub fn args(&self) -> impl Iterator<Item = Slot> + '_ {
-        let (a, many): ([Option<Slot>; 2], &[Slot]) = match self {
-            Instr::Input { .. } | Instr::Const { .. } => ([None, None], &[]),
-            Instr::Output { arg, .. } | Instr::Unary { arg, .. } => ([Some(*arg), None], &[]),
-            Instr::Powf { base, .. } => ([Some(*base), None], &[]),
-            Instr::Binary { lhs, rhs, .. } => ([Some(*lhs), Some(*rhs)], &[]),
-            Instr::Lanes { args, .. } => ([None, None], args),
+        let (a, many): ([Option<Slot>; 3], &[Slot]) = match self {
+            Instr::Input { .. } | Instr::Const { .. } => ([None, None, None], &[]),
+            Instr::Output { arg, .. } | Instr::Unary { arg, .. } => ([Some(*arg), None, None], &[]),
+            Instr::Powf { base, .. } => ([Some(*base), None, None], &[]),
+            Instr::Binary { lhs, rhs, .. } => ([Some(*lhs), Some(*rhs), None], &[]),
+            Instr::MulAdd { a, b, c, .. } => ([Some(*a), Some(*b), Some(*c)], &[]),
+            Instr::Lanes { args, .. } => ([None, None, None], args),
         };
         a.into_iter().flatten().chain(many.iter().copied())
     }
@@ -332,6 +370,7 @@ impl Instr {
             Instr::Unary { op, .. } => Op::Unary(op).name(),
             Instr::Binary { op, .. } => Op::Binary(op).name(),
             Instr::Powf { .. } => "powf",
+            Instr::MulAdd { .. } => "mul_add",
             Instr::Lanes {
                 func: LaneFn::Tanh, ..
             } => "tanh_x4",

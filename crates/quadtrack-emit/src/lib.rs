@@ -21,6 +21,7 @@
 pub mod emit;
 pub mod error;
 pub mod ir;
+pub mod latency;
 pub mod naming;
 pub mod parse;
 pub mod passes;

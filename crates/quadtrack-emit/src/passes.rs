@@ -28,6 +28,10 @@ pub const DEFAULT_PASSES: &[(&str, Pass)] = &[
     ("shared-recip", shared_reciprocals_pass),
     ("group-calls", group_calls_pass),
     ("dead-code", dead_code_pass),
+    ("reassociate", reassociate_pass),
+    ("dead-code", dead_code_pass),
+    ("fuse-mul-add", fuse_mul_add_pass),
+    ("dead-code", dead_code_pass),
 ];
 
 /// Runs `passes` in order on every function of the law, checking the body after each.
@@ -357,6 +361,92 @@ fn place_group(body: Vec<Instr>, group: Instr, calls: &HashSet<Slot>) -> Vec<Ins
 
 fn group_calls_pass(f: Function) -> Result<Function> {
     Ok(group_calls(f))
+}
+
+/// Fuses a multiplication into the addition or subtraction that is its only use:
+/// `t = a * b; u = t + c` becomes `u = S::mul_add(a, b, c)`, `t - c` becomes
+/// `S::mul_add(a, b, -c)` and `c - t` becomes `S::mul_add(-a, b, c)` ([`Instr::MulAdd`]);
+/// `sq(a)` counts as `a * a`. Where both operands are such products, the first is fused (the
+/// other stays a multiplication, and may fuse into a later addition). A product with two or more
+/// uses is left alone, so the pass never computes a product twice; the dead multiplications are
+/// removed by the `dead-code` pass after it.
+///
+/// About 300 of the law's 1000 operations in `exact::step` are such pairs. Where the target has
+/// FMA (`-C target-cpu=native` on current x86-64, aarch64), `S::mul_add` is one instruction
+/// and one rounding, as gcc's default `-ffp-contract=fast` does for CasADi's C; elsewhere it is
+/// the multiplication and the addition, so the generated code is then the same as without the
+/// pass (see `quadtrack_scalar::Scalar::mul_add`).
+///
+/// Rounding: a fused result is the exact `a * b + c` rounded once, so it differs from the
+/// unfused one by at most an ulp of the product; the golden test (1e-12) bounds what that does
+/// to the outputs. The negations are exact, so `q -> -q` identities that hold bit for bit still
+/// do.
+pub fn fuse_mul_add(mut f: Function) -> Function {
+    let mut uses: HashMap<Slot, usize> = HashMap::new();
+    for instr in &f.body {
+        for a in instr.args() {
+            *uses.entry(a).or_insert(0) += 1;
+        }
+    }
+    // Single-use products: slot -> (a, b).
+    let mut products: HashMap<Slot, (Slot, Slot)> = HashMap::new();
+    for instr in &f.body {
+        let (res, a, b) = match *instr {
+            Instr::Binary {
+                op: BinaryOp::Mul,
+                res,
+                lhs,
+                rhs,
+            } => (res, lhs, rhs),
+            Instr::Unary {
+                op: UnaryOp::Sq,
+                res,
+                arg,
+            } => (res, arg, arg),
+            _ => continue,
+        };
+        if uses.get(&res) == Some(&1) {
+            products.insert(res, (a, b));
+        }
+    }
+    for instr in &mut f.body {
+        let Instr::Binary { op, res, lhs, rhs } = *instr else {
+            continue;
+        };
+        let fused = match op {
+            BinaryOp::Add | BinaryOp::Sub => {
+                if let Some(&(a, b)) = products.get(&lhs) {
+                    Some((a, b, rhs, false, op == BinaryOp::Sub, lhs))
+                } else {
+                    products
+                        .get(&rhs)
+                        .map(|&(a, b)| (a, b, lhs, op == BinaryOp::Sub, false, rhs))
+                }
+            }
+            _ => None,
+        };
+        if let Some((a, b, c, neg_product, neg_addend, product)) = fused {
+            // Its one use is this instruction: it cannot fuse twice (`t + t` reads it twice).
+            products.remove(&product);
+            *instr = Instr::MulAdd {
+                res,
+                a,
+                b,
+                c,
+                neg_product,
+                neg_addend,
+            };
+        }
+    }
+    f
+}
+
+fn reassociate_pass(f: Function) -> Result<Function> {
+    Ok(crate::latency::reassociate(f))
+}
+
+fn fuse_mul_add_pass(f: Function) -> Result<Function> {
+    Ok(fuse_mul_add(f))
 }
 
 /// Removes every instruction whose result no output depends on, keeping the order of the rest.
@@ -815,6 +905,78 @@ mod tests {
         h.body.push(out(0, 0));
         let h = eliminate_dead_code(h);
         assert_eq!(h.body, vec![input(0, 0), out(0, 0)]);
+    }
+
+    fn sub(res: usize, lhs: usize, rhs: usize) -> Instr {
+        Instr::Binary {
+            op: BinaryOp::Sub,
+            res,
+            lhs,
+            rhs,
+        }
+    }
+    fn fma(res: usize, abc: (usize, usize, usize), neg_product: bool, neg_addend: bool) -> Instr {
+        Instr::MulAdd {
+            res,
+            a: abc.0,
+            b: abc.1,
+            c: abc.2,
+            neg_product,
+            neg_addend,
+        }
+    }
+
+    #[test]
+    fn single_use_products_fuse_into_their_addition() {
+        // m3 = x0 * x1 (one use) fuses into a4 = m3 + x2; q5 = sq(x0) into s6 = x2 - q5
+        // (negated product); m7 = x1 * x2 into s8 = m7 - a4 (negated addend); m9 = x0 * x2 has
+        // two uses (a10 and the output) and stays; in a11 = m12 + m13... both are products and
+        // only the first fuses.
+        let mut f = func(vec![
+            input(0, 0),
+            input(1, 1),
+            input(2, 1),
+            mul(3, 0, 1),
+            add(4, 3, 2),
+            un(UnaryOp::Sq, 5, 0),
+            sub(6, 2, 5),
+            mul(7, 1, 2),
+            sub(8, 7, 4),
+            mul(9, 0, 2),
+            add(10, 9, 8),
+            mul(12, 0, 0),
+            mul(13, 1, 1),
+            add(11, 12, 13),
+            add(14, 10, 6),
+            add(15, 14, 11),
+            add(16, 15, 9),
+            out(16, 0),
+        ]);
+        f.outputs[0].size = 1;
+        let g = eliminate_dead_code(fuse_mul_add(f));
+        assert_eq!(
+            g.body,
+            vec![
+                input(0, 0),
+                input(1, 1),
+                input(2, 1),
+                fma(4, (0, 1, 2), false, false),
+                fma(6, (0, 0, 2), true, false),
+                fma(8, (1, 2, 4), false, true),
+                mul(9, 0, 2),
+                add(10, 9, 8),
+                mul(13, 1, 1),
+                fma(11, (0, 0, 13), false, false),
+                add(14, 10, 6),
+                add(15, 14, 11),
+                add(16, 15, 9),
+                out(16, 0),
+            ]
+        );
+        // `t + t` reads the product twice: two uses, not fused.
+        let h = func(vec![input(0, 0), mul(1, 0, 0), add(2, 1, 1), out(2, 0)]);
+        assert_eq!(fuse_mul_add(h.clone()), h);
+        check_body(&g).unwrap();
     }
 
     #[test]

@@ -72,6 +72,17 @@ pub trait Scalar:
     fn sq(self) -> Self {
         self * self
     }
+    /// `self * b + c`, written by the emitter's `fuse-mul-add` pass.
+    ///
+    /// The default is the multiplication and the addition, two roundings. `f64` and `f32` with
+    /// std and the `wide` lanes override it with one fused multiply-add (one rounding) where
+    /// the target has the `fma` feature (e.g. `-C target-cpu=native` on a CPU with FMA), and
+    /// keep the default elsewhere: without the instruction, `f64::mul_add` is a libm call,
+    /// slower than the two operations.
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        self * b + c
+    }
     /// `1 / self`.
     #[inline(always)]
     fn recip(self) -> Self {
@@ -100,9 +111,57 @@ pub trait Scalar:
 mod lanes_f64 {
     use wide::f64x4;
 
+    /// `tanh` of four lanes, written for latency: it sits twice on the law's critical path
+    /// (tanh of the position error, then of the velocity error, which depends on it), and
+    /// `wide`'s `f64x4::tanh` (about 90 cycles from argument to result here) spends much of
+    /// that on range checks and selects that tanh does not need.
+    ///
+    /// `tanh|x| = -e / (e + 2)` with `e = expm1(-2|x|)` in (-1, 0], as fdlibm and `wide` do (no
+    /// cancellation anywhere), with `|x|` clamped to 20 first (`tanh 20 = 1 - 8.5e-18` rounds
+    /// to 1), so that `expm1` needs no special case: `-2|x| = k ln 2 + r` with `k` in
+    /// [-58, 0] (rounded by the `1.5 * 2^52` trick, which also leaves `k` in the low bits for
+    /// `2^k`) and `|r| <= ln 2 / 2`; `expm1 r` by its Taylor series to `r^13` (truncation
+    /// below 1.2e-17 relative), Estrin's scheme; `e = 2^k expm1(r) + (2^k - 1)` in one
+    /// `mul_add`. The sign is copied from `x`; a NaN lane returns the NaN. Accuracy against std
+    /// is tested below (`f64_lanes_match_std`, `fast_tanh_edges`).
     #[inline(always)]
     pub fn tanh_x4(x: [f64; 4]) -> [f64; 4] {
-        f64x4::from(x).tanh().to_array()
+        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+                                                    // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
+        const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+        const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+        let c = f64x4::splat;
+        let v = f64x4::from(x);
+        let a = v.abs().fast_min(c(20.0));
+        let y = a * c(-2.0);
+        let t = a.mul_add(c(-2.0 * core::f64::consts::LOG2_E), c(MAGIC));
+        let k = t - c(MAGIC);
+        let r = k.mul_neg_add(c(LN2_HI), y);
+        let r = k.mul_neg_add(c(LN2_LO), r);
+        // expm1(r) = r + r^2 (1/2! + r/3! + ... + r^11/13!), Estrin.
+        let r2 = r * r;
+        let r4 = r2 * r2;
+        let r8 = r4 * r4;
+        let f = |n: u32| c(1.0 / (1..=n).map(f64::from).product::<f64>());
+        let a0 = r.mul_add(f(3), f(2));
+        let a1 = r.mul_add(f(5), f(4));
+        let a2 = r.mul_add(f(7), f(6));
+        let a3 = r.mul_add(f(9), f(8));
+        let a4 = r.mul_add(f(11), f(10));
+        let a5 = r.mul_add(f(13), f(12));
+        let b0 = r2.mul_add(a1, a0);
+        let b1 = r2.mul_add(a3, a2);
+        let b2 = r2.mul_add(a5, a4);
+        let q = r8.mul_add(b2, r4.mul_add(b1, b0));
+        let p = r2.mul_add(q, r);
+        // 2^k from the low bits of t (two's complement k, |k| <= 58).
+        let bits: [i64; 4] = wide::bytemuck::cast(t);
+        let magic = MAGIC.to_bits() as i64;
+        let two_k = f64x4::from(bits.map(|b| f64::from_bits(((b - magic + 1023) << 52) as u64)));
+        let e = two_k.mul_add(p, two_k - c(1.0));
+        let th = (e / (e + c(2.0))).abs(); // |.|, not a negation: tanh(+0) is +0
+        let signed = th | (v & c(-0.0));
+        v.is_nan().bitselect(v, signed).to_array()
     }
 
     #[inline(always)]
@@ -120,6 +179,17 @@ macro_rules! float_impl {
                 v as $t
             }
             $($lanes)*
+            #[inline(always)]
+            fn mul_add(self, b: Self, c: Self) -> Self {
+                #[cfg(all(feature = "std", target_feature = "fma"))]
+                {
+                    <$t>::mul_add(self, b, c)
+                }
+                #[cfg(not(all(feature = "std", target_feature = "fma")))]
+                {
+                    self * b + c
+                }
+            }
             $(
                 #[inline(always)]
                 fn $fn(self) -> Self {
@@ -301,6 +371,11 @@ mod wide_impls {
                     $t::splat(v)
                 }
                 #[inline(always)]
+                fn mul_add(self, b: Self, c: Self) -> Self {
+                    // Fused where the target has FMA, else the two operations (wide decides).
+                    $t::mul_add(self, b, c)
+                }
+                #[inline(always)]
                 fn sqrt(self) -> Self {
                     $t::sqrt(self)
                 }
@@ -408,6 +483,35 @@ mod tests {
         let y = [0.1_f32, -2.0, 0.0, 7.0];
         assert_eq!(f32::tanh_x4(y), y.map(f32::tanh));
         assert_eq!(f32::sin_cos_x4(y), (y.map(f32::sin), y.map(f32::cos)));
+    }
+
+    /// `f64::tanh_x4` relative to std's tanh over 1e-300..40 (log-spaced, both signs) and at
+    /// the edges: at most 3 ulp apart (the two are each within about 1 ulp of the exact value:
+    /// std is glibc's, ours rounds in the `expm1` series, `e + 2` and the division), odd
+    /// (`-0.0` stays `-0.0`), exactly +-1 from 20 on and for infinities, NaN for NaN.
+    #[test]
+    fn fast_tanh_edges() {
+        let ulps = |a: f64, b: f64| (a - b).abs() / (b.abs() * f64::EPSILON);
+        let mut worst: f64 = 0.0;
+        for k in 0..60_000 {
+            let x = 10f64.powf(-300.0 + k as f64 * (301.6 / 60_000.0));
+            let t = f64::tanh_x4([x, -x, x * 1.000_001, -x * 0.999_9]);
+            let want = [x, -x, x * 1.000_001, -x * 0.999_9].map(f64::tanh);
+            for i in 0..4 {
+                worst = worst.max(ulps(t[i], want[i]));
+            }
+        }
+        assert!(worst <= 3.0, "{worst} ulp");
+        eprintln!("fast tanh: worst {worst:.2} ulp from std");
+        let t = f64::tanh_x4([0.0, -0.0, 20.0, -25.0]);
+        assert_eq!(
+            t.map(f64::to_bits),
+            [0.0, -0.0, 1.0, -1.0].map(f64::to_bits)
+        );
+        let t = f64::tanh_x4([f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.17]);
+        assert_eq!(&t[..2], &[1.0, -1.0]);
+        assert!(t[2].is_nan());
+        assert!(ulps(t[3], 0.17f64.tanh()) <= 3.0);
     }
 
     /// The vectorised functions of `wide` against std, lane by lane, on the ranges the law uses

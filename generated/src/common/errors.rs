@@ -7,7 +7,7 @@
 //!
 //! Equations (17), (21), (22), (26), (27).
 //!
-//! Emitted from CasADi's algorithm of 63 instructions; 52 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 63 instructions; 44 statements remain after the emitter's passes (see quadtrack-emit's README).
 
 use quadtrack_scalar::Scalar;
 
@@ -120,15 +120,12 @@ pub fn errors<S: Scalar>(
     let w11 = p[7];
     let w14 = S::cst(1.0f64);
     let w15 = S::cst(0.5f64);
-    let w16 = S::sq(w9);
     let w17 = x[4];
     let w18 = S::sq(w17);
-    let w19 = w16 + w18;
     let w20 = x[5];
-    let w21 = S::sq(w20);
-    let w22 = w19 + w21;
-    let w23 = w15 * w22;
-    let w24 = w14 + w23;
+    let w54 = S::mul_add(w9, w9, w18);
+    let w22 = S::mul_add(w20, w20, w54);
+    let w24 = S::mul_add(w15, w22, w14);
     let w52 = S::recip(w24);
     let w28 = r[4];
     let w29 = p[8];
@@ -136,28 +133,23 @@ pub fn errors<S: Scalar>(
     let w36 = p[9];
     let [w12, w30, w37, _] = S::tanh_x4([w2, w5, w8, w2]);
     let w13 = w11 * w12;
-    let w25 = w13 * w52;
-    let w26 = w10 - w25;
+    let w26 = S::mul_add(-w13, w52, w10);
     let w27 = w9 - w26;
     let w31 = w29 * w30;
-    let w32 = w31 * w52;
-    let w33 = w28 - w32;
+    let w33 = S::mul_add(-w31, w52, w28);
     let w34 = w17 - w33;
     let w38 = w36 * w37;
-    let w39 = w38 * w52;
-    let w40 = w35 - w39;
+    let w40 = S::mul_add(-w38, w52, w35);
     let w41 = w20 - w40;
     let w42 = S::sq(w24);
     let w53 = S::recip(w42);
-    let w43 = w13 * w53;
-    let w44 = w9 * w43;
-    let w45 = w31 * w53;
-    let w46 = w17 * w45;
-    let w47 = w44 + w46;
-    let w48 = w38 * w53;
-    let w49 = w20 * w48;
-    let w50 = w47 + w49;
-    let w51 = w14 - w50;
+    let w55 = w9 * w53;
+    let w56 = w17 * w53;
+    let w57 = w20 * w53;
+    let w49 = w57 * w38;
+    let w58 = S::mul_add(-w55, w13, w14);
+    let w59 = S::mul_add(w56, w31, w49);
+    let w51 = w58 - w59;
     ErrorsOutput {
         eta1e: [w2, w5, w8],
         v1e: [w27, w34, w41],

@@ -7,7 +7,7 @@
 //!
 //! Equations (3), (66).
 //!
-//! Emitted from CasADi's algorithm of 25 instructions; 22 statements remain after dead-code elimination.
+//! Emitted from CasADi's algorithm of 25 instructions; 22 statements remain after the emitter's passes (see quadtrack-emit's README).
 
 use quadtrack_scalar::Scalar;
 
@@ -84,20 +84,20 @@ pub fn rotors<S: Scalar>(f: S, tau: &[S; 3], p: &[S; 18]) -> RotorsOutput<S> {
     let w5 = w4 + w4;
     let w21 = S::recip(w5);
     let w6 = w3 * w21;
-    let w7 = w2 - w6;
     let w8 = tau[2];
     let w9 = p[3];
     let w10 = w1 * w9;
     let w11 = w8 / w10;
-    let w12 = w7 - w11;
+    let w22 = w2 - w11;
+    let w12 = w22 - w6;
     let w13 = tau[0];
     let w14 = w13 * w21;
-    let w15 = w2 - w14;
-    let w16 = w15 + w11;
-    let w17 = w2 + w6;
-    let w18 = w17 - w11;
-    let w19 = w2 + w14;
-    let w20 = w19 + w11;
+    let w23 = w2 + w11;
+    let w16 = w23 - w14;
+    let w24 = w2 - w11;
+    let w18 = w24 + w6;
+    let w25 = w2 + w11;
+    let w20 = w25 + w14;
     RotorsOutput {
         rotors: [w12, w16, w18, w20],
     }
