@@ -106,62 +106,79 @@ pub trait Scalar:
     }
 }
 
+/// `tanh` lane by lane on a `wide` vector type, written for latency (see [`lanes_f64`]).
+macro_rules! fast_tanh {
+    ($name:ident, $t:ident, $n:literal) => {
+        #[inline(always)]
+        pub fn $name(v: wide::$t) -> wide::$t {
+            use wide::$t;
+            const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+                                                        // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
+            const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+            const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+            let c = $t::splat;
+            let a = v.abs().fast_min(c(20.0));
+            let y = a * c(-2.0);
+            let t = a.mul_add(c(-2.0 * core::f64::consts::LOG2_E), c(MAGIC));
+            let k = t - c(MAGIC);
+            let r = k.mul_neg_add(c(LN2_HI), y);
+            let r = k.mul_neg_add(c(LN2_LO), r);
+            // expm1(r) = r + r^2 (1/2! + r/3! + ... + r^11/13!), Estrin.
+            let r2 = r * r;
+            let r4 = r2 * r2;
+            let r8 = r4 * r4;
+            let f = |n: u32| c(1.0 / (1..=n).map(f64::from).product::<f64>());
+            let a0 = r.mul_add(f(3), f(2));
+            let a1 = r.mul_add(f(5), f(4));
+            let a2 = r.mul_add(f(7), f(6));
+            let a3 = r.mul_add(f(9), f(8));
+            let a4 = r.mul_add(f(11), f(10));
+            let a5 = r.mul_add(f(13), f(12));
+            let b0 = r2.mul_add(a1, a0);
+            let b1 = r2.mul_add(a3, a2);
+            let b2 = r2.mul_add(a5, a4);
+            let q = r8.mul_add(b2, r4.mul_add(b1, b0));
+            let p = r2.mul_add(q, r);
+            // 2^k from the low bits of t (two's complement k, |k| <= 58).
+            let bits: [i64; $n] = wide::bytemuck::cast(t);
+            let magic = MAGIC.to_bits() as i64;
+            let two_k = $t::from(bits.map(|b| f64::from_bits(((b - magic + 1023) << 52) as u64)));
+            let e = two_k.mul_add(p, two_k - c(1.0));
+            let th = (e / (e + c(2.0))).abs(); // |.|, not a negation: tanh(+0) is +0
+            let signed = th | (v & c(-0.0));
+            v.is_nan().bitselect(v, signed)
+        }
+    };
+}
+
 /// `f64`'s lane-wise functions: one `wide::f64x4` evaluation (AVX where the target has it, two
 /// SSE2 halves on baseline x86-64, plain arrays elsewhere; no_std).
+///
+/// `tanh_x4` is written for latency: it sits twice on the law's critical path
+/// (tanh of the position error, then of the velocity error, which depends on it), and
+/// `wide`'s `f64x4::tanh` (about 90 cycles from argument to result here) spends much of
+/// that on range checks and selects that tanh does not need.
+///
+/// `tanh|x| = -e / (e + 2)` with `e = expm1(-2|x|)` in (-1, 0], as fdlibm and `wide` do (no
+/// cancellation anywhere), with `|x|` clamped to 20 first (`tanh 20 = 1 - 8.5e-18` rounds
+/// to 1), so that `expm1` needs no special case: `-2|x| = k ln 2 + r` with `k` in
+/// [-58, 0] (rounded by the `1.5 * 2^52` trick, which also leaves `k` in the low bits for
+/// `2^k`) and `|r| <= ln 2 / 2`; `expm1 r` by its Taylor series to `r^13` (truncation
+/// below 1.2e-17 relative), Estrin's scheme; `e = 2^k expm1(r) + (2^k - 1)` in one
+/// `mul_add`. The sign is copied from `x`; a NaN lane returns the NaN. Accuracy against std
+/// is tested below (`f64_lanes_match_std`, `fast_tanh_edges`). The `Scalar` impls of
+/// `wide::f64x4` and `f64x8` (feature `wide`) use the same function for their `tanh`.
 mod lanes_f64 {
     use wide::f64x4;
 
-    /// `tanh` of four lanes, written for latency: it sits twice on the law's critical path
-    /// (tanh of the position error, then of the velocity error, which depends on it), and
-    /// `wide`'s `f64x4::tanh` (about 90 cycles from argument to result here) spends much of
-    /// that on range checks and selects that tanh does not need.
-    ///
-    /// `tanh|x| = -e / (e + 2)` with `e = expm1(-2|x|)` in (-1, 0], as fdlibm and `wide` do (no
-    /// cancellation anywhere), with `|x|` clamped to 20 first (`tanh 20 = 1 - 8.5e-18` rounds
-    /// to 1), so that `expm1` needs no special case: `-2|x| = k ln 2 + r` with `k` in
-    /// [-58, 0] (rounded by the `1.5 * 2^52` trick, which also leaves `k` in the low bits for
-    /// `2^k`) and `|r| <= ln 2 / 2`; `expm1 r` by its Taylor series to `r^13` (truncation
-    /// below 1.2e-17 relative), Estrin's scheme; `e = 2^k expm1(r) + (2^k - 1)` in one
-    /// `mul_add`. The sign is copied from `x`; a NaN lane returns the NaN. Accuracy against std
-    /// is tested below (`f64_lanes_match_std`, `fast_tanh_edges`).
+    fast_tanh!(tanh_f64x4, f64x4, 4);
+    #[cfg(feature = "wide")]
+    fast_tanh!(tanh_f64x8, f64x8, 8);
+
+    /// `tanh` of four lanes (see the module docs).
     #[inline(always)]
     pub fn tanh_x4(x: [f64; 4]) -> [f64; 4] {
-        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-                                                    // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
-        const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-        const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-        let c = f64x4::splat;
-        let v = f64x4::from(x);
-        let a = v.abs().fast_min(c(20.0));
-        let y = a * c(-2.0);
-        let t = a.mul_add(c(-2.0 * core::f64::consts::LOG2_E), c(MAGIC));
-        let k = t - c(MAGIC);
-        let r = k.mul_neg_add(c(LN2_HI), y);
-        let r = k.mul_neg_add(c(LN2_LO), r);
-        // expm1(r) = r + r^2 (1/2! + r/3! + ... + r^11/13!), Estrin.
-        let r2 = r * r;
-        let r4 = r2 * r2;
-        let r8 = r4 * r4;
-        let f = |n: u32| c(1.0 / (1..=n).map(f64::from).product::<f64>());
-        let a0 = r.mul_add(f(3), f(2));
-        let a1 = r.mul_add(f(5), f(4));
-        let a2 = r.mul_add(f(7), f(6));
-        let a3 = r.mul_add(f(9), f(8));
-        let a4 = r.mul_add(f(11), f(10));
-        let a5 = r.mul_add(f(13), f(12));
-        let b0 = r2.mul_add(a1, a0);
-        let b1 = r2.mul_add(a3, a2);
-        let b2 = r2.mul_add(a5, a4);
-        let q = r8.mul_add(b2, r4.mul_add(b1, b0));
-        let p = r2.mul_add(q, r);
-        // 2^k from the low bits of t (two's complement k, |k| <= 58).
-        let bits: [i64; 4] = wide::bytemuck::cast(t);
-        let magic = MAGIC.to_bits() as i64;
-        let two_k = f64x4::from(bits.map(|b| f64::from_bits(((b - magic + 1023) << 52) as u64)));
-        let e = two_k.mul_add(p, two_k - c(1.0));
-        let th = (e / (e + c(2.0))).abs(); // |.|, not a negation: tanh(+0) is +0
-        let signed = th | (v & c(-0.0));
-        v.is_nan().bitselect(v, signed).to_array()
+        tanh_f64x4(f64x4::from(x)).to_array()
     }
 
     #[inline(always)]
@@ -358,10 +375,11 @@ mod wide_impls {
     use wide::{f64x4, f64x8};
 
     macro_rules! wide_impl {
-        ($t:ident, $n:literal) => {
+        ($t:ident, $n:literal, $tanh:path) => {
             /// Lane-wise evaluation: `wide` vectorises the arithmetic and every function but
             /// `powf` (sqrt, sin, cos, sin_cos, tan, tanh, asin, acos, atan, atan2, exp, ln, abs;
-            /// its `sin` and `cos` are each one `sin_cos`, so the fused call halves that work);
+            /// its `sin` and `cos` are each one `sin_cos`, so the fused call halves that work),
+            /// `tanh` is this crate's latency-oriented version (as `f64::tanh_x4`), and
             /// `powf` goes lane by lane through std. The vectorised functions are polynomial
             /// approximations, accurate to a few ulp rather than std's last bit (the tests below
             /// bound them against std).
@@ -397,7 +415,7 @@ mod wide_impls {
                 }
                 #[inline(always)]
                 fn tanh(self) -> Self {
-                    $t::tanh(self)
+                    $tanh(self)
                 }
                 #[inline(always)]
                 fn asin(self) -> Self {
@@ -435,8 +453,8 @@ mod wide_impls {
             }
         };
     }
-    wide_impl!(f64x4, 4);
-    wide_impl!(f64x8, 8);
+    wide_impl!(f64x4, 4, super::lanes_f64::tanh_f64x4);
+    wide_impl!(f64x8, 8, super::lanes_f64::tanh_f64x8);
 }
 
 #[cfg(test)]
@@ -503,6 +521,14 @@ mod tests {
         }
         assert!(worst <= 3.0, "{worst} ulp");
         eprintln!("fast tanh: worst {worst:.2} ulp from std");
+        #[cfg(feature = "wide")]
+        {
+            // The f64x8 instance of the same function, lane for lane.
+            let x: [f64; 8] = core::array::from_fn(|i| (i as f64 - 3.5) * 0.61);
+            let t = Scalar::tanh(wide::f64x8::from(x)).to_array();
+            let want: [f64; 8] = core::array::from_fn(|i| f64::tanh_x4([x[i]; 4])[0]);
+            assert_eq!(t, want);
+        }
         let t = f64::tanh_x4([0.0, -0.0, 20.0, -25.0]);
         assert_eq!(
             t.map(f64::to_bits),
