@@ -620,14 +620,14 @@ fn functions(c: &mut Criterion) {
                 let mut it = Cycle::new(&pts);
                 b.iter(|| {
                     let pt: &Point = black_box(it.next());
-                    black_box($gen(pt))
+                    keep($gen(pt));
                 })
             });
             g.bench_function("num_dual", |b| {
                 let mut it = Cycle::new(&pts);
                 b.iter(|| {
                     let pt: &Point = black_box(it.next());
-                    black_box($nd(pt))
+                    keep($nd(pt));
                 })
             });
             $(
@@ -635,7 +635,7 @@ fn functions(c: &mut Criterion) {
                     let mut it = Cycle::new(&pts);
                     b.iter(|| {
                         let pt: &Point = black_box(it.next());
-                        black_box($fdiff(pt))
+                        keep($fdiff(pt));
                     })
                 });
             )?
@@ -906,7 +906,8 @@ fn batch(c: &mut Criterion) {
 }
 
 /// `QUADTRACK_INTERLEAVED=ROUNDS`: before criterion, times the `controller_step` alternatives
-/// in interleaved rounds (each round: 2000 calls of each, in turn) and prints, per alternative,
+/// in interleaved rounds (each round: 2000 calls of each, in turn; `QUADTRACK_INTERLEAVED_CALLS`
+/// sets another number) and prints, per alternative,
 /// the fastest round and the median round, and the ratios to `casadi_c` of the fastest rounds.
 /// On a shared machine the fastest round is the least disturbed one, and interleaving puts every
 /// alternative under the same load, so these ratios are stable where criterion's are not.

@@ -3,10 +3,12 @@
 //!
 //! Why 1e-12: without the emitter's optimisation passes the emitted code performs CasADi's
 //! operations in CasADi's order and matches bit for bit. The default passes (shared reciprocals:
-//! `a / d` becomes `a * (1 / d)`; grouped tanh and sin/cos calls evaluated in SIMD lanes) change the
-//! rounding of single operations by about 1 ulp, propagated through at most ~1000 operations with
-//! condition numbers of the law's order (divisions by Delta^2, det G1, Omega_3, f): a bound of a few
-//! 1e-13. The figure reached (about 4e-15) is printed.
+//! `a / d` becomes `a * (1 / d)`; grouped tanh and sin/cos calls evaluated in SIMD lanes; sums and
+//! products regrouped; fused multiply-adds where the target has FMA) change the rounding of single
+//! operations by about 1 ulp, propagated through at most ~1000 operations with condition numbers
+//! of the law's order (divisions by Delta^2, det G1, Omega_3, f): a bound of a few 1e-13. The
+//! figure reached (about 4e-15; 5e-15 built with `-C target-cpu=native`, where `mul_add` fuses) is
+//! printed.
 
 mod common;
 use common::*;

@@ -8,7 +8,10 @@
 //!
 //! The default chain: [`lower_pow`], [`eliminate_dead_code`], [`shared_reciprocals`] (one
 //! `1/d` per repeated divisor), [`group_calls`] (independent `tanh` into `S::tanh_x4`, `sin`/`cos`
-//! pairs into `S::sin_cos` / `S::sin_cos_x4`), [`eliminate_dead_code`].
+//! pairs into `S::sin_cos` / `S::sin_cos_x4`), [`eliminate_dead_code`],
+//! [`crate::latency::reassociate`] (sums and products regrouped for a shorter critical path),
+//! [`eliminate_dead_code`], [`fuse_mul_add`] (single-use products into `S::mul_add`),
+//! [`eliminate_dead_code`].
 
 use std::collections::{HashMap, HashSet};
 
