@@ -108,7 +108,7 @@ pub trait Scalar:
 
 /// `tanh` lane by lane on a `wide` vector type, written for latency (see [`lanes_f64`]).
 macro_rules! fast_tanh {
-    ($name:ident, $t:ident, $n:literal) => {
+    ($name:ident, $t:ident, $i:ident) => {
         #[inline(always)]
         pub fn $name(v: wide::$t) -> wide::$t {
             use wide::$t;
@@ -140,13 +140,87 @@ macro_rules! fast_tanh {
             let q = r8.mul_add(b2, r4.mul_add(b1, b0));
             let p = r2.mul_add(q, r);
             // 2^k from the low bits of t (two's complement k, |k| <= 58).
-            let bits: [i64; $n] = wide::bytemuck::cast(t);
-            let magic = MAGIC.to_bits() as i64;
-            let two_k = $t::from(bits.map(|b| f64::from_bits(((b - magic + 1023) << 52) as u64)));
+            let bits: wide::$i = wide::bytemuck::cast(t);
+            let biased = bits - wide::$i::splat(MAGIC.to_bits() as i64 - 1023);
+            let two_k: $t = wide::bytemuck::cast(biased << 52u32);
             let e = two_k.mul_add(p, two_k - c(1.0));
             let th = (e / (e + c(2.0))).abs(); // |.|, not a negation: tanh(+0) is +0
             let signed = th | (v & c(-0.0));
             v.is_nan().bitselect(v, signed)
+        }
+    };
+}
+
+/// `(sin, cos)` lane by lane on a `wide` vector type, written for latency like the `tanh`
+/// (see [`lanes_f64`]). `|x| = k pi/2 + r` with `k` rounded by the `1.5 * 2^52` trick (which
+/// leaves `k` in the low bits for the quadrant) and `r` by the three-part Cody-Waite split of
+/// pi/2 that `wide` and Agner Fog's vector class library use, `|r| <= pi/4`; sine and cosine of
+/// `r` by the same minimax polynomials as theirs (in `r^2`, degree 5), evaluated in Estrin's form
+/// rather than Horner's; then the quadrant's swap and signs by bit operations. A vector with a
+/// lane beyond `|x| = 1e5` (or infinite) takes `wide`'s own `sin_cos`, whose reduction is good to
+/// `2^55`: the law's angles and the reference's yaw stay far below.
+macro_rules! fast_sin_cos {
+    ($name:ident, $t:ident, $i:ident) => {
+        #[inline(always)]
+        pub fn $name(v: wide::$t) -> (wide::$t, wide::$t) {
+            use wide::$t;
+            const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+                                                        // pi/2 = DP1 + DP2 + DP3; DP1 and DP2 have trailing zeros, so k * DP1, k * DP2 are exact.
+            const DP1: f64 = f64::from_bits(0x3ff9_21fb_5000_0000);
+            const DP2: f64 = f64::from_bits(0x3e51_10b4_6000_0000);
+            const DP3: f64 = f64::from_bits(0x3c91_a626_3314_5c07);
+            const S: [f64; 6] = [
+                -0.166_666_666_666_666_3,
+                0.008_333_333_333_322_118,
+                -0.000_198_412_698_295_895_4,
+                2.755_731_362_138_572_2e-6,
+                -2.505_074_776_285_780_7e-8,
+                1.589_623_015_765_465_6e-10,
+            ];
+            const C: [f64; 6] = [
+                0.041_666_666_666_666_595,
+                -0.001_388_888_888_887_305_6,
+                2.480_158_728_885_170_4e-5,
+                -2.755_731_417_929_674e-7,
+                2.087_570_084_197_473e-9,
+                -1.135_853_652_138_768_2e-11,
+            ];
+            let c = $t::splat;
+            let xa = v.abs();
+            if xa.simd_gt(c(1e5)).any() {
+                return v.sin_cos();
+            }
+            let t = xa.mul_add(c(core::f64::consts::FRAC_2_PI), c(MAGIC));
+            let k = t - c(MAGIC);
+            let r = k.mul_neg_add(c(DP1), xa);
+            let r = k.mul_neg_add(c(DP2), r);
+            let r = k.mul_neg_add(c(DP3), r);
+            let r2 = r * r;
+            let r4 = r2 * r2;
+            let r8 = r4 * r4;
+            // sin r = r + r^3 (S0 + S1 r^2 + ... + S5 r^10), cos r = 1 - r^2/2 + r^4 (C0 + ...).
+            let ps = r8.mul_add(
+                r2.mul_add(c(S[5]), c(S[4])),
+                r4.mul_add(r2.mul_add(c(S[3]), c(S[2])), r2.mul_add(c(S[1]), c(S[0]))),
+            );
+            let pc = r8.mul_add(
+                r2.mul_add(c(C[5]), c(C[4])),
+                r4.mul_add(r2.mul_add(c(C[3]), c(C[2])), r2.mul_add(c(C[1]), c(C[0]))),
+            );
+            let sr = (r * r2).mul_add(ps, r);
+            let cr = r4.mul_add(pc, r2.mul_neg_add(c(0.5), c(1.0)));
+            // Quadrant k mod 4: sin = [s, c, -s, -c], cos = [c, -s, -c, s].
+            use wide::$i;
+            let q: $i = wide::bytemuck::cast(t);
+            let q = q - $i::splat(MAGIC.to_bits() as i64);
+            let one = $i::splat(1);
+            let two = $i::splat(2);
+            let swap: $t = wide::bytemuck::cast($i::ZERO - (q & one));
+            let sin_sign: $t = wide::bytemuck::cast((q & two) << 62u32);
+            let cos_sign: $t = wide::bytemuck::cast(((q + one) & two) << 62u32);
+            let s = swap.bitselect(cr, sr) ^ sin_sign ^ (v & c(-0.0));
+            let co = swap.bitselect(sr, cr) ^ cos_sign;
+            (s, co)
         }
     };
 }
@@ -171,9 +245,12 @@ macro_rules! fast_tanh {
 mod lanes_f64 {
     use wide::f64x4;
 
-    fast_tanh!(tanh_f64x4, f64x4, 4);
+    fast_tanh!(tanh_f64x4, f64x4, i64x4);
     #[cfg(feature = "wide")]
-    fast_tanh!(tanh_f64x8, f64x8, 8);
+    fast_tanh!(tanh_f64x8, f64x8, i64x8);
+    fast_sin_cos!(sin_cos_f64x4, f64x4, i64x4);
+    #[cfg(feature = "wide")]
+    fast_sin_cos!(sin_cos_f64x8, f64x8, i64x8);
 
     /// `tanh` of four lanes (see the module docs).
     #[inline(always)]
@@ -183,7 +260,7 @@ mod lanes_f64 {
 
     #[inline(always)]
     pub fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
-        let (s, c) = f64x4::from(x).sin_cos();
+        let (s, c) = sin_cos_f64x4(f64x4::from(x));
         (s.to_array(), c.to_array())
     }
 }
@@ -375,11 +452,12 @@ mod wide_impls {
     use wide::{f64x4, f64x8};
 
     macro_rules! wide_impl {
-        ($t:ident, $n:literal, $tanh:path) => {
+        ($t:ident, $n:literal, $tanh:path, $sin_cos:path) => {
             /// Lane-wise evaluation: `wide` vectorises the arithmetic and every function but
             /// `powf` (sqrt, sin, cos, sin_cos, tan, tanh, asin, acos, atan, atan2, exp, ln, abs;
             /// its `sin` and `cos` are each one `sin_cos`, so the fused call halves that work),
-            /// `tanh` is this crate's latency-oriented version (as `f64::tanh_x4`), and
+            /// `tanh` and `sin_cos` are this crate's latency-oriented versions (as
+            /// `f64::tanh_x4` and `f64::sin_cos_x4`), and
             /// `powf` goes lane by lane through std. The vectorised functions are polynomial
             /// approximations, accurate to a few ulp rather than std's last bit (the tests below
             /// bound them against std).
@@ -399,15 +477,15 @@ mod wide_impls {
                 }
                 #[inline(always)]
                 fn sin(self) -> Self {
-                    $t::sin(self)
+                    $sin_cos(self).0
                 }
                 #[inline(always)]
                 fn cos(self) -> Self {
-                    $t::cos(self)
+                    $sin_cos(self).1
                 }
                 #[inline(always)]
                 fn sin_cos(self) -> (Self, Self) {
-                    $t::sin_cos(self)
+                    $sin_cos(self)
                 }
                 #[inline(always)]
                 fn tan(self) -> Self {
@@ -453,8 +531,18 @@ mod wide_impls {
             }
         };
     }
-    wide_impl!(f64x4, 4, super::lanes_f64::tanh_f64x4);
-    wide_impl!(f64x8, 8, super::lanes_f64::tanh_f64x8);
+    wide_impl!(
+        f64x4,
+        4,
+        super::lanes_f64::tanh_f64x4,
+        super::lanes_f64::sin_cos_f64x4
+    );
+    wide_impl!(
+        f64x8,
+        8,
+        super::lanes_f64::tanh_f64x8,
+        super::lanes_f64::sin_cos_f64x8
+    );
 }
 
 #[cfg(test)]
@@ -538,6 +626,56 @@ mod tests {
         assert_eq!(&t[..2], &[1.0, -1.0]);
         assert!(t[2].is_nan());
         assert!(ulps(t[3], 0.17f64.tanh()) <= 3.0);
+    }
+
+    /// `f64::sin_cos_x4` against std's sin and cos: dense over [-40, 40], log-spaced from 1e-300
+    /// to 1e5 (both signs), and across the 1e5 switch to `wide`'s reduction: error at most
+    /// 2.5e-16 absolute where the value is below 1 in size (near the zeros of sin and cos the
+    /// relative error is that of the reduction, as for any pi/2 split), `sin(+-0) = +-0`,
+    /// `cos 0 = 1` exactly, NaN for NaN and infinities.
+    #[test]
+    fn fast_sin_cos_edges() {
+        let mut worst: f64 = 0.0;
+        let mut check = |x: [f64; 4]| {
+            let (s, c) = f64::sin_cos_x4(x);
+            for i in 0..4 {
+                for (a, b) in [(s[i], x[i].sin()), (c[i], x[i].cos())] {
+                    worst = worst.max((a - b).abs() / b.abs().max(1.0));
+                }
+            }
+        };
+        for k in 0..80_000 {
+            let x = (k as f64 - 40_000.0) * 1e-3 + 1.3e-7;
+            check([x, -x * 0.999_97, x * 1.5, x + 0.25]);
+        }
+        for k in 0..60_000 {
+            let x = 10f64.powf(-300.0 + k as f64 * (305.0 / 60_000.0));
+            check([x, -x, x * 1.000_001, -x * 0.999_9]);
+        }
+        check([99_999.9, 100_000.1, -99_999.9, 3.0]); // one lane over the switch
+        assert!(worst <= 2.5e-16, "{worst:e}");
+        eprintln!("fast sin_cos: worst error {worst:.2e}");
+        let (s, c) = f64::sin_cos_x4([0.0, -0.0, 1e-310, f64::NAN]);
+        assert_eq!(
+            s[..3].iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            [0.0, -0.0, 1e-310].map(f64::to_bits)
+        );
+        assert_eq!(&c[..3], &[1.0, 1.0, 1.0]);
+        assert!(s[3].is_nan() && c[3].is_nan());
+        let (s, c) = f64::sin_cos_x4([f64::INFINITY, 1.0, 2.0, 3.0]);
+        assert!(s[0].is_nan() && c[0].is_nan());
+        #[cfg(feature = "wide")]
+        {
+            // The f64x8 instance of the same function, lane for lane.
+            let x: [f64; 8] = core::array::from_fn(|i| (i as f64 - 3.5) * 1.37);
+            let (s8, c8) = Scalar::sin_cos(wide::f64x8::from(x));
+            let want: [(f64, f64); 8] = core::array::from_fn(|i| {
+                let (s, c) = f64::sin_cos_x4([x[i]; 4]);
+                (s[0], c[0])
+            });
+            assert_eq!(s8.to_array(), want.map(|p| p.0));
+            assert_eq!(c8.to_array(), want.map(|p| p.1));
+        }
     }
 
     /// The vectorised functions of `wide` against std, lane by lane, on the ranges the law uses
