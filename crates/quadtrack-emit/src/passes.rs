@@ -211,7 +211,7 @@ fn shared_reciprocals_pass(f: Function) -> Result<Function> {
 /// group. Every instruction still reads only slots written before it.
 ///
 /// A level with a single `tanh` is left alone; a single `sin` or `cos` without its partner too.
-/// Rounding: `f64`'s `_x4` methods are within 2 ulp of std's functions (tested in
+/// Rounding: `f64`'s `_x4` methods are within 3 ulp of std's functions (tested in
 /// `quadtrack-scalar`), so results move in the last bits; the golden test still passes at
 /// 1e-12, and `BENCHMARKS.md` has the worst error.
 pub fn group_calls(f: Function) -> Function {

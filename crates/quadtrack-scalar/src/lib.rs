@@ -92,8 +92,8 @@ pub trait Scalar:
     ///
     /// The emitter's `group-calls` pass writes one call for up to four `tanh` of the law that do
     /// not depend on each other (unused lanes repeat an argument). The default is four calls;
-    /// `f64` overrides it with one `wide::f64x4` evaluation (within 2 ulp of std's, see the
-    /// tests), which costs about as much as one scalar call.
+    /// `f64` overrides it with one vector evaluation (within 3 ulp of std's, see the tests),
+    /// which costs about as much as one scalar call.
     #[inline(always)]
     fn tanh_x4(x: [Self; 4]) -> [Self; 4] {
         x.map(Self::tanh)
@@ -156,9 +156,13 @@ macro_rules! fast_tanh {
 /// leaves `k` in the low bits for the quadrant) and `r` by the three-part Cody-Waite split of
 /// pi/2 that `wide` and Agner Fog's vector class library use, `|r| <= pi/4`; sine and cosine of
 /// `r` by the same minimax polynomials as theirs (in `r^2`, degree 5), evaluated in Estrin's form
-/// rather than Horner's; then the quadrant's swap and signs by bit operations. A vector with a
-/// lane beyond `|x| = 1e5` (or infinite) takes `wide`'s own `sin_cos`, whose reduction is good to
-/// `2^55`: the law's angles and the reference's yaw stay far below.
+/// rather than Horner's; then the quadrant's swap and signs by bit operations. Up to
+/// `|x| = 1e5` the error is at most 2.2e-16 absolute below 1 in size (2 ulp away from the zeros
+/// of sin and cos; next to them, the 1e-31 absolute limit of a three-part split). A vector with a
+/// lane beyond 1e5 (or infinite) takes `wide`'s own `sin_cos` for all its lanes: the same for the
+/// small ones, and for the large one a three-part reduction that loses accuracy as `|x|` grows
+/// (about 1e-6 absolute at 1e10), like any such split. The law's angles are below pi, and a
+/// reference yaw beyond 1e5 rad (a yaw rate of 1 rad/s for 28 hours) is outside its use.
 macro_rules! fast_sin_cos {
     ($name:ident, $t:ident, $i:ident) => {
         #[inline(always)]
@@ -592,11 +596,13 @@ mod tests {
     }
 
     /// `f64::tanh_x4` relative to std's tanh over 1e-300..40 (log-spaced, both signs) and at
-    /// the edges: at most 3 ulp apart (the two are each within about 1 ulp of the exact value:
-    /// std is glibc's, ours rounds in the `expm1` series, `e + 2` and the division), odd
+    /// the edges: relative error at most 3 `f64::EPSILON` (reached: 1.96, i.e. up to about 3 ulp
+    /// of a result in [0.5, 1); std is glibc's, ours rounds in the `expm1` series, `e + 2` and the
+    /// division), odd
     /// (`-0.0` stays `-0.0`), exactly +-1 from 20 on and for infinities, NaN for NaN.
     #[test]
     fn fast_tanh_edges() {
+        // Relative error in units of f64::EPSILON.
         let ulps = |a: f64, b: f64| (a - b).abs() / (b.abs() * f64::EPSILON);
         let mut worst: f64 = 0.0;
         for k in 0..60_000 {
@@ -607,8 +613,8 @@ mod tests {
                 worst = worst.max(ulps(t[i], want[i]));
             }
         }
-        assert!(worst <= 3.0, "{worst} ulp");
-        eprintln!("fast tanh: worst {worst:.2} ulp from std");
+        assert!(worst <= 3.0, "{worst} eps");
+        eprintln!("fast tanh: worst relative error {worst:.2} eps from std");
         #[cfg(feature = "wide")]
         {
             // The f64x8 instance of the same function, lane for lane.
