@@ -408,7 +408,7 @@ fn lanes_statement(func: LaneFn, args: &[Slot], res: &[Option<Slot>]) -> Result<
         None => quote!(_),
     };
     let per = func.results_per_lane();
-    if args.is_empty() || args.len() > MAX_LANES || res.len() != args.len() * per {
+    if !func.fits(args, res) {
         return Err(Error::Internal(format!(
             "lanes instruction with {} lanes and {} results",
             args.len(),

@@ -5,6 +5,8 @@
 //! Rust. The IR is in SSA form: every slot is written by exactly one instruction, before any
 //! instruction reads it.
 
+use std::collections::HashMap;
+
 /// A work slot (CasADi's work vector index; unique per function since the export is SSA).
 pub type Slot = usize;
 
@@ -61,6 +63,15 @@ impl Function {
     /// `module::name`, the way errors and docs refer to the function.
     pub fn path(&self) -> String {
         format!("{}::{}", self.module, self.name)
+    }
+
+    /// How many times each slot is read (by any instruction, `output` included).
+    pub fn use_counts(&self) -> HashMap<Slot, usize> {
+        let mut uses = HashMap::with_capacity(self.body.len());
+        for a in self.body.iter().flat_map(Instr::args) {
+            *uses.entry(a).or_insert(0) += 1;
+        }
+        uses
     }
 
     /// A slot number no instruction of the body writes or reads, for passes that add
@@ -227,6 +238,14 @@ impl LaneFn {
             LaneFn::Tanh => 1,
             LaneFn::SinCos => 2,
         }
+    }
+
+    /// Whether `args` and `res` have the shape of an [`Instr::Lanes`] of this function: 1 to
+    /// [`MAX_LANES`] arguments, [`LaneFn::results_per_lane`] results each.
+    pub fn fits(self, args: &[Slot], res: &[Option<Slot>]) -> bool {
+        !args.is_empty()
+            && args.len() <= MAX_LANES
+            && res.len() == args.len() * self.results_per_lane()
     }
 }
 

@@ -53,20 +53,22 @@ pub fn latency(instr: &Instr) -> u32 {
 pub fn ready_times(f: &Function) -> HashMap<Slot, u32> {
     let mut ready = HashMap::with_capacity(f.body.len());
     for instr in &f.body {
-        let t = start(instr, &ready) + latency(instr);
-        for r in instr.results() {
-            ready.insert(r, t);
-        }
+        settle(instr, &mut ready);
     }
     ready
 }
 
-fn start(instr: &Instr, ready: &HashMap<Slot, u32>) -> u32 {
-    instr
+/// Records when `instr`'s results are known: the latest of its operands plus its [`latency`].
+fn settle(instr: &Instr, ready: &mut HashMap<Slot, u32>) {
+    let start = instr
         .args()
         .map(|a| ready.get(&a).copied().unwrap_or(0))
         .max()
-        .unwrap_or(0)
+        .unwrap_or(0);
+    let t = start + latency(instr);
+    for r in instr.results() {
+        ready.insert(r, t);
+    }
 }
 
 /// One operand of a sum being rebuilt: a slot, its sign, and when it is known.
@@ -95,12 +97,7 @@ struct Term {
 /// the expression graph, not on values, so the `q -> -q` identities that hold bit for bit
 /// still do (the same operations with the same signs flipped).
 pub fn reassociate(mut f: Function) -> Function {
-    let mut uses: HashMap<Slot, usize> = HashMap::new();
-    for instr in &f.body {
-        for a in instr.args() {
-            *uses.entry(a).or_insert(0) += 1;
-        }
-    }
+    let uses = f.use_counts();
     let def: HashMap<Slot, Instr> = f
         .body
         .iter()
@@ -135,10 +132,7 @@ pub fn reassociate(mut f: Function) -> Function {
         match rebuilt {
             Some(instrs) => body.extend(instrs),
             None => {
-                let t = start(&instr, &ready) + latency(&instr);
-                for r in instr.results() {
-                    ready.insert(r, t);
-                }
+                settle(&instr, &mut ready);
                 body.push(instr);
             }
         }

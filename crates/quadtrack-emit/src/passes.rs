@@ -219,11 +219,10 @@ pub fn group_calls(f: Function) -> Function {
     group_kind(f, LaneFn::SinCos)
 }
 
-/// One lane to be: the argument, and the body indices and result slots of the calls it replaces
+/// One lane to be: the argument, and the result slots of the calls it replaces
 /// (`[tanh]`, or `[sin, cos]` with either missing).
 struct Lane {
     arg: Slot,
-    calls: Vec<(usize, usize)>, // (result position in the lane, body index)
     res: Vec<Option<Slot>>,
 }
 
@@ -242,12 +241,11 @@ fn group_kind(mut f: Function, func: LaneFn) -> Function {
     // The lanes, in body order of their first call.
     let mut lanes: Vec<Lane> = Vec::new();
     let mut lane_by_arg: HashMap<Slot, usize> = HashMap::new();
-    for (index, instr) in f.body.iter().enumerate() {
+    for instr in &f.body {
         if let Some((arg, pos, res)) = lane_of(instr, func) {
             let k = *lane_by_arg.entry(arg).or_insert_with(|| {
                 lanes.push(Lane {
                     arg,
-                    calls: Vec::new(),
                     res: vec![None; func.results_per_lane()],
                 });
                 lanes.len() - 1
@@ -256,7 +254,6 @@ fn group_kind(mut f: Function, func: LaneFn) -> Function {
                 continue; // the same call twice (the export is CSE'd; keep it as it is)
             }
             lanes[k].res[pos] = Some(res);
-            lanes[k].calls.push((pos, index));
         }
     }
     // Levels: the highest level of the lanes each slot depends on, through the body.
@@ -385,12 +382,7 @@ fn group_calls_pass(f: Function) -> Result<Function> {
 /// to the outputs. The negations are exact, so `q -> -q` identities that hold bit for bit still
 /// do.
 pub fn fuse_mul_add(mut f: Function) -> Function {
-    let mut uses: HashMap<Slot, usize> = HashMap::new();
-    for instr in &f.body {
-        for a in instr.args() {
-            *uses.entry(a).or_insert(0) += 1;
-        }
-    }
+    let uses = f.use_counts();
     // Single-use products: slot -> (a, b).
     let mut products: HashMap<Slot, (Slot, Slot)> = HashMap::new();
     for instr in &f.body {

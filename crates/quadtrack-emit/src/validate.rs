@@ -290,10 +290,7 @@ pub fn check_body(f: &Function) -> Result<()> {
             _ => {}
         }
         if let Instr::Lanes { func, args, res } = instr {
-            if args.is_empty()
-                || args.len() > crate::ir::MAX_LANES
-                || res.len() != args.len() * func.results_per_lane()
-            {
+            if !func.fits(args, res) {
                 return Err(Error::instr(
                     &path,
                     index,
