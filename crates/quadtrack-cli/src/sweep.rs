@@ -10,13 +10,22 @@
 //! |eta1 - eta1d| < 1e-3 m, |psi - psid| < 1e-3 rad and |omega_e| < 1e-3 rad/s, or the cap is hit.
 
 use crate::rng::{splitmix, Rng};
-use quadtrack_sim::math::norm;
+use quadtrack_sim::math::{norm, quat_norm, sub};
 use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
 use quadtrack_sim::{generated, Reference, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The integrator of every sweep run (the adaptive Dormand-Prince of `quadtrack-sim`); the
+/// replay files of failed runs carry the same settings, so that they rerun the run exactly.
+const RTOL: f64 = 1e-8;
+const ATOL: f64 = 1e-10;
+const H0: f64 = 1e-3;
+const H_MAX: f64 = 0.1;
+/// Output rows (where the convergence test is applied), s.
+const OUTPUT_INTERVAL: f64 = 0.1;
 
 /// The convergence test's thresholds.
 pub const TOL_POSITION: f64 = 1e-3;
@@ -72,15 +81,13 @@ pub fn initial_state(seed: u64, k: u64, eta1d0: [f64; 3]) -> [f64; 13] {
         x[i] = eta1d0[i] + 40.0 * (rng.uniform() - 0.5);
     }
     let dir = [rng.gauss(), rng.gauss(), rng.gauss()];
-    let n = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2])
-        .sqrt()
-        .max(1e-300);
+    let n = norm(&dir).max(1e-300);
     let speed = 5.0 * rng.uniform();
     for i in 0..3 {
         x[3 + i] = speed * dir[i] / n;
     }
     let q = [rng.gauss(), rng.gauss(), rng.gauss(), rng.gauss()];
-    let qn = q.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    let qn = quat_norm(&q).max(1e-300);
     for i in 0..4 {
         x[6 + i] = q[i] / qn;
     }
@@ -100,12 +107,12 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
     sc.simulation.duration = cap;
     sc.simulation.control = ControlMode::Continuous;
     sc.simulation.integrator = IntegratorConfig::Adaptive {
-        rtol: 1e-8,
-        atol: 1e-10,
-        h0: 1e-3,
-        h_max: 0.1,
+        rtol: RTOL,
+        atol: ATOL,
+        h0: H0,
+        h_max: H_MAX,
     };
-    sc.simulation.output_interval = 0.1;
+    sc.simulation.output_interval = OUTPUT_INTERVAL;
     let mut t_conv = None;
     let mut stop = |row: &quadtrack_sim::Row| {
         let ok = norm(&row.e_pos) < TOL_POSITION
@@ -127,10 +134,7 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
         k,
         x0,
         z0_initial: z0,
-        initial_position_error: ((x0[0] - r0[0]).powi(2)
-            + (x0[1] - r0[1]).powi(2)
-            + (x0[2] - r0[2]).powi(2))
-        .sqrt(),
+        initial_position_error: norm(&sub(&[x0[0], x0[1], x0[2]], &[r0[0], r0[1], r0[2]])),
         converged: t_conv.is_some(),
         t_converge: t_conv,
         final_position_error: last.map_or(f64::NAN, |r| norm(&r.e_pos)),
@@ -362,13 +366,23 @@ fn replay_scenario(base_toml: &str, r: &RunRecord, cap: f64) -> Result<String, S
     init.insert("q".into(), arr(&r.x0[6..10]));
     init.insert("omega".into(), arr(&r.x0[10..13]));
     v.insert("initial".into(), toml::Value::Table(init));
+    // The sweep's own integrator and control; the base scenario's variant is kept.
+    let variant = v.get("simulation").and_then(|s| s.get("variant")).cloned();
     let mut sim = toml::Table::new();
     sim.insert("duration".into(), toml::Value::Float(cap));
     sim.insert("integrator".into(), toml::Value::String("adaptive".into()));
-    sim.insert("rtol".into(), toml::Value::Float(1e-8));
-    sim.insert("atol".into(), toml::Value::Float(1e-10));
+    sim.insert("rtol".into(), toml::Value::Float(RTOL));
+    sim.insert("atol".into(), toml::Value::Float(ATOL));
+    sim.insert("dt".into(), toml::Value::Float(H0));
+    sim.insert("h_max".into(), toml::Value::Float(H_MAX));
     sim.insert("control".into(), toml::Value::String("continuous".into()));
-    sim.insert("output_interval".into(), toml::Value::Float(0.1));
+    sim.insert(
+        "output_interval".into(),
+        toml::Value::Float(OUTPUT_INTERVAL),
+    );
+    if let Some(variant) = variant {
+        sim.insert("variant".into(), variant);
+    }
     v.insert("simulation".into(), toml::Value::Table(sim));
     v.insert(
         "name".into(),

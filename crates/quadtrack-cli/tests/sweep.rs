@@ -67,14 +67,38 @@ fn a_run_that_hits_the_cap_is_a_failure_with_a_replayable_scenario() {
     assert!(!ok, "a sweep with failures exits non-zero: {out}");
     let replay = d.join("failures/run-0.toml");
     assert!(replay.exists(), "{out}");
+    assert!(d.join("failures/run-1.toml").exists(), "{out}");
     let r = dir("replay");
     let (ok, out) = quadtrack(&["simulate", "--scenario", s(&replay), "--out", s(&r)]);
     assert!(ok, "{out}");
-    assert!(r.join("summary.json").exists());
+    // The replay is the same run: same integrator settings, so the same final error (up to
+    // the last digits JSON keeps).
+    let json = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let swept = json(&d.join("runs.json"))["records"][0]["final_position_error"]
+        .as_f64()
+        .unwrap();
+    let replayed = json(&r.join("summary.json"))["final_position_error"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (swept - replayed).abs() <= 1e-12 * swept.abs(),
+        "sweep {swept} vs replay {replayed}"
+    );
 }
 
 #[test]
 fn bad_shard_is_rejected() {
-    let (ok, out) = quadtrack(&["sweep", "--runs", "2", "--shard", "2/2", "--out", "/tmp/x"]);
+    let out_dir = dir("bad-shard");
+    let (ok, out) = quadtrack(&[
+        "sweep",
+        "--runs",
+        "2",
+        "--shard",
+        "2/2",
+        "--out",
+        s(&out_dir),
+    ]);
     assert!(!ok && out.contains("0 <= I < K"), "{out}");
 }
