@@ -1,15 +1,18 @@
 //! The generated law against the handwritten one (issue item 4b): `quadtrack_independent` was written
 //! from the paper and ERRATA.md without reading the generator, and takes its derivatives by runtime
 //! nested dual numbers. Every output of `exact::step` and `paper::step` must agree with it to
-//! `|a - b|_inf <= 1e-10 max(|b|_inf, 1)` at 1000 seeded points of the valid domain plus the
+//! `|a - b|_inf <= 1e-12 max(|b|_inf, 1)` at 1000 seeded points of the valid domain plus the
 //! paper's initial state; the figure reached is printed.
 //!
-//! Why 1e-10: both sides are exact formulas evaluated in f64 by different operation sequences (CasADi's
+//! Why 1e-12: both sides are exact formulas evaluated in f64 by different operation sequences (CasADi's
 //! expanded graph vs hand-written nested duals), so they differ only by rounding, amplified by the
 //! law's conditioning (divisions by Delta^2, det G1, Omega_3, f; alpha_omega' reaches O(100) rad/s^2
-//! with J ~ 5e-3). 1e-10 is ~5e5 eps: far above rounding (reached: ~1e-13) and far below any
+//! with J ~ 5e-3). 1e-12 is ~4500 eps, the bound `tests/golden.rs` uses for the same kind of
+//! difference: far above rounding (reached: 7e-15, 9e-15 with FMA) and far below any
 //! modelling difference (a dropped term is >= 1e-3 relative, ERRATA 6's term up to 28 % of |tau|).
 
+mod common;
+use common::rel_inf;
 use quadtrack_generated::{exact, paper};
 use quadtrack_independent as ind;
 use quadtrack_verify::{domain, GeneratedLaw, Variant};
@@ -35,16 +38,6 @@ fn independent_flat(o: &ind::StepOutput<f64>) -> Vec<f64> {
     v.push(o.delta);
     v.push(o.det_g1);
     v
-}
-
-fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
-    let d = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    let n = b.iter().map(|y| y.abs()).fold(1.0, f64::max);
-    d / n
 }
 
 fn sigma() -> ind::Sigma {
@@ -86,7 +79,7 @@ fn generated_step_matches_the_independent_implementation() {
             for (k, (name, &n)) in names.iter().zip(sizes).enumerate() {
                 let e = rel_inf(&gen[off..off + n], &reference[off..off + n]);
                 assert!(
-                    e <= 1e-10,
+                    e <= 1e-12,
                     "{variant}::step output {name} at {}: relative error {e:e}\n generated   {:?}\n independent {:?}",
                     pt.label,
                     &gen[off..off + n],

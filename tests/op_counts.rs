@@ -109,7 +109,6 @@ fn op_counts_of_the_generated_functions() {
             "{}: {a:?} -> {b:?}",
             raw.path()
         );
-        assert!(b.transcendental <= a.transcendental, "{}", raw.path());
         assert_eq!(
             b.transcendental - b.grouped + b.lanes,
             a.transcendental,

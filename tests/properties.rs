@@ -14,8 +14,12 @@
 //! operations; the figures reached are ~1e-16), except q -> -q which is compared bitwise-tolerant
 //! at 1e-14 (the generated code depends on q only through products of two components).
 
+#[path = "common/mod.rs"]
+mod helpers;
+use helpers::rel_inf;
 use proptest::prelude::*;
 use quadtrack_generated::{common, exact, paper};
+use quadtrack_sim::math::{allocate, cross, Geometry};
 use quadtrack_verify::domain::{Reference, HEAVY_P, PAPER_P};
 
 #[derive(Clone, Debug)]
@@ -63,16 +67,6 @@ fn both(x: &[f64; 13], i: &Inputs) -> [Picked; 2] {
         picked!(exact::step(x, &i.r, &i.p, &i.fd)),
         picked!(paper::step(x, &i.r, &i.p, &i.fd)),
     ]
-}
-
-fn rel_inf(a: &[f64], b: &[f64]) -> f64 {
-    let d = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    let n = b.iter().map(|y| y.abs()).fold(1.0, f64::max);
-    d / n
 }
 
 fn unit<const N: usize>(v: [f64; N]) -> Option<[f64; N]> {
@@ -175,11 +169,12 @@ proptest! {
             *v = -*v;
         }
         for (u, v) in both(&i.x, &i).iter().zip(&both(&xn, &i)) {
-            prop_assert!(rel_inf(&[v.f], &[u.f]) <= 1e-14);
-            prop_assert!(rel_inf(&v.tau, &u.tau) <= 1e-14, "{:?} vs {:?}", v.tau, u.tau);
-            prop_assert!(rel_inf(&v.rotors, &u.rotors) <= 1e-14);
-            prop_assert!(rel_inf(&[-v.z0], &[u.z0]) <= 1e-14);
-            prop_assert!(rel_inf(&v.zbar.map(|z| -z), &u.zbar) <= 1e-14);
+            // Bitwise: q enters only through products of two of its components (ERRATA 11).
+            prop_assert_eq!(v.f, u.f);
+            prop_assert_eq!(v.tau, u.tau);
+            prop_assert_eq!(v.rotors, u.rotors);
+            prop_assert_eq!(-v.z0, u.z0);
+            prop_assert_eq!(v.zbar.map(|z| -z), u.zbar);
         }
     }
 
@@ -200,13 +195,12 @@ proptest! {
     #[test]
     fn rotor_allocation_round_trips(i in inputs(), f4 in prop::array::uniform4(-2.0..2.0f64)) {
         let s = exact::step(&i.x, &i.r, &i.p, &i.fd);
-        let (l, ca) = (i.p[2], i.p[3]);
-        let alloc = |f: &[f64; 4]| [
-            f[0] + f[1] + f[2] + f[3],
-            l * (f[3] - f[1]),
-            l * (f[2] - f[0]),
-            ca * (-f[0] + f[1] - f[2] + f[3]),
-        ];
+        let geo = Geometry { l: i.p[2], ca: i.p[3] };
+        // (3), from the simulator's plant
+        let alloc = |f: &[f64; 4]| {
+            let (f, tau) = allocate(f, &geo);
+            [f, tau[0], tau[1], tau[2]]
+        };
         // (66) then (3)
         let back = alloc(&s.rotors);
         prop_assert!(rel_inf(&back, &[s.f, s.tau[0], s.tau[1], s.tau[2]]) <= 1e-12);
@@ -221,7 +215,7 @@ proptest! {
         let e = exact::step(&i.x, &i.r, &i.p, &i.fd);
         let tp = paper::tau(&i.x, &i.r, &i.p, &i.fd).tau;
         let (z, c) = (e.zbar, e.chi);
-        let sc = [z[1] * c[2] - z[2] * c[1], z[2] * c[0] - z[0] * c[2], z[0] * c[1] - z[1] * c[0]];
+        let sc = cross(&z, &c);
         let pred: Vec<f64> = (0..3).map(|k| e.tau[k] + i.p[13] * e.z0 * i.p[4 + k] * sc[k]).collect();
         prop_assert!(rel_inf(&tp, &pred) <= 1e-12, "{tp:?} vs {pred:?}");
     }

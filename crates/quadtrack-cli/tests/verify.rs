@@ -25,5 +25,8 @@ fn exact_passes_and_paper_fails_64_for_the_stated_reason() {
         out.contains("FAIL: (64) omega_e(t) = expm(-K4 t) omega_e(0)"),
         "{out}"
     );
-    assert!(out.contains("ERRATA 6"), "{out}");
+    assert!(
+        out.contains("why: the paper variant reads (62)-(63) literally"),
+        "{out}"
+    );
 }

@@ -336,8 +336,8 @@ pub(crate) fn check<L: Law>(
         "{failure}{} accepted / {} rejected steps over {t_end} s, rtol {rtol:.0e}",
         tr.accepted, tr.rejected
     );
-    // The paper variant is checked like any law: its derivative checks FAIL (ERRATA 6, in the note).
-    let ex = Expect::Pass;
+    // The paper variant is checked like any law (Expect::Pass): its derivative checks FAIL
+    // (ERRATA 6, in the note).
     let note64 = if paper {
         format!(
             "variant paper: (55) misses + S(zbar) chi (ERRATA 6), so omega_e' = -K4 omega_e + k3 z0 S(zbar) chi; departure relative to |omega_e(0)|_inf = {n0:.3} rad/s, worst at {}; {run}",
@@ -355,7 +355,7 @@ pub(crate) fn check<L: Law>(
             "(64) omega_e(t) = expm(-K4 t) omega_e(0)",
             w64.err,
             tol::expm(rtol),
-            ex,
+            Expect::Pass,
             note64,
         ),
         Row::new(
@@ -363,7 +363,7 @@ pub(crate) fn check<L: Law>(
             "(64) omega_e' = -K4 omega_e along the trajectory [Dual64]",
             w64p.err,
             tol::RESIDUAL,
-            ex,
+            Expect::Pass,
             format!("worst at {}", w64p.at),
         ),
     ];

@@ -359,8 +359,8 @@ impl Pointwise {
     /// The rows, in the order FD, AD, properties.
     pub fn rows(&self, variant: Variant) -> (Vec<Row>, Vec<Row>, Vec<Row>) {
         let paper = variant == Variant::Paper;
-        // The paper variant is checked like any law: its derivative checks FAIL (ERRATA 6, in the note).
-        let ex = Expect::Pass;
+        // The paper variant is checked like any law (Expect::Pass): its derivative checks FAIL
+        // (ERRATA 6, in the note).
         let why6 = "variant paper: (55) misses + S(zbar) chi (ERRATA 6), alpha_omega' is off by k3 z0 S(zbar) chi; ";
         let w = |w: &Worst| format!("worst at {}", w.at);
         let n_of = |w: &Worst| format!("{} points; ", w.count);
@@ -385,7 +385,7 @@ impl Pointwise {
                 "alpha_omega' = d/dt alpha_omega [FD of alpha_omega]",
                 self.fd_aw.err,
                 tol::FD,
-                ex,
+                Expect::Pass,
                 note6(&self.fd_aw),
             ),
             Row::new(
@@ -393,7 +393,7 @@ impl Pointwise {
                 "(64) omega_e' = -K4 omega_e with tau [FD of omega_e along (1)]",
                 self.fd_64.err,
                 tol::FD,
-                ex,
+                Expect::Pass,
                 note6(&self.fd_64),
             ),
         ];
@@ -419,7 +419,7 @@ impl Pointwise {
                 "alpha_omega' = d/dt alpha_omega [Dual64 through alpha_omega]",
                 self.ad_aw.err,
                 tol::AD,
-                ex,
+                Expect::Pass,
                 note6(&self.ad_aw),
             ),
             Row::new(
@@ -427,7 +427,7 @@ impl Pointwise {
                 "(64) omega_e' = -K4 omega_e with tau [Dual64 through omega_e along (1)]",
                 self.ad_64.err,
                 tol::AD,
-                ex,
+                Expect::Pass,
                 note6(&self.ad_64),
             ),
             Row::new(

@@ -54,7 +54,10 @@ fn generated_paper_law_fails_64_by_the_amount_of_errata_6() {
             "{r:?}"
         );
     }
-    assert!(report.to_string().contains("ERRATA 6"));
+    // The reason printed under the failures (every report also has an ERRATA 6 row).
+    assert!(report
+        .to_string()
+        .contains("why: the paper variant reads (62)-(63) literally"));
     let r = report.row("(64) omega_e(t) = expm").unwrap();
     assert!(!r.pass, "{r:?}");
     // ERRATA 6: about 1.6 % of |omega_e(0)|.
