@@ -106,28 +106,42 @@ pub trait Scalar:
     }
 }
 
+/// `1.5 * 2^52`: `x + ROUND - ROUND` is `x` rounded to an integer (for `|x| < 2^51`), and the
+/// low bits of `x + ROUND` hold that integer in two's complement.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+
+/// `1/n!` for n = 0..=13, the Taylor coefficients of `expm1`, computed at compile time.
+const INV_FACTORIAL: [f64; 14] = {
+    let (mut c, mut fact, mut n) = ([1.0; 14], 1.0, 1);
+    while n < 14 {
+        fact *= n as f64; // exact: 13! < 2^53
+        c[n] = 1.0 / fact;
+        n += 1;
+    }
+    c
+};
+
 /// `tanh` lane by lane on a `wide` vector type, written for latency (see [`lanes_f64`]).
 macro_rules! fast_tanh {
     ($name:ident, $t:ident, $i:ident) => {
         #[inline(always)]
         pub fn $name(v: wide::$t) -> wide::$t {
             use wide::$t;
-            const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-                                                        // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
+            // fdlibm's split of ln 2: LN2_HI has 32 trailing zero bits, so k * LN2_HI is exact.
             const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
             const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
             let c = $t::splat;
             let a = v.abs().fast_min(c(20.0));
             let y = a * c(-2.0);
-            let t = a.mul_add(c(-2.0 * core::f64::consts::LOG2_E), c(MAGIC));
-            let k = t - c(MAGIC);
+            let t = a.mul_add(c(-2.0 * core::f64::consts::LOG2_E), c(crate::ROUND));
+            let k = t - c(crate::ROUND);
             let r = k.mul_neg_add(c(LN2_HI), y);
             let r = k.mul_neg_add(c(LN2_LO), r);
             // expm1(r) = r + r^2 (1/2! + r/3! + ... + r^11/13!), Estrin.
             let r2 = r * r;
             let r4 = r2 * r2;
             let r8 = r4 * r4;
-            let f = |n: u32| c(1.0 / (1..=n).map(f64::from).product::<f64>());
+            let f = |n: usize| c(crate::INV_FACTORIAL[n]);
             let a0 = r.mul_add(f(3), f(2));
             let a1 = r.mul_add(f(5), f(4));
             let a2 = r.mul_add(f(7), f(6));
@@ -141,7 +155,7 @@ macro_rules! fast_tanh {
             let p = r2.mul_add(q, r);
             // 2^k from the low bits of t (two's complement k, |k| <= 58).
             let bits: wide::$i = wide::bytemuck::cast(t);
-            let biased = bits - wide::$i::splat(MAGIC.to_bits() as i64 - 1023);
+            let biased = bits - wide::$i::splat(crate::ROUND.to_bits() as i64 - 1023);
             let two_k: $t = wide::bytemuck::cast(biased << 52u32);
             let e = two_k.mul_add(p, two_k - c(1.0));
             let th = (e / (e + c(2.0))).abs(); // |.|, not a negation: tanh(+0) is +0
@@ -168,8 +182,7 @@ macro_rules! fast_sin_cos {
         #[inline(always)]
         pub fn $name(v: wide::$t) -> (wide::$t, wide::$t) {
             use wide::$t;
-            const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-                                                        // pi/2 = DP1 + DP2 + DP3; DP1 and DP2 have trailing zeros, so k * DP1, k * DP2 are exact.
+            // pi/2 = DP1 + DP2 + DP3; DP1 and DP2 have trailing zeros, so k * DP1, k * DP2 are exact.
             const DP1: f64 = f64::from_bits(0x3ff9_21fb_5000_0000);
             const DP2: f64 = f64::from_bits(0x3e51_10b4_6000_0000);
             const DP3: f64 = f64::from_bits(0x3c91_a626_3314_5c07);
@@ -194,8 +207,8 @@ macro_rules! fast_sin_cos {
             if xa.simd_gt(c(1e5)).any() {
                 return v.sin_cos();
             }
-            let t = xa.mul_add(c(core::f64::consts::FRAC_2_PI), c(MAGIC));
-            let k = t - c(MAGIC);
+            let t = xa.mul_add(c(core::f64::consts::FRAC_2_PI), c(crate::ROUND));
+            let k = t - c(crate::ROUND);
             let r = k.mul_neg_add(c(DP1), xa);
             let r = k.mul_neg_add(c(DP2), r);
             let r = k.mul_neg_add(c(DP3), r);
@@ -216,7 +229,7 @@ macro_rules! fast_sin_cos {
             // Quadrant k mod 4: sin = [s, c, -s, -c], cos = [c, -s, -c, s].
             use wide::$i;
             let q: $i = wide::bytemuck::cast(t);
-            let q = q - $i::splat(MAGIC.to_bits() as i64);
+            let q = q - $i::splat(crate::ROUND.to_bits() as i64);
             let one = $i::splat(1);
             let two = $i::splat(2);
             let swap: $t = wide::bytemuck::cast($i::ZERO - (q & one));
