@@ -912,18 +912,17 @@ fn batch(c: &mut Criterion) {
 /// On a shared machine the fastest round is the least disturbed one, and interleaving puts every
 /// alternative under the same load, so these ratios are stable where criterion's are not.
 fn interleaved() {
-    let Some(rounds) = std::env::var("QUADTRACK_INTERLEAVED")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-    else {
+    let env = |name: &str| {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+    };
+    let Some(rounds) = env("QUADTRACK_INTERLEAVED") else {
         return;
     };
     let pts = shuffled_points();
     let (mut c, mut cf) = (casadi_c(), casadi_c_fastmath());
-    let calls: usize = std::env::var("QUADTRACK_INTERLEAVED_CALLS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(2000);
+    let calls = env("QUADTRACK_INTERLEAVED_CALLS").unwrap_or(2000);
     let round = |pts: &[Point], f: &mut dyn FnMut(&Point)| -> f64 {
         let t = std::time::Instant::now();
         for k in 0..calls {
