@@ -2,7 +2,7 @@
 //! own C of the same law, on QEMU's Cortex-M4F (`mps2-an386`, feature `f32`) or Cortex-M7
 //! (`mps2-an500`, feature `f64`).
 //!
-//! It paints the stack, runs every point through one implementation's `extern "C"` wrapper and
+//! It paints the stack, runs every point through one implementation's wrapper and
 //! finds the deepest stack word written (the steps and their callees), for each implementation,
 //! then writes the outputs and the two depths to `qt_results.bin` on the host (semihosting). Instructions are not counted
 //! here: `benches/cortex-m/run` counts them in QEMU's single-step exec trace, from the entry of
@@ -32,7 +32,7 @@ type S = f64;
 use quadtrack_generated::layout::{
     f_d_hat::SIZE as FD_SIZE, p::SIZE as P_SIZE, r::SIZE as R_SIZE, x::SIZE as X_SIZE,
 };
-const N_OUT: usize = quadtrack_generated::exact::step::N_FLAT_OUTPUTS;
+use quadtrack_generated::exact::step::{StepOutput, N_FLAT_OUTPUTS as N_OUT};
 use quadtrack::flight::{FlightController, Measurement, Status, Step};
 use quadtrack::layout::x as lx;
 use quadtrack::Params;
@@ -41,17 +41,19 @@ mod golden {
     include!(concat!(env!("OUT_DIR"), "/golden.rs"));
 }
 
-/// The generated law, `quadtrack_generated::exact::step`, behind a C ABI like CasADi's.
+/// The generated law, `quadtrack_generated::exact::step`, as a Rust caller calls it: it returns
+/// the `StepOutput` by value (into the caller's return slot), with no flattening in the counted
+/// region. (CasADi's wrapper likewise writes its outputs through result pointers set up once,
+/// `qt_casadi_init`.)
 #[no_mangle]
 #[inline(never)]
-pub extern "C" fn qt_generated_step(
+pub fn qt_generated_step(
     x: &[S; X_SIZE],
     r: &[S; R_SIZE],
     p: &[S; P_SIZE],
     fd: &[S; FD_SIZE],
-    out: &mut [S; N_OUT],
-) {
-    *out = quadtrack_generated::exact::step(x, r, p, fd).to_flat();
+) -> StepOutput<S> {
+    quadtrack_generated::exact::step(x, r, p, fd)
 }
 
 /// One period of the deployable controller behind an out-of-line call (the counted region of
@@ -103,7 +105,10 @@ fn prepare_flight(observers: bool, ctls: &mut [Option<FlightController<S>>]) {
 
 /// The counted steps: every prepared controller once through `qt_flight_step`; the applied
 /// commands go to `out` (f, tau, rotors). Returns the status counts (ok, saturated, fallback,
-/// refused).
+/// refused). Inlined into the measuring closure, as the loops of the bare steps are: its locals
+/// (the measurement, the returned `Step`) live in the caller's frame, above the painted region,
+/// so the deepest stack counts `qt_flight_step` and its callees only, like the bare steps'.
+#[inline(always)]
 fn flight_points(
     ctls: &mut [Option<FlightController<S>>],
     out: &mut [[S; 8]; golden::N_POINTS],
@@ -138,8 +143,15 @@ fn flight_points(
 extern "C" {
     /// CasADi's C (`generated/casadi_c/step_exact.c`) through `casadi_wrapper.c`: the same inputs,
     /// the outputs flattened in export order.
-    fn qt_casadi_step(x: *const S, r: *const S, p: *const S, fd: *const S, out: *mut S);
+    fn qt_casadi_step(x: *const S, r: *const S, p: *const S, fd: *const S);
+    /// Points CasADi's 18 result pointers into `out` (once, outside the counted region, as a
+    /// caller with fixed output buffers would).
+    fn qt_casadi_init(out: *mut S);
 }
+
+/// The fixed output buffer of CasADi's wrapper; each point's outputs are copied from it into its
+/// `Record` after the call (outside the counted region).
+static mut OUT_CASADI: [S; N_OUT] = [0.0; N_OUT];
 
 /// Bytes painted below the measuring frame; a deeper step is reported as using all of them.
 const PAINT_BYTES: usize = 8 * 1024;
@@ -291,22 +303,20 @@ fn main() -> ! {
     let stack_generated = stack_used(|| {
         for (i, rec) in results.iter_mut().enumerate() {
             let (x, r, p, fd) = (&golden::X[i], &golden::R[i], &golden::P[i], &golden::FD[i]);
-            qt_generated_step(x, r, p, fd, &mut rec.generated);
+            rec.generated = qt_generated_step(x, r, p, fd).to_flat();
         }
     });
+    // SAFETY: the only access to OUT_CASADI, single-threaded.
+    let out_casadi = unsafe { &mut *core::ptr::addr_of_mut!(OUT_CASADI) };
+    // SAFETY: OUT_CASADI has the 44 entries CasADi's results fill.
+    unsafe { qt_casadi_init(out_casadi.as_mut_ptr()) };
     let stack_casadi = stack_used(|| {
         for (i, rec) in results.iter_mut().enumerate() {
             let (x, r, p, fd) = (&golden::X[i], &golden::R[i], &golden::P[i], &golden::FD[i]);
-            // SAFETY: the pointers point to arrays of the sizes CasADi's function reads and writes.
-            unsafe {
-                qt_casadi_step(
-                    x.as_ptr(),
-                    r.as_ptr(),
-                    p.as_ptr(),
-                    fd.as_ptr(),
-                    rec.casadi.as_mut_ptr(),
-                )
-            }
+            // SAFETY: the pointers point to arrays of the sizes CasADi's function reads, and its
+            // result pointers (qt_casadi_init) into OUT_CASADI.
+            unsafe { qt_casadi_step(x.as_ptr(), r.as_ptr(), p.as_ptr(), fd.as_ptr()) }
+            rec.casadi = *out_casadi;
         }
     });
     // SAFETY: the only access to FLIGHT, single-threaded.

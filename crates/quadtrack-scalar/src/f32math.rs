@@ -66,9 +66,9 @@ pub fn tanh(x: f32) -> f32 {
         1.0 / 720.0,
         1.0 / 5040.0,
     ];
-    if x.is_nan() {
-        return x;
-    }
+    // No test for NaN (a branch in the middle of the law's straight-line code): a NaN `x` stays
+    // NaN through `a`, `y`, `r` and `e` (the comparison below is false for it), so the result is
+    // NaN; `ki` is then garbage but bounded (|ki| < 2^31 - 127, no overflow).
     // A comparison, not `f32::min`: without a VMINNM (ARMv8) that is a libcall to `fminf`.
     let a = x.abs();
     let y = -2.0 * if a > 9.0 { 9.0 } else { a };

@@ -123,6 +123,26 @@ const INV_FACTORIAL: [f64; 14] = {
     c
 };
 
+/// The minimax polynomials of sin and cos on |r| <= pi/4 in `r^2` (degree 5; those of `wide` and
+/// Agner Fog's vector class library): `sin r = r + r^3 (S0 + S1 r^2 + ...)`, `cos r = 1 - r^2/2 +
+/// r^4 (C0 + C1 r^2 + ...)`.
+const SIN_POLY: [f64; 6] = [
+    -0.166_666_666_666_666_3,
+    0.008_333_333_333_322_118,
+    -0.000_198_412_698_295_895_4,
+    2.755_731_362_138_572_2e-6,
+    -2.505_074_776_285_780_7e-8,
+    1.589_623_015_765_465_6e-10,
+];
+const COS_POLY: [f64; 6] = [
+    0.041_666_666_666_666_595,
+    -0.001_388_888_888_887_305_6,
+    2.480_158_728_885_170_4e-5,
+    -2.755_731_417_929_674e-7,
+    2.087_570_084_197_473e-9,
+    -1.135_853_652_138_768_2e-11,
+];
+
 /// `tanh` lane by lane on a `wide` vector type, written for latency (see [`lanes_f64`]).
 macro_rules! fast_tanh {
     ($name:ident, $t:ident, $i:ident) => {
@@ -188,22 +208,8 @@ macro_rules! fast_sin_cos {
             const DP1: f64 = f64::from_bits(0x3ff9_21fb_5000_0000);
             const DP2: f64 = f64::from_bits(0x3e51_10b4_6000_0000);
             const DP3: f64 = f64::from_bits(0x3c91_a626_3314_5c07);
-            const S: [f64; 6] = [
-                -0.166_666_666_666_666_3,
-                0.008_333_333_333_322_118,
-                -0.000_198_412_698_295_895_4,
-                2.755_731_362_138_572_2e-6,
-                -2.505_074_776_285_780_7e-8,
-                1.589_623_015_765_465_6e-10,
-            ];
-            const C: [f64; 6] = [
-                0.041_666_666_666_666_595,
-                -0.001_388_888_888_887_305_6,
-                2.480_158_728_885_170_4e-5,
-                -2.755_731_417_929_674e-7,
-                2.087_570_084_197_473e-9,
-                -1.135_853_652_138_768_2e-11,
-            ];
+            const S: [f64; 6] = crate::SIN_POLY;
+            const C: [f64; 6] = crate::COS_POLY;
             let c = $t::splat;
             let xa = v.abs();
             if xa.simd_gt(c(1e5)).any() {
@@ -261,6 +267,7 @@ macro_rules! fast_sin_cos {
 /// `mul_add`. The sign is copied from `x`; a NaN lane returns the NaN. Accuracy against std
 /// is tested below (`f64_lanes_match_std`, `fast_tanh_edges`). The `Scalar` impls of
 /// `wide::f64x4` and `f64x8` (feature `wide`) use the same function for their `tanh`.
+#[cfg_attr(not(any(f64_simd, feature = "wide")), allow(dead_code))] // tested on every host
 mod lanes_f64 {
     use wide::f64x4;
 
@@ -281,6 +288,140 @@ mod lanes_f64 {
     pub fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
         let (s, c) = sin_cos_f64x4(f64x4::from(x));
         (s.to_array(), c.to_array())
+    }
+}
+
+/// `f64`'s lane-wise functions one lane at a time, for targets where `wide`'s `f64x4` has no
+/// SIMD behind it (plain arrays: 32-bit ARM such as the Cortex-M7, RISC-V, ...). The algorithm,
+/// constants and operation order of [`lanes_f64`] exactly (with the same `mul_add`, so the bits
+/// agree wherever the fusion does; tested), written for a scalar core: the 64-bit integer work
+/// of the lanes (2^k and the quadrant from the bits of `t`) on the low 32-bit word, where `k`
+/// lives, and selects instead of bit masks. Inlined, the lanes a call leaves unused are dead code.
+/// Beyond `|x| = 1e5` (and for infinities) `sin_cos` takes std's or `libm`'s `sin_cos` (a full
+/// reduction) for that lane.
+#[cfg_attr(f64_simd, allow(dead_code))] // tested on every host
+mod lanes_scalar {
+    use crate::Scalar;
+
+    /// `a * b + c`, fused exactly where `f64`'s `Scalar::mul_add` (and `wide`'s) fuses.
+    #[inline(always)]
+    fn ma(a: f64, b: f64, c: f64) -> f64 {
+        <f64 as Scalar>::mul_add(a, b, c)
+    }
+
+    /// `k` from `t = |x| c + ROUND` (`crate::ROUND`): the low word of `t`'s bits, in two's
+    /// complement (ROUND's low word is 0, and `|k| < 2^31`).
+    #[inline(always)]
+    fn low_int(t: f64) -> i32 {
+        t.to_bits() as u32 as i32
+    }
+
+    /// `tanh` of one lane (see [`lanes_f64`]).
+    #[inline(always)]
+    pub fn tanh(v: f64) -> f64 {
+        const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+        const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+        let a = v.abs();
+        // `fast_min` of the lanes; a NaN lane becomes 20 here and is restored at the end.
+        let a = if a < 20.0 { a } else { 20.0 };
+        let y = a * -2.0;
+        let t = ma(a, -2.0 * core::f64::consts::LOG2_E, crate::ROUND);
+        let k = t - crate::ROUND;
+        let r = ma(-k, LN2_HI, y);
+        let r = ma(-k, LN2_LO, r);
+        let r2 = r * r;
+        let r4 = r2 * r2;
+        let r8 = r4 * r4;
+        let f = |n: usize| crate::INV_FACTORIAL[n];
+        let a0 = ma(r, f(3), f(2));
+        let a1 = ma(r, f(5), f(4));
+        let a2 = ma(r, f(7), f(6));
+        let a3 = ma(r, f(9), f(8));
+        let a4 = ma(r, f(11), f(10));
+        let a5 = ma(r, f(13), f(12));
+        let b0 = ma(r2, a1, a0);
+        let b1 = ma(r2, a3, a2);
+        let b2 = ma(r2, a5, a4);
+        let q = ma(r8, b2, ma(r4, b1, b0));
+        let p = ma(r2, q, r);
+        // k in [-58, 0]: the biased exponent 1023 + k is in [965, 1023].
+        let two_k = f64::from_bits(((low_int(t) + 1023) as u32 as u64) << 52);
+        let e = ma(two_k, p, two_k - 1.0);
+        let th = (e / (e + 2.0)).abs();
+        if v.is_nan() {
+            v
+        } else {
+            th.copysign(v)
+        }
+    }
+
+    /// `(sin, cos)` of one lane (see `fast_sin_cos!`).
+    #[inline(always)]
+    pub fn sin_cos(v: f64) -> (f64, f64) {
+        const DP1: f64 = f64::from_bits(0x3ff9_21fb_5000_0000);
+        const DP2: f64 = f64::from_bits(0x3e51_10b4_6000_0000);
+        const DP3: f64 = f64::from_bits(0x3c91_a626_3314_5c07);
+        let xa = v.abs();
+        if xa > 1e5 {
+            return full_sin_cos(v);
+        }
+        let t = ma(xa, core::f64::consts::FRAC_2_PI, crate::ROUND);
+        let k = t - crate::ROUND;
+        let r = ma(-k, DP1, xa);
+        let r = ma(-k, DP2, r);
+        let r = ma(-k, DP3, r);
+        let r2 = r * r;
+        let r4 = r2 * r2;
+        let r8 = r4 * r4;
+        let (s, c) = (crate::SIN_POLY, crate::COS_POLY);
+        let ps = ma(
+            r8,
+            ma(r2, s[5], s[4]),
+            ma(r4, ma(r2, s[3], s[2]), ma(r2, s[1], s[0])),
+        );
+        let pc = ma(
+            r8,
+            ma(r2, c[5], c[4]),
+            ma(r4, ma(r2, c[3], c[2]), ma(r2, c[1], c[0])),
+        );
+        let sr = ma(r * r2, ps, r);
+        let cr = ma(r4, pc, ma(r2, -0.5, 1.0));
+        // Quadrant k mod 4: sin = [s, c, -s, -c], cos = [c, -s, -c, s].
+        let q = low_int(t);
+        let (s, c) = if q & 1 == 0 { (sr, cr) } else { (cr, sr) };
+        let s = if (q & 2 != 0) != v.is_sign_negative() {
+            -s
+        } else {
+            s
+        };
+        let c = if (q + 1) & 2 != 0 { -c } else { c };
+        (s, c)
+    }
+
+    /// sin and cos with a full argument reduction (|x| > 1e5, infinities).
+    #[inline(never)]
+    #[cold]
+    fn full_sin_cos(v: f64) -> (f64, f64) {
+        #[cfg(feature = "std")]
+        {
+            v.sin_cos()
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            libm::sincos(v)
+        }
+    }
+
+    #[inline(always)]
+    pub fn tanh_x4(x: [f64; 4]) -> [f64; 4] {
+        [tanh(x[0]), tanh(x[1]), tanh(x[2]), tanh(x[3])]
+    }
+
+    #[inline(always)]
+    pub fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+        let ((s0, c0), (s1, c1), (s2, c2), (s3, c3)) =
+            (sin_cos(x[0]), sin_cos(x[1]), sin_cos(x[2]), sin_cos(x[3]));
+        ([s0, s1, s2, s3], [c0, c1, c2, c3])
     }
 }
 
@@ -357,14 +498,20 @@ mod libm32 {
     };
 }
 
+// Whether `wide`'s `f64x4` is SIMD on this target (cfg `f64_simd`, set by build.rs): then f64's
+// `tanh_x4`/`sin_cos_x4` are one vector evaluation, elsewhere the same function lane by lane.
+#[cfg(f64_simd)]
+use lanes_f64 as lanes;
+#[cfg(not(f64_simd))]
+use lanes_scalar as lanes;
 float_impl!(f64, libm64, [
     #[inline(always)]
     fn tanh_x4(x: [f64; 4]) -> [f64; 4] {
-        lanes_f64::tanh_x4(x)
+        lanes::tanh_x4(x)
     }
     #[inline(always)]
     fn sin_cos_x4(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
-        lanes_f64::sin_cos_x4(x)
+        lanes::sin_cos_x4(x)
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
@@ -665,6 +812,80 @@ mod wide_impls {
 mod tests {
     use super::Scalar;
 
+    /// The f64 lanes, both implementations: `wide`'s vectors (`lanes_f64`, used where they are
+    /// SIMD) and lane by lane (`lanes_scalar`, used elsewhere, e.g. on the Cortex-M7).
+    const TANH_X4: [fn([f64; 4]) -> [f64; 4]; 2] =
+        [crate::lanes_f64::tanh_x4, crate::lanes_scalar::tanh_x4];
+    type SinCos4 = fn([f64; 4]) -> ([f64; 4], [f64; 4]);
+    const SIN_COS_X4: [SinCos4; 2] = [
+        crate::lanes_f64::sin_cos_x4,
+        crate::lanes_scalar::sin_cos_x4,
+    ];
+
+    #[test]
+    fn f64_lanes_match_std() {
+        for (t, sc) in TANH_X4.into_iter().zip(SIN_COS_X4) {
+            lanes_match_std(t, sc);
+        }
+    }
+
+    #[test]
+    fn fast_tanh_edges() {
+        TANH_X4.into_iter().for_each(tanh_edges);
+    }
+
+    #[test]
+    fn fast_sin_cos_edges() {
+        SIN_COS_X4.into_iter().for_each(sin_cos_edges);
+    }
+
+    /// The lane-by-lane port is the vector function: the same bits at every argument of the
+    /// edge tests' ranges (both use f64's `mul_add`, fused or not alike), below the 1e5 switch
+    /// (beyond it each takes its own full reduction).
+    #[test]
+    fn scalar_lanes_are_the_vector_lanes() {
+        let mut n = 0;
+        for k in 0..200_000 {
+            let x = (k as f64 - 100_000.0) * 3.7e-4 + 1.1e-9;
+            let y = 10f64.powf(-300.0 + k as f64 * (305.0 / 200_000.0));
+            let v = [x, -y, y * 0.61, x * 7.3];
+            let bits = |a: [f64; 4]| a.map(f64::to_bits);
+            assert_eq!(
+                bits(crate::lanes_f64::tanh_x4(v)),
+                bits(crate::lanes_scalar::tanh_x4(v)),
+                "{v:?}"
+            );
+            let (s1, c1) = crate::lanes_f64::sin_cos_x4(v);
+            let (s2, c2) = crate::lanes_scalar::sin_cos_x4(v);
+            assert_eq!((bits(s1), bits(c1)), (bits(s2), bits(c2)), "{v:?}");
+            n += 1;
+        }
+        let edges = [
+            0.0,
+            -0.0,
+            1e-310,
+            -20.0,
+            25.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for w in edges.chunks(4) {
+            let v = [w[0], w[1], w[2], w[3]];
+            let (a, b) = (
+                crate::lanes_f64::tanh_x4(v),
+                crate::lanes_scalar::tanh_x4(v),
+            );
+            for i in 0..4 {
+                assert!(
+                    a[i].to_bits() == b[i].to_bits() || (a[i].is_nan() && b[i].is_nan()),
+                    "{v:?}"
+                );
+            }
+        }
+        assert_eq!(n, 200_000);
+    }
+
     fn poly<S: Scalar>(x: S) -> S {
         S::cst(2.0) * x.sq() - x.tanh() / x.sqrt()
     }
@@ -692,14 +913,13 @@ mod tests {
         }
     }
 
-    #[test]
-    fn f64_lanes_match_std() {
+    fn lanes_match_std(tanh_x4: fn([f64; 4]) -> [f64; 4], sin_cos_x4: SinCos4) {
         let mut worst: f64 = 0.0;
         for k in 0..5000 {
             let x: [f64; 4] =
                 core::array::from_fn(|i| (k as f64 - 2500.0) * 0.0071 + i as f64 * 0.3);
-            let t = f64::tanh_x4(x);
-            let (s, c) = f64::sin_cos_x4(x);
+            let t = tanh_x4(x);
+            let (s, c) = sin_cos_x4(x);
             for i in 0..4 {
                 for (a, b) in [(t[i], x[i].tanh()), (s[i], x[i].sin()), (c[i], x[i].cos())] {
                     worst = worst.max((a - b).abs() / b.abs().max(1.0));
@@ -718,14 +938,13 @@ mod tests {
     /// of a result in [0.5, 1); std is glibc's, ours rounds in the `expm1` series, `e + 2` and the
     /// division), odd
     /// (`-0.0` stays `-0.0`), exactly +-1 from 20 on and for infinities, NaN for NaN.
-    #[test]
-    fn fast_tanh_edges() {
+    fn tanh_edges(tanh_x4: fn([f64; 4]) -> [f64; 4]) {
         // Relative error in units of f64::EPSILON.
         let ulps = |a: f64, b: f64| (a - b).abs() / (b.abs() * f64::EPSILON);
         let mut worst: f64 = 0.0;
         for k in 0..60_000 {
             let x = 10f64.powf(-300.0 + k as f64 * (301.6 / 60_000.0));
-            let t = f64::tanh_x4([x, -x, x * 1.000_001, -x * 0.999_9]);
+            let t = tanh_x4([x, -x, x * 1.000_001, -x * 0.999_9]);
             let want = [x, -x, x * 1.000_001, -x * 0.999_9].map(f64::tanh);
             for i in 0..4 {
                 worst = worst.max(ulps(t[i], want[i]));
@@ -741,12 +960,12 @@ mod tests {
             let want: [f64; 8] = core::array::from_fn(|i| f64::tanh_x4([x[i]; 4])[0]);
             assert_eq!(t, want);
         }
-        let t = f64::tanh_x4([0.0, -0.0, 20.0, -25.0]);
+        let t = tanh_x4([0.0, -0.0, 20.0, -25.0]);
         assert_eq!(
             t.map(f64::to_bits),
             [0.0, -0.0, 1.0, -1.0].map(f64::to_bits)
         );
-        let t = f64::tanh_x4([f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.17]);
+        let t = tanh_x4([f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.17]);
         assert_eq!(&t[..2], &[1.0, -1.0]);
         assert!(t[2].is_nan());
         assert!(ulps(t[3], 0.17f64.tanh()) <= 3.0);
@@ -757,11 +976,10 @@ mod tests {
     /// 2.5e-16 absolute where the value is below 1 in size (near the zeros of sin and cos the
     /// relative error is that of the reduction, as for any pi/2 split), `sin(+-0) = +-0`,
     /// `cos 0 = 1` exactly, NaN for NaN and infinities.
-    #[test]
-    fn fast_sin_cos_edges() {
+    fn sin_cos_edges(sin_cos_x4: SinCos4) {
         let mut worst: f64 = 0.0;
         let mut check = |x: [f64; 4]| {
-            let (s, c) = f64::sin_cos_x4(x);
+            let (s, c) = sin_cos_x4(x);
             for i in 0..4 {
                 for (a, b) in [(s[i], x[i].sin()), (c[i], x[i].cos())] {
                     worst = worst.max((a - b).abs() / b.abs().max(1.0));
@@ -779,14 +997,14 @@ mod tests {
         check([99_999.9, 100_000.1, -99_999.9, 3.0]); // one lane over the switch
         assert!(worst <= 2.5e-16, "{worst:e}");
         eprintln!("fast sin_cos: worst error {worst:.2e}");
-        let (s, c) = f64::sin_cos_x4([0.0, -0.0, 1e-310, f64::NAN]);
+        let (s, c) = sin_cos_x4([0.0, -0.0, 1e-310, f64::NAN]);
         assert_eq!(
             s[..3].iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
             [0.0, -0.0, 1e-310].map(f64::to_bits)
         );
         assert_eq!(&c[..3], &[1.0, 1.0, 1.0]);
         assert!(s[3].is_nan() && c[3].is_nan());
-        let (s, c) = f64::sin_cos_x4([f64::INFINITY, 1.0, 2.0, 3.0]);
+        let (s, c) = sin_cos_x4([f64::INFINITY, 1.0, 2.0, 3.0]);
         assert!(s[0].is_nan() && c[0].is_nan());
         #[cfg(feature = "wide")]
         {
@@ -794,7 +1012,7 @@ mod tests {
             let x: [f64; 8] = core::array::from_fn(|i| (i as f64 - 3.5) * 1.37);
             let (s8, c8) = Scalar::sin_cos(wide::f64x8::from(x));
             let want: [(f64, f64); 8] = core::array::from_fn(|i| {
-                let (s, c) = f64::sin_cos_x4([x[i]; 4]);
+                let (s, c) = sin_cos_x4([x[i]; 4]);
                 (s[0], c[0])
             });
             assert_eq!(s8.to_array(), want.map(|p| p.0));

@@ -194,25 +194,82 @@ struct Model<S> {
     ca: S,
 }
 
-/// The velocity observer (68) per axis with its zero-order-hold transition over one period,
+/// The velocity observer (68) with its zero-order-hold transition over one period per axis,
 /// computed once (it depends on the gains, D/m and h only).
 #[derive(Clone, Copy, Debug)]
 struct VelocityZoh<S> {
     k01: [S; 3],
-    k02: [S; 3],
-    /// d_i / m of the drift model.
-    c: [S; 3],
-    /// e^{A_i h} per axis (see [`velocity_axis_zoh`]).
-    e: [[[S; 2]; 2]; 3],
+    /// One period per axis (see [`AxisZoh`]).
+    axis: [AxisZoh<S>; 3],
 }
 
-/// The disturbance observers (75) with their decays e^{-Kd h} over one period, computed once.
+/// The disturbance observers (75) over one period, computed once: `xi(h) = e xi(0) - (1 - e) u`
+/// with the decays `e = e^{-Kd h}` and the input `u` held.
 #[derive(Clone, Copy, Debug)]
 struct DisturbanceZoh<S> {
-    kd1: [S; 3],
-    kd2: [S; 3],
+    /// m Kd1 (F_d_hat = xi1 + m Kd1 v1) and Kd2 J (tau_d_hat = xi2 + Kd2 J omega).
+    mk1: [S; 3],
+    kj2: [S; 3],
+    /// m Kd1 - D: u1 = f R1(q) e3 - m g e3 + (m Kd1 - D) v1.
+    kv: [S; 3],
     e1: [S; 3],
     e2: [S; 3],
+    /// 1 - e1, 1 - e2.
+    g1: [S; 3],
+    g2: [S; 3],
+}
+
+/// One axis of the velocity observer (68) over one period `h`, with the input `a = fb / m - g_i`
+/// (`fb = f (R1(q) e3)_i`) and the measurement `y` held: `z(h) = E z(0) + P fb + W y + Z` (see
+/// [`velocity_axis_zoh`] for the derivation), all four computed once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisZoh<S> {
+    /// E = e^{A h}.
+    pub e: [[S; 2]; 2],
+    /// (I - E) [1, K01] / (K02 m).
+    pub p: [S; 2],
+    /// (I - E) [1, 0].
+    pub w: [S; 2],
+    /// -(I - E) [1, K01] g_i / K02 (g_i = g on the vertical axis, else 0; added only where
+    /// [`AxisZoh::apply`] is told the axis is vertical).
+    pub z: [S; 2],
+}
+
+impl<S: Real> AxisZoh<S> {
+    /// The transition of one axis: gains `k01`, `k02` (> 0), drag `c = d_i / m`, mass `m`,
+    /// gravity `g_i` along this axis, period `h`.
+    pub fn new(k01: S, k02: S, c: S, m: S, g_i: S, h: S) -> Self {
+        let e = velocity_axis_transition(k01, k02, c, h);
+        let one = S::cst(1.0);
+        // G = I - E.
+        let g = [[one - e[0][0], -e[0][1]], [-e[1][0], one - e[1][1]]];
+        // G [1, K01] / K02: the response to a unit acceleration.
+        let u = [
+            (g[0][0] + g[0][1] * k01) / k02,
+            (g[1][0] + g[1][1] * k01) / k02,
+        ];
+        AxisZoh {
+            e,
+            p: [u[0] / m, u[1] / m],
+            w: [g[0][0], g[1][0]],
+            z: [-(u[0] * g_i), -(u[1] * g_i)],
+        }
+    }
+
+    /// `z(h)` from `z(0) = (eta1_hat, xi)`, `fb = f (R1(q) e3)_i` and the measurement `y`;
+    /// `vertical`: add the gravity term `Z` (zero on the other axes, and then skipped).
+    #[inline(always)]
+    pub fn apply(&self, z: (S, S), fb: S, y: S, vertical: bool) -> (S, S) {
+        let [[e00, e01], [e10, e11]] = self.e;
+        let (mut u0, mut u1) = (
+            self.p[0] * fb + self.w[0] * y,
+            self.p[1] * fb + self.w[1] * y,
+        );
+        if vertical {
+            (u0, u1) = (u0 + self.z[0], u1 + self.z[1]);
+        }
+        (e00 * z.0 + e01 * z.1 + u0, e10 * z.0 + e11 * z.1 + u1)
+    }
 }
 
 /// The law with its observers, one call per control period.
@@ -295,6 +352,7 @@ impl<S: Real> FlightController<S> {
             });
         }
         let c3 = |v: nalgebra::Vector3<f64>| [S::cst(v[0]), S::cst(v[1]), S::cst(v[2])];
+        let h = S::cst(options.period);
         let model = Model {
             m: S::cst(params.m()),
             g: S::cst(params.g()),
@@ -310,23 +368,27 @@ impl<S: Real> FlightController<S> {
             variant: options.variant,
             vel: options.velocity_observer.map(|(a, b)| {
                 let (k01, k02) = (a.map(S::cst), b.map(S::cst));
-                let c: [S; 3] = core::array::from_fn(|i| model.d[i] / model.m);
-                let h = S::cst(options.period);
+                let Model { m, g, d, .. } = model;
                 VelocityZoh {
                     k01,
-                    k02,
-                    c,
-                    e: core::array::from_fn(|i| velocity_axis_transition(k01[i], k02[i], c[i], h)),
+                    axis: core::array::from_fn(|i| {
+                        let g_i = if i == 2 { g } else { S::cst(0.0) };
+                        AxisZoh::new(k01[i], k02[i], d[i] / m, m, g_i, h)
+                    }),
                 }
             }),
             dist: options.disturbance_observer.map(|(a, b)| {
                 let (kd1, kd2) = (a.map(S::cst), b.map(S::cst));
-                let h = S::cst(options.period);
+                let (e1, e2) = (kd1.map(|k| (-(k * h)).exp()), kd2.map(|k| (-(k * h)).exp()));
+                let one = S::cst(1.0);
                 DisturbanceZoh {
-                    kd1,
-                    kd2,
-                    e1: kd1.map(|k| (-(k * h)).exp()),
-                    e2: kd2.map(|k| (-(k * h)).exp()),
+                    mk1: kd1.map(|k| model.m * k),
+                    kj2: core::array::from_fn(|i| kd2[i] * model.j[i]),
+                    kv: core::array::from_fn(|i| model.m * kd1[i] - model.d[i]),
+                    e1,
+                    e2,
+                    g1: e1.map(|e| one - e),
+                    g2: e2.map(|e| one - e),
                 }
             }),
             compensate: options.compensate_force,
@@ -444,10 +506,9 @@ impl<S: Real> FlightController<S> {
         self.xi = self.v1_hat0; // v1_hat = xi + K01 (eta1 - eta1_hat) = xi at the first sample
         self.started = true;
         let v1 = self.velocity(meas);
-        if let Some(DisturbanceZoh { kd1, kd2, .. }) = self.dist {
-            let m = self.model.m;
-            self.xi1 = core::array::from_fn(|i| -(m * kd1[i] * v1[i]));
-            self.xi2 = core::array::from_fn(|i| -(kd2[i] * self.model.j[i] * meas.omega[i]));
+        if let Some(DisturbanceZoh { mk1, kj2, .. }) = self.dist {
+            self.xi1 = core::array::from_fn(|i| -(mk1[i] * v1[i]));
+            self.xi2 = core::array::from_fn(|i| -(kj2[i] * meas.omega[i]));
         }
     }
 
@@ -462,9 +523,9 @@ impl<S: Real> FlightController<S> {
 
     fn disturbance(&self, meas: &Measurement<S>, v1: &[S; 3]) -> ([S; 3], [S; 3]) {
         match self.dist {
-            Some(DisturbanceZoh { kd1, kd2, .. }) => (
-                core::array::from_fn(|i| self.xi1[i] + self.model.m * kd1[i] * v1[i]),
-                core::array::from_fn(|i| self.xi2[i] + kd2[i] * self.model.j[i] * meas.omega[i]),
+            Some(DisturbanceZoh { mk1, kj2, .. }) => (
+                core::array::from_fn(|i| self.xi1[i] + mk1[i] * v1[i]),
+                core::array::from_fn(|i| self.xi2[i] + kj2[i] * meas.omega[i]),
             ),
             None => (zero3(), zero3()),
         }
@@ -507,26 +568,36 @@ impl<S: Real> FlightController<S> {
     }
 
     /// The observers over one period with the applied command and the measurement held.
+    /// Inlined so that, with both observers off, the step pays one test and no call.
+    #[inline(always)]
     fn propagate(&mut self, meas: &Measurement<S>, v1: &[S; 3], cmd: &Command<S>) {
-        let Model { m, g, j, d, .. } = self.model;
+        if self.vel.is_some() || self.dist.is_some() {
+            self.propagate_observers(meas, v1, cmd);
+        }
+    }
+
+    #[inline(never)]
+    fn propagate_observers(&mut self, meas: &Measurement<S>, v1: &[S; 3], cmd: &Command<S>) {
         let b3 = r1_e3(&meas.q);
-        if let Some(VelocityZoh { k01, k02, c, e }) = self.vel {
+        let fb = b3.map(|b| cmd.f * b);
+        if let Some(VelocityZoh { axis, .. }) = &self.vel {
             for i in 0..3 {
-                let a = cmd.f * b3[i] / m - if i == 2 { g } else { S::cst(0.0) };
-                let (eh, xi) = velocity_axis_apply(
-                    &e[i],
-                    k01[i],
-                    k02[i],
-                    c[i],
-                    a,
-                    meas.eta1[i],
-                    (self.eta1_hat[i], self.xi[i]),
-                );
-                self.eta1_hat[i] = eh;
-                self.xi[i] = xi;
+                let z = (self.eta1_hat[i], self.xi[i]);
+                (self.eta1_hat[i], self.xi[i]) = axis[i].apply(z, fb[i], meas.eta1[i], i == 2);
             }
         }
-        if let Some(DisturbanceZoh { kd1, kd2, e1, e2 }) = self.dist {
+        if let Some(DisturbanceZoh {
+            kv,
+            kj2,
+            e1,
+            e2,
+            g1,
+            g2,
+            ..
+        }) = &self.dist
+        {
+            let j = self.model.j;
+            let mg = self.model.m * self.model.g;
             let w = meas.omega;
             let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
             let gyro = [
@@ -537,12 +608,12 @@ impl<S: Real> FlightController<S> {
             for i in 0..3 {
                 // (75): xi1' = -Kd1 xi1 - Kd1 u1 with u1 = -m g e3 + f R1(q) e3 - D v1 + m Kd1 v1,
                 // so xi1 decays towards -u1 as e^{-Kd1 t}.
-                let grav = if i == 2 { m * g } else { S::cst(0.0) };
-                let u1 = -grav + cmd.f * b3[i] - d[i] * v1[i] + m * kd1[i] * v1[i];
-                self.xi1[i] = -u1 + e1[i] * (self.xi1[i] + u1);
+                let grav = if i == 2 { mg } else { S::cst(0.0) };
+                let u1 = fb[i] - grav + kv[i] * v1[i];
+                self.xi1[i] = e1[i] * self.xi1[i] - g1[i] * u1;
                 // xi2' = -Kd2 xi2 - Kd2 u2 with u2 = -S(omega) J omega + tau + Kd2 J omega.
-                let u2 = -gyro[i] + cmd.tau[i] + kd2[i] * jw[i];
-                self.xi2[i] = -u2 + e2[i] * (self.xi2[i] + u2);
+                let u2 = cmd.tau[i] - gyro[i] + kj2[i] * w[i];
+                self.xi2[i] = e2[i] * self.xi2[i] - g2[i] * u2;
             }
         }
     }
@@ -556,15 +627,7 @@ fn check_measurement<S: Real>(meas: &Measurement<S>, r: &[S; r::SIZE]) -> Result
         ("omega", &meas.omega),
         ("r", r),
     ];
-    // One pass without branches: v * 0 is 0 for a finite v and NaN for an infinite or NaN one,
-    // so the sum is finite exactly when every entry is (no overflow, unlike a plain sum); only
-    // then is the offending entry looked for.
-    let zero = S::cst(0.0);
-    let probe = parts
-        .iter()
-        .flat_map(|(_, vals)| vals.iter())
-        .fold(zero, |acc, &v| acc + v * zero);
-    if !probe.finite() {
+    if !all_finite(parts.iter().flat_map(|(_, vals)| vals.iter())) {
         for (quantity, vals) in parts {
             if let Some(index) = vals.iter().position(|v| !v.finite()) {
                 return Err(Error::NonFiniteInput { quantity, index });
@@ -586,6 +649,16 @@ fn check_measurement<S: Real>(meas: &Measurement<S>, r: &[S; r::SIZE]) -> Result
         });
     }
     Ok(())
+}
+
+/// Whether every value is finite, in one pass without branches (the common case costs two
+/// operations a value): `v * 0` is 0 for a finite `v` and NaN for an infinite or NaN one, so the
+/// sum is finite exactly when every value is (no overflow, unlike a plain sum). Callers look for
+/// the offending value only when this fails.
+#[inline(always)]
+fn all_finite<'a, S: Real + 'a>(vals: impl Iterator<Item = &'a S>) -> bool {
+    let zero = S::cst(0.0);
+    vals.fold(zero, |acc, &v| acc + v * zero).finite()
 }
 
 fn hover_command<S: Real>(model: &Model<S>) -> Command<S> {
@@ -652,11 +725,13 @@ fn checked<S: Real>(
             omega3: omega3.to_f64(),
         });
     }
-    if !(f.finite() && tau.iter().all(|v| v.finite())) {
-        return Err(Error::NonFiniteResult { quantity: "tau" });
-    }
-    if !rotors.iter().all(|v| v.finite()) {
-        return Err(Error::NonFiniteResult { quantity: "rotors" });
+    if !all_finite([f].iter().chain(&tau).chain(&rotors)) {
+        let quantity = if f.finite() && tau.iter().all(|v| v.finite()) {
+            "rotors"
+        } else {
+            "tau"
+        };
+        return Err(Error::NonFiniteResult { quantity });
     }
     Ok(Command { f, tau, rotors })
 }
@@ -694,20 +769,15 @@ fn r1_e3<S: Real>(q: &[S; 4]) -> [S; 3] {
 /// xi'       = a - c (xi + K01 (y - eta1_hat)) + K02 (y - eta1_hat)
 /// ```
 ///
-/// an affine system `z' = A z + b` with `A = [[-K01, 1], [c K01 - K02, -c]]` (det A = K02 > 0), so
-/// `z(h) = z* + e^{A h} (z(0) - z*)` with `z* = -A^{-1} b`, and `e^{A h}` by the 2x2 formula
-/// `e^{s h} (C I + S (A - s I))`, `s = tr A / 2`, `C`, `S` the cosh/sinh (cos/sin) of
-/// `sqrt(s^2 - det A) h` (series near a double root).
+/// an affine system `z' = A z + b` with `A = [[-K01, 1], [c K01 - K02, -c]]` (det A = K02 > 0) and
+/// `b = [K01 y, a + (K02 - c K01) y]`, so `z(h) = z* + e^{A h} (z(0) - z*) = E z(0) + (I - E) z*`
+/// with the equilibrium `z* = -A^{-1} b = [y + a / K02, K01 a / K02]`. [`AxisZoh`] holds `E`
+/// and `(I - E)` applied to the two parts of `z*` (per unit of `a` and of `y`), computed once;
+/// `e^{A h}` by the 2x2 formula `e^{s h} (C I + S (A - s I))`, `s = tr A / 2`, `C`, `S` the
+/// cosh/sinh (cos/sin) of `sqrt(s^2 - det A) h` (series near a double root).
 pub fn velocity_axis_zoh<S: Real>(k01: S, k02: S, c: S, a: S, y: S, z: (S, S), h: S) -> (S, S) {
-    velocity_axis_apply(
-        &velocity_axis_transition(k01, k02, c, h),
-        k01,
-        k02,
-        c,
-        a,
-        y,
-        z,
-    )
+    let one = S::cst(1.0);
+    AxisZoh::new(k01, k02, c, one, S::cst(0.0), h).apply(z, a, y, false)
 }
 
 /// `e^{A h}` of [`velocity_axis_zoh`]: `e^{s h} (C I + S (A - s I))`, `s = tr A / 2`, with
@@ -738,28 +808,4 @@ pub fn velocity_axis_transition<S: Real>(k01: S, k02: S, c: S, h: S) -> [[S; 2];
         [es * (cc + ss * (a11 - s)), es * ss * a12],
         [es * ss * a21, es * (cc + ss * (a22 - s))],
     ]
-}
-
-/// One period of [`velocity_axis_zoh`] with its transition `e` computed beforehand:
-/// `z(h) = z* + e (z(0) - z*)`, `z* = -A^{-1} b`.
-#[allow(clippy::too_many_arguments)]
-fn velocity_axis_apply<S: Real>(
-    e: &[[S; 2]; 2],
-    k01: S,
-    k02: S,
-    c: S,
-    a: S,
-    y: S,
-    z: (S, S),
-) -> (S, S) {
-    let (a11, a12, a21, a22) = (-k01, S::cst(1.0), c * k01 - k02, -c);
-    let (b1, b2) = (k01 * y, a + (k02 - c * k01) * y);
-    // A^{-1} = [[a22, -a12], [-a21, a11]] / det, det = k02.
-    let zs1 = -(a22 * b1 - a12 * b2) / k02;
-    let zs2 = -(-a21 * b1 + a11 * b2) / k02;
-    let (d1, d2) = (z.0 - zs1, z.1 - zs2);
-    (
-        zs1 + e[0][0] * d1 + e[0][1] * d2,
-        zs2 + e[1][0] * d1 + e[1][1] * d2,
-    )
 }
