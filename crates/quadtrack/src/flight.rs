@@ -627,38 +627,54 @@ fn check_measurement<S: Real>(meas: &Measurement<S>, r: &[S; r::SIZE]) -> Result
         ("omega", &meas.omega),
         ("r", r),
     ];
-    if !all_finite(parts.iter().flat_map(|(_, vals)| vals.iter())) {
+    let probe = (finite_probe(&meas.eta1) + finite_probe(&meas.v1))
+        + (finite_probe(&meas.q) + finite_probe(&meas.omega))
+        + finite_probe(r);
+    if !probe.finite() {
         for (quantity, vals) in parts {
             if let Some(index) = vals.iter().position(|v| !v.finite()) {
                 return Err(Error::NonFiniteInput { quantity, index });
             }
         }
     }
-    // |q| and its tolerance in S (f64 only for the error); NaN fails the comparison.
-    let norm = meas
-        .q
-        .iter()
-        .fold(S::cst(0.0), |acc, &c| c.mul_add(c, acc))
-        .sqrt();
-    let off = (norm - S::cst(1.0)).abs();
-    if off.partial_cmp(&S::cst(QUATERNION_NORM_TOLERANCE)) == Some(core::cmp::Ordering::Greater)
-        || !off.finite()
-    {
+    // |q| within the tolerance of 1 as |q|^2 within [(1 - tol)^2, (1 + tol)^2] (no square root
+    // on the common path), in S; the inputs are finite here, so |q|^2 is not NaN.
+    let n2 = meas.q.iter().fold(S::cst(0.0), |acc, &c| c.mul_add(c, acc));
+    const LO: f64 = (1.0 - QUATERNION_NORM_TOLERANCE) * (1.0 - QUATERNION_NORM_TOLERANCE);
+    const HI: f64 = (1.0 + QUATERNION_NORM_TOLERANCE) * (1.0 + QUATERNION_NORM_TOLERANCE);
+    let (lo, hi) = (S::cst(LO), S::cst(HI));
+    if n2 < lo || n2 > hi {
         return Err(Error::NonUnitQuaternion {
-            norm: norm.to_f64(),
+            norm: n2.sqrt().to_f64(),
         });
     }
     Ok(())
 }
 
-/// Whether every value is finite, in one pass without branches (the common case costs two
-/// operations a value): `v * 0` is 0 for a finite `v` and NaN for an infinite or NaN one, so the
-/// sum is finite exactly when every value is (no overflow, unlike a plain sum). Callers look for
-/// the offending value only when this fails.
+/// `v * 0` summed over `v`: 0 when every value is finite, NaN otherwise (`v * 0` is 0 for a
+/// finite `v` and NaN for an infinite or NaN one, and a sum of zeros cannot overflow, unlike a
+/// plain sum). No branch, two operations a value, and the additions in four interleaved chains,
+/// so that they do not form one long chain of dependent operations (an out-of-order core would
+/// make the law wait for it; measured: `flight_step` in benches/quadtrack.rs). Callers test the
+/// result and look for the offending value only when it is not finite.
 #[inline(always)]
-fn all_finite<'a, S: Real + 'a>(vals: impl Iterator<Item = &'a S>) -> bool {
+fn finite_probe<S: Real, const N: usize>(v: &[S; N]) -> S {
     let zero = S::cst(0.0);
-    vals.fold(zero, |acc, &v| acc + v * zero).finite()
+    let mut acc = [zero; 4];
+    for (k, &x) in v.iter().enumerate() {
+        acc[k % 4] = if k < 4 {
+            x * zero
+        } else {
+            acc[k % 4] + x * zero
+        };
+    }
+    match N {
+        0 => zero,
+        1 => acc[0],
+        2 => acc[0] + acc[1],
+        3 => (acc[0] + acc[1]) + acc[2],
+        _ => (acc[0] + acc[1]) + (acc[2] + acc[3]),
+    }
 }
 
 fn hover_command<S: Real>(model: &Model<S>) -> Command<S> {
@@ -725,7 +741,9 @@ fn checked<S: Real>(
             omega3: omega3.to_f64(),
         });
     }
-    if !all_finite([f].iter().chain(&tau).chain(&rotors)) {
+    let [t1, t2, t3] = tau;
+    let [r1, r2, r3, r4] = rotors;
+    if !finite_probe(&[f, t1, t2, t3, r1, r2, r3, r4]).finite() {
         let quantity = if f.finite() && tau.iter().all(|v| v.finite()) {
             "rotors"
         } else {

@@ -318,3 +318,48 @@ fn observers_converge_in_closed_loop_with_drag() {
          {v_err:.2e} m/s (|v1| <= {v_max:.2}), |F_d_hat - F_d| <= {f_err_of:.2e} N"
     );
 }
+
+/// |q| is accepted within `QUATERNION_NORM_TOLERANCE` (1e-6) of 1 and refused beyond, with its
+/// norm reported, in f64 and in f32 (whose resolution near 1, 6e-8, is a tenth of the tolerance:
+/// the test stays 4e-7 away from the boundary on both sides).
+#[test]
+fn the_quaternion_norm_is_checked_at_its_tolerance() {
+    let params = Params::paper();
+    let (s, rf) = (paper_state(), helix(1.0).to_array());
+    let m = measurement(&s);
+    let scaled = |k: f64| Measurement {
+        q: m.q.map(|c| c * k),
+        ..m
+    };
+    let mut fc = FlightController::<f64>::new(&params, &Options::new(1e-3)).unwrap();
+    let mut f32c = FlightController::<f32>::new(&params, &Options::new(1e-3)).unwrap();
+    let to32 = |m: &Measurement<f64>| Measurement {
+        eta1: m.eta1.map(|v| v as f32),
+        v1: m.v1.map(|v| v as f32),
+        q: m.q.map(|v| v as f32),
+        omega: m.omega.map(|v| v as f32),
+    };
+    let rf32 = rf.map(|v| v as f32);
+    for k in [1.0 - 0.6e-6, 1.0, 1.0 + 0.6e-6] {
+        assert!(
+            !matches!(fc.step(&scaled(k), &rf).status, Status::Fallback(_)),
+            "{k}"
+        );
+        let st = f32c.step(&to32(&scaled(k)), &rf32).status;
+        assert!(!matches!(st, Status::Fallback(_)), "f32 {k}: {st:?}");
+    }
+    for k in [1.0 - 1.4e-6, 1.0 + 1.4e-6, 0.5, 2.0] {
+        match fc.step(&scaled(k), &rf).status {
+            Status::Fallback(Error::NonUnitQuaternion { norm }) => {
+                assert!((norm - k).abs() <= 1e-12, "{norm} for {k}")
+            }
+            other => panic!("{k}: {other:?}"),
+        }
+        match f32c.step(&to32(&scaled(k)), &rf32).status {
+            Status::Fallback(Error::NonUnitQuaternion { norm }) => {
+                assert!((norm - k).abs() <= 2e-7, "f32: {norm} for {k}")
+            }
+            other => panic!("f32 {k}: {other:?}"),
+        }
+    }
+}
