@@ -220,19 +220,19 @@ struct DisturbanceZoh<S> {
 }
 
 /// One axis of the velocity observer (68) over one period `h`, with the input `a = fb / m - g_i`
-/// (`fb = f (R1(q) e3)_i`) and the measurement `y` held: `z(h) = E z(0) + P fb + W y + Z` (see
+/// (`fb = f (R1(q) e3)_i`) and the measurement `y` held: `z(h) = E z(0) + P fb + W y + Z` (fields `e`, `thrust`, `meas`, `gravity`) (see
 /// [`velocity_axis_zoh`] for the derivation), all four computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisZoh<S> {
     /// E = e^{A h}.
     pub e: [[S; 2]; 2],
     /// (I - E) [1, K01] / (K02 m).
-    pub p: [S; 2],
+    pub thrust: [S; 2],
     /// (I - E) [1, 0].
-    pub w: [S; 2],
+    pub meas: [S; 2],
     /// -(I - E) [1, K01] g_i / K02 (g_i = g on the vertical axis, else 0; added only where
     /// [`AxisZoh::apply`] is told the axis is vertical).
-    pub z: [S; 2],
+    pub gravity: [S; 2],
 }
 
 impl<S: Real> AxisZoh<S> {
@@ -250,9 +250,9 @@ impl<S: Real> AxisZoh<S> {
         ];
         AxisZoh {
             e,
-            p: [u[0] / m, u[1] / m],
-            w: [g[0][0], g[1][0]],
-            z: [-(u[0] * g_i), -(u[1] * g_i)],
+            thrust: [u[0] / m, u[1] / m],
+            meas: [g[0][0], g[1][0]],
+            gravity: [-(u[0] * g_i), -(u[1] * g_i)],
         }
     }
 
@@ -262,11 +262,11 @@ impl<S: Real> AxisZoh<S> {
     pub fn apply(&self, z: (S, S), fb: S, y: S, vertical: bool) -> (S, S) {
         let [[e00, e01], [e10, e11]] = self.e;
         let (mut u0, mut u1) = (
-            self.p[0] * fb + self.w[0] * y,
-            self.p[1] * fb + self.w[1] * y,
+            self.thrust[0] * fb + self.meas[0] * y,
+            self.thrust[1] * fb + self.meas[1] * y,
         );
         if vertical {
-            (u0, u1) = (u0 + self.z[0], u1 + self.z[1]);
+            (u0, u1) = (u0 + self.gravity[0], u1 + self.gravity[1]);
         }
         (e00 * z.0 + e01 * z.1 + u0, e10 * z.0 + e11 * z.1 + u1)
     }

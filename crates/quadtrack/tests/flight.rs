@@ -3,7 +3,7 @@
 //! the observers' convergence in closed loop with the plant (1)/(71).
 
 use quadtrack::flight::{
-    velocity_axis_zoh, Fallback, FlightController, Measurement, Options, Status,
+    velocity_axis_zoh, AxisZoh, Fallback, FlightController, Measurement, Options, Status,
 };
 use quadtrack::layout::x;
 use quadtrack::{params, plant, Controller, Error, Params, Reference, State, Variant, Vector3};
@@ -60,6 +60,26 @@ fn velocity_observer_zoh_is_the_exact_solution() {
             );
         }
     }
+}
+
+/// The controller's form of one axis, `z(h) = E z(0) + P f b3_i + W y + Z`, on the vertical axis
+/// (input `a = f b3_i / m - g`) against RK4 of the same ODE (as above), and the horizontal axes
+/// (no gravity term) against `velocity_axis_zoh` with `a = f b3_i / m`: the same solution, to
+/// rounding (a few ulps of values of order 10).
+#[test]
+fn observer_axis_with_mass_and_gravity_is_the_exact_solution() {
+    let (k01, k02, c, m, g, h) = (10.0, 25.0, 0.3, 0.5, 9.81, 2e-3);
+    let (fb, y, z0) = (5.2, 0.8, (0.75, -1.5));
+    let vertical = AxisZoh::new(k01, k02, c, m, g, h).apply(z0, fb, y, true);
+    let fine = rk4_axis(k01, k02, c, fb / m - g, y, z0, h, 2000);
+    let err = (vertical.0 - fine.0).abs().max((vertical.1 - fine.1).abs());
+    assert!(err < 1e-11, "{vertical:?} vs {fine:?}");
+    let horizontal = AxisZoh::new(k01, k02, c, m, 0.0, h).apply(z0, fb, y, false);
+    let want = velocity_axis_zoh(k01, k02, c, fb / m, y, z0, h);
+    let err = (horizontal.0 - want.0)
+        .abs()
+        .max((horizontal.1 - want.1).abs());
+    assert!(err < 1e-13, "{horizontal:?} vs {want:?}");
 }
 
 fn paper_state() -> State {
