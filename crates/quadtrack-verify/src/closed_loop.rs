@@ -9,9 +9,9 @@
 use crate::domain::{paper_initial_state, with_drag, Point, ReferenceTrajectory};
 use crate::law::{Fd, Law, Variant, X};
 use crate::math::{cross, dot, g2, inf_norm, part, r1_e3, rel_err, V3};
-use crate::pointwise::{dual, eps, lift, Worst};
+use crate::pointwise::{dual, e61_rhs, eps, lift, Worst};
 use crate::report::{Expect, Row, Section, PAPER_ERRATA_6};
-use crate::tol;
+use crate::{tol, Config};
 use num_dual::Dual64;
 use quadtrack::layout::{f_d_hat, x as lx};
 use quadtrack::plant::{rhs, NX};
@@ -48,7 +48,10 @@ fn closed_loop_rate<L: Law>(
 /// `quadtrack::plant::rhs` with the vehicle and drag of `plant`, the law with `params`) from `x0` over
 /// `[0, t_end]` with Dormand-Prince 5(4) steps (`quadtrack_sim::integrate::dopri5_step`), error
 /// norm `max_i |err_i| / (atol + rtol max(|y_i|, |y_new_i|))`, steps clamped to land on every
-/// time in `stops`; a stage where the law is not finite rejects the step.
+/// time in `stops`; a stage where the law is not finite rejects the step. At most `max_steps`
+/// steps are tried (accepted and rejected): a law that makes the closed loop so stiff that it
+/// needs more has not been integrated, and the run ends with a failure that says so (the checks
+/// count it as failed, never as passed).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate<L: Law>(
     law: &L,
@@ -59,6 +62,7 @@ pub(crate) fn integrate<L: Law>(
     stops: &[f64],
     rtol: f64,
     atol: f64,
+    max_steps: usize,
 ) -> Trajectory {
     let mut tr = Trajectory {
         t: vec![0.0],
@@ -80,8 +84,16 @@ pub(crate) fn integrate<L: Law>(
     }
     let mut h = 1e-4;
     let mut after_reject = false;
+    let t_end = stops.last().copied().unwrap_or(0.0);
     for &stop in stops {
         while t < stop {
+            if tr.accepted + tr.rejected >= max_steps {
+                tr.failure = Some(format!(
+                    "integration did not finish: {max_steps} steps ({} accepted, {} rejected) reached t = {t:.6} s of {t_end} s",
+                    tr.accepted, tr.rejected
+                ));
+                return tr;
+            }
             let last = t + h >= stop * (1.0 - 1e-15);
             let hh = if last { stop - t } else { h };
             let (y5, err) = match dopri5_step(&mut rate, t, &y, hh) {
@@ -157,7 +169,8 @@ struct RunInfo {
 }
 
 /// Integrates `case` and adds its residuals to `acc`.
-fn run_case<L: Law>(law: &L, case: &Case, t_end: f64, rtol: f64, acc: &mut Acc) -> RunInfo {
+fn run_case<L: Law>(law: &L, case: &Case, config: &Config, acc: &mut Acc) -> RunInfo {
+    let (t_end, rtol) = (config.t_end, config.rtol);
     let params = &case.law;
     let p = params.as_array();
     let reference = ReferenceTrajectory::PaperHelix;
@@ -176,6 +189,7 @@ fn run_case<L: Law>(law: &L, case: &Case, t_end: f64, rtol: f64, acc: &mut Acc) 
         &stops,
         rtol,
         1e-12,
+        config.max_steps,
     );
     let fd0: Fd<f64> = [0.0; f_d_hat::SIZE];
     let lift_p = lift(p);
@@ -251,18 +265,10 @@ fn run_case<L: Law>(law: &L, case: &Case, t_end: f64, rtol: f64, acc: &mut Acc) 
             core::array::from_fn(|i| -k2[i] * s_v[i] - gamma * s_eta[i] + g1_force[i] / m);
         acc.w47.add(rel_err(&eps(&e.v1e), &rhs47), &at);
         // (61) corrected (ERRATA 7), and as printed.
-        let zz = dot(&zbar, &zbar);
         let g2m = g2(z0, &zbar);
         let g2oe = crate::math::mat_vec(&g2m, &oe);
-        let sc = cross(&zbar, &chi);
-        let z0_rhs = 0.5 * k3 * z0 * zz - 0.5 * dot(&zbar, &oe);
         let lhs61 = [ao.z0.eps, ao.zbar[0].eps, ao.zbar[1].eps, ao.zbar[2].eps];
-        let rhs61 = [
-            z0_rhs,
-            -0.5 * k3 * z0 * z0 * zbar[0] + 0.5 * g2oe[0] + sc[0],
-            -0.5 * k3 * z0 * z0 * zbar[1] + 0.5 * g2oe[1] + sc[1],
-            -0.5 * k3 * z0 * z0 * zbar[2] + 0.5 * g2oe[2] + sc[2],
-        ];
+        let rhs61 = e61_rhs(k3, z0, &zbar, &oe, &chi);
         acc.w61.add(rel_err(&lhs61, &rhs61), &at);
         let g2t_z: V3<f64> = core::array::from_fn(|j| (0..3).map(|i| g2m[i][j] * zbar[i]).sum());
         let z0_printed = 0.5 * k3 * dot(&zbar, &g2t_z) - 0.5 * dot(&zbar, &oe);
@@ -305,12 +311,8 @@ fn run_case<L: Law>(law: &L, case: &Case, t_end: f64, rtol: f64, acc: &mut Acc) 
 /// (`quadtrack::plant::rhs` with the same `Params`, so the plant's drag equals the law's). Every
 /// row is the worst over both runs; `n_points` trajectory points are spread over both, the
 /// paper run's first.
-pub(crate) fn check<L: Law>(
-    law: &L,
-    t_end: f64,
-    rtol: f64,
-    n_points: usize,
-) -> (Vec<Row>, Vec<Point>) {
+pub(crate) fn check<L: Law>(law: &L, config: &Config) -> (Vec<Row>, Vec<Point>) {
+    let (t_end, rtol, n_points) = (config.t_end, config.rtol, config.trajectory_points);
     let drag = with_drag(Params::paper());
     let cases = [
         Case {
@@ -327,7 +329,7 @@ pub(crate) fn check<L: Law>(
     let mut acc = Acc::default();
     let runs: Vec<RunInfo> = cases
         .iter()
-        .map(|c| run_case(law, c, t_end, rtol, &mut acc))
+        .map(|c| run_case(law, c, config, &mut acc))
         .collect();
 
     let paper = law.variant() == Variant::Paper;
@@ -344,6 +346,7 @@ pub(crate) fn check<L: Law>(
             &mut acc.w24,
             &mut acc.w47,
             &mut acc.w61,
+            &mut acc.w61p,
             &mut acc.w46,
             &mut acc.w64p,
             &mut acc.w64c,
@@ -515,6 +518,7 @@ mod tests {
             &[5.0],
             1e-8,
             1e-10,
+            Config::default().max_steps,
         );
         let b = integrate(
             &law,
@@ -525,11 +529,63 @@ mod tests {
             &[5.0],
             1e-11,
             1e-13,
+            Config::default().max_steps,
         );
         assert!(a.failure.is_none() && b.failure.is_none());
         assert_eq!(*a.t.last().unwrap(), 5.0);
         let e = rel_err(a.x.last().unwrap(), b.x.last().unwrap());
         assert!(e < 1e-7, "{e:e}");
         assert!(b.accepted > a.accepted);
+    }
+
+    #[test]
+    fn a_run_that_needs_more_steps_than_the_bound_fails_and_says_so() {
+        // The paper's scenario needs about 580 steps per 5 s at rtol 1e-10 (2318 over 20 s): a
+        // bound of 200 stops it before 5 s, and every closed-loop row then fails (not measured).
+        let law = crate::GeneratedLaw::default();
+        let tr = integrate(
+            &law,
+            ReferenceTrajectory::PaperHelix,
+            &Params::paper(),
+            &Params::paper(),
+            &paper_initial_state(),
+            &[5.0],
+            1e-10,
+            1e-12,
+            200,
+        );
+        assert_eq!(tr.accepted + tr.rejected, 200);
+        assert!(*tr.t.last().unwrap() < 5.0);
+        let why = tr.failure.expect("the bound must end the run");
+        assert!(
+            why.starts_with("integration did not finish: 200 steps"),
+            "{why}"
+        );
+        let config = Config {
+            t_end: 5.0,
+            max_steps: 200,
+            trajectory_points: 4,
+            ..Config::default()
+        };
+        let (rows, _) = check(&law, &config);
+        for r in &rows {
+            assert!(!r.as_expected() && !r.measured(), "{r:?}");
+        }
+        assert!(
+            rows[0]
+                .note
+                .contains("integration did not finish: 200 steps"),
+            "{:?}",
+            rows[0]
+        );
+        // The default bound leaves the same run untouched.
+        let (rows, _) = check(
+            &law,
+            &Config {
+                max_steps: Config::default().max_steps,
+                ..config
+            },
+        );
+        assert!(rows.iter().all(|r| r.as_expected()), "{rows:?}");
     }
 }

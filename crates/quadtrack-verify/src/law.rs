@@ -253,6 +253,13 @@ pub enum Fault {
     /// `alpha_omega'` minus `k3 z0 S(zbar) chi` (the paper's error of ERRATA 6 with the other
     /// sign), with `tau` made consistent as above.
     SubtractZChi,
+    /// `alpha_omega` plus `[s F_d_hat_3, 0, 0]` (rad/s for `F_d_hat` in N): a term of the feedback
+    /// of (59) that vanishes where `F_d_hat = 0`, as the term the campaign's mutant m0143 drops
+    /// (docs/VERIFICATION.md, "Mutation campaign"). `F_d_hat` is constant along the flow, so
+    /// `alpha_omega'` is unchanged and still exact, and `tau` follows from (63) with the changed
+    /// `omega_e`: `tau + J K4 [s F_d_hat_3, 0, 0]`. (64) and every derivative check hold; the
+    /// trajectory has `F_d_hat = 0`; only (61) at points with `F_d_hat_3 != 0` can see it.
+    FeedbackOffset(f64),
 }
 
 impl fmt::Display for Fault {
@@ -263,6 +270,9 @@ impl fmt::Display for Fault {
                 write!(f, "alpha_omega' scaled by {s} (tau consistent)")
             }
             Fault::SubtractZChi => write!(f, "alpha_omega' - k3 z0 S(zbar) chi (tau consistent)"),
+            Fault::FeedbackOffset(s) => {
+                write!(f, "alpha_omega + [{s} F_d_hat_3, 0, 0] (tau consistent)")
+            }
         }
     }
 }
@@ -292,7 +302,7 @@ impl<L: Law> Planted<L> {
     ) -> ([S; 3], [S; 3]) {
         let a = self.law.alpha_omega_dot(x, r, p, fd);
         let b = match self.fault {
-            Fault::NegateChi(_) => a,
+            Fault::NegateChi(_) | Fault::FeedbackOffset(_) => a,
             Fault::ScaleAlphaOmegaDot(s) => a.map(|v| S::cst(s) * v),
             Fault::SubtractZChi => {
                 let ao = self.law.alpha_omega(x, r, p, fd);
@@ -302,6 +312,15 @@ impl<L: Law> Planted<L> {
             }
         };
         (b, core::array::from_fn(|i| b[i] - a[i]))
+    }
+
+    /// What the fault adds to `alpha_omega` (zero but for [`Fault::FeedbackOffset`]).
+    fn aw_offset<S: Scalar>(&self, fd: &Fd<S>) -> [S; 3] {
+        let z = S::cst(0.0);
+        match self.fault {
+            Fault::FeedbackOffset(s) => [S::cst(s) * fd[2], z, z],
+            _ => [z; 3],
+        }
     }
 }
 
@@ -335,7 +354,11 @@ impl<L: Law> Law for Planted<L> {
         c
     }
     fn alpha_omega<S: Scalar>(&self, x: &X<S>, r: &R<S>, p: &P<S>, fd: &Fd<S>) -> AlphaOmega<S> {
-        self.law.alpha_omega(x, r, p, fd)
+        let mut ao = self.law.alpha_omega(x, r, p, fd);
+        let off = self.aw_offset(fd);
+        ao.alpha_omega = core::array::from_fn(|i| ao.alpha_omega[i] + off[i]);
+        ao.omega_e = core::array::from_fn(|i| ao.omega_e[i] - off[i]);
+        ao
     }
     fn alpha_omega_dot<S: Scalar>(&self, x: &X<S>, r: &R<S>, p: &P<S>, fd: &Fd<S>) -> [S; 3] {
         self.faulty_aw_dot(x, r, p, fd).0
@@ -344,6 +367,11 @@ impl<L: Law> Law for Planted<L> {
         let t = self.law.tau(x, r, p, fd);
         match self.fault {
             Fault::NegateChi(_) => t,
+            Fault::FeedbackOffset(_) => {
+                // (63): -J K4 omega_e with omega_e lowered by the offset.
+                let off = self.aw_offset(fd);
+                core::array::from_fn(|i| t[i] + p[lp::J][i] * p[lp::K4][i] * off[i])
+            }
             _ => {
                 let (_, d) = self.faulty_aw_dot(x, r, p, fd);
                 core::array::from_fn(|i| t[i] + p[lp::J][i] * d[i])

@@ -83,6 +83,11 @@ pub struct Config {
     pub rtol: f64,
     /// Points along the closed-loop trajectory added to the pointwise checks.
     pub trajectory_points: usize,
+    /// The most Dormand-Prince steps (accepted and rejected) one closed-loop run may take; a run
+    /// that needs more fails every closed-loop row with "integration did not finish". The
+    /// default, 50,000, is about 21 times what the generated law needs at the default horizon and
+    /// tolerance (docs/VERIFICATION.md, "Mutation campaign").
+    pub max_steps: usize,
 }
 
 impl Default for Config {
@@ -94,6 +99,7 @@ impl Default for Config {
             t_end: 20.0,
             rtol: 1e-10,
             trajectory_points: 64,
+            max_steps: 50_000,
         }
     }
 }
@@ -147,8 +153,7 @@ pub fn run(config: &Config) -> Report {
 /// domain points and `config.trajectory_points` points of the trajectory.
 pub fn run_with<L: Law>(law: &L, config: &Config) -> Report {
     let start = Instant::now();
-    let (cl_rows, traj) =
-        closed_loop::check(law, config.t_end, config.rtol, config.trajectory_points);
+    let (cl_rows, traj) = closed_loop::check(law, config);
     let pts = domain::sample(law, config.points, config.seed);
     let mut acc = pointwise::Pointwise::default();
     for pt in &pts {

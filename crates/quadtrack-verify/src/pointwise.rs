@@ -152,6 +152,7 @@ pub(crate) struct Pointwise {
     e25_printed: Worst,
     e29_printed: Worst,
     e47: Worst,
+    e61: Worst,
     dep: Worst,
     dep_paper_list: Worst,
     sym: Worst,
@@ -284,6 +285,16 @@ impl Pointwise {
             -k2[i] * sigma.eval(v1e[i]) - gamma * sigma.eval(eta1e[i]) + fhe3[i] - ai * dv
         });
         self.e47.add(rel_err(&want47, &v1e_dot), at);
+
+        // (61) corrected (ERRATA 7) at every point, not only along the trajectory: z0' and zbar'
+        // (Dual64 through alpha_omega, whose z = conj(alpha_q) (x) q) against the right side built
+        // from the law's own z0, zbar, omega_e and chi. This is (59) doing what (60) needs:
+        // alpha_omega - chi = -k3 G2^T zbar with the z of the alpha_q the law steers to. It holds
+        // for any omega (omega_e is the state's) and either variant's tau (z' needs no omega').
+        let zb_d = eps(&ao_d.zbar);
+        let lhs61 = [ao_d.z0.eps, zb_d[0], zb_d[1], zb_d[2]];
+        let rhs61 = e61_rhs(k3, ao.z0, &ao.zbar, &ao.omega_e, &chi);
+        self.e61.add(rel_err(&lhs61, &rhs61), at);
     }
 
     /// The algebraic properties and errata at one domain point.
@@ -566,6 +577,15 @@ impl Pointwise {
             .points(self.e47.count, n_deriv),
             Row::new(
                 Section::Properties,
+                "(61) at every point, ERRATA 7: z0' = k3/2 z0 |zbar|^2 - zbar^T omega_e/2, zbar' = -k3/2 z0^2 zbar + G2 omega_e/2 + S(zbar) chi [Dual64 through alpha_omega]",
+                self.e61.err,
+                tol::AD,
+                Expect::Pass,
+                format!("{}(59)'s feedback is -k3 G2^T zbar of the law's own z, so (60) closes; worst at {}", n_of(&self.e61), self.e61.at),
+            )
+            .points(self.e61.count, n_deriv),
+            Row::new(
+                Section::Properties,
                 "ERRATA 1: (25) as printed (last term eta1d')",
                 self.e25_printed.err,
                 tol::AD,
@@ -679,6 +699,28 @@ impl Pointwise {
         ];
         (fd, ad, props)
     }
+}
+
+/// The right side of (61) as corrected by ERRATA 7, `[z0', zbar']`:
+/// `z0' = k3/2 z0 |zbar|^2 - zbar^T omega_e / 2`, `zbar' = -k3/2 z0^2 zbar + G2 omega_e / 2 + S(zbar) chi`
+/// ((59) substituted into the exact kinematics of z = conj(alpha_q) (x) q, G2 of (56)).
+pub(crate) fn e61_rhs(
+    k3: f64,
+    z0: f64,
+    zbar: &V3<f64>,
+    omega_e: &V3<f64>,
+    chi: &V3<f64>,
+) -> [f64; 4] {
+    let g2oe = crate::math::mat_vec(&crate::math::g2(z0, zbar), omega_e);
+    let sc = cross(zbar, chi);
+    let zz = dot(zbar, zbar);
+    let zb = |i: usize| -0.5 * k3 * z0 * z0 * zbar[i] + 0.5 * g2oe[i] + sc[i];
+    [
+        0.5 * k3 * z0 * zz - 0.5 * dot(zbar, omega_e),
+        zb(0),
+        zb(1),
+        zb(2),
+    ]
 }
 
 fn flat_ao(ao: &crate::law::AlphaOmega<f64>, chi: &V3<f64>) -> [f64; 10] {

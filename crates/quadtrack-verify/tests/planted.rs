@@ -253,3 +253,28 @@ fn the_domain_and_the_closed_loop_have_drag_and_a_drag_blind_law_is_caught() {
     assert!(row_ok(&blind, "(24) eta1e'"));
     assert!(!fd.is_empty() && !ad.is_empty() && !cl.is_empty());
 }
+
+#[test]
+fn a_feedback_term_that_vanishes_where_f_d_hat_is_zero_is_caught_by_61_at_every_point() {
+    // The shape of the campaign's mutant m0143: the law stays consistent with its own derivatives
+    // and the closed-loop runs have F_d_hat = 0, so only (61) at domain points with F_d_hat != 0
+    // sees that alpha_omega - chi is no longer -k3 G2^T zbar.
+    let law = Planted::new(
+        GeneratedLaw::new(Variant::Exact),
+        Fault::FeedbackOffset(0.1),
+    );
+    let report = run_with(&law, &quick());
+    let unexpected: Vec<&str> = report.unexpected().map(|r| r.check.as_str()).collect();
+    assert_eq!(unexpected.len(), 1, "{report}");
+    let r = report.row("(61) at every point").unwrap();
+    println!("{}: {unexpected:?}, {:.2e}", law.fault, r.max_error);
+    assert!(!r.pass, "{r:?}");
+    // |F_d_hat_3| <= 0.5 N at the domain points: the offset is at most 0.05 rad/s, and the
+    // residual is half of G2 times it, relative to max(|right side|, 1).
+    assert!(r.max_error > 1e-3 && r.max_error < 0.05, "{r:?}");
+    assert!(row_ok(&report, "(61) ERRATA 7"));
+    assert!(row_ok(
+        &report,
+        "(64) omega_e' = -K4 omega_e with tau [Dual64"
+    ));
+}
