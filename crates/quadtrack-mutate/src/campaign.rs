@@ -106,6 +106,12 @@ pub struct Outcome {
     pub inconsistent: bool,
     /// Remarks.
     pub note: String,
+    /// The closed-loop runs of verify that failed, as verify reports them: the step bound
+    /// (`quadtrack_verify::Config::max_steps`) reached, a step-size underflow, or a law not finite
+    /// at the initial state; such a mutant fails every closed-loop row (identities).
+    pub unfinished: Option<String>,
+    /// Seconds its checks took (the worker's wall time; 0 where not measured).
+    pub seconds: f64,
 }
 
 impl Outcome {
@@ -275,13 +281,30 @@ impl Reference {
 }
 
 /// Runs every family on one mutant law.
-pub fn evaluate(law: &ExportLaw, reference: &Reference, config: &Config) -> (Status, f64) {
+///
+/// Returns the status, the largest difference of `exact::step` from the single-stage functions,
+/// and the closed-loop runs that did not finish (see [`Outcome::unfinished`]).
+pub fn evaluate(
+    law: &ExportLaw,
+    reference: &Reference,
+    config: &Config,
+) -> (Status, f64, Option<String>) {
     let (golden, independent) = reference.diffs(law);
     let consistency = self_consistency(law, &reference.points);
     if golden <= GOLDEN_TOL {
-        return (Status::Equivalent, consistency);
+        return (Status::Equivalent, consistency, None);
     }
     let report = quadtrack_verify::run_with(law, &config.verify);
+    // verify's closed-loop rows name a failed integration in their note ("INTEGRATION FAILED
+    // (run): why; ..."); the first row that does has them all.
+    let unfinished = report.rows.iter().find_map(|r| {
+        let parts: Vec<&str> = r
+            .note
+            .split("; ")
+            .filter(|p| p.starts_with("INTEGRATION FAILED"))
+            .collect();
+        (!parts.is_empty()).then(|| parts.join("; "))
+    });
     let mut killed = [false; 6];
     for (k, fam) in FAMILIES.iter().enumerate() {
         killed[k] = match fam.section() {
@@ -304,6 +327,7 @@ pub fn evaluate(law: &ExportLaw, reference: &Reference, config: &Config) -> (Sta
             golden,
         },
         consistency,
+        unfinished,
     )
 }
 
@@ -364,6 +388,8 @@ pub fn run(
             status: Status::FailedToDerive(String::new()),
             inconsistent: false,
             note: String::new(),
+            unfinished: None,
+            seconds: 0.0,
         };
         if let Some(e) = m["derive_error"].as_str() {
             o.status = Status::FailedToDerive(e.to_owned());
@@ -373,7 +399,10 @@ pub fn run(
                 .ok_or("manifest.json: a mutant has no export")?;
             let law =
                 ExportLaw::from_text(&o.id, &read(file)?).map_err(|e| format!("{file}: {e}"))?;
-            let (status, consistency) = evaluate(&law, &reference, config);
+            let start = std::time::Instant::now();
+            let (status, consistency, unfinished) = evaluate(&law, &reference, config);
+            o.seconds = start.elapsed().as_secs_f64();
+            o.unfinished = unfinished;
             o.status = status;
             o.inconsistent = consistency > GOLDEN_TOL;
             if o.inconsistent {
@@ -501,6 +530,35 @@ pub fn summary(outcomes: &[Outcome]) -> String {
             );
         }
     }
+    let unfinished: Vec<&Outcome> = outcomes.iter().filter(|o| o.unfinished.is_some()).collect();
+    let _ = writeln!(
+        s,
+        "\nmutants whose closed-loop runs failed (verify's step bound, a step-size underflow or a non-finite law; every closed-loop row fails): {}",
+        unfinished.len()
+    );
+    for o in unfinished {
+        let _ = writeln!(
+            s,
+            "  {} {} {}: {}, {:.1} s: {}",
+            o.id,
+            o.level,
+            o.target,
+            o.change,
+            o.seconds,
+            o.unfinished.as_deref().unwrap_or("")
+        );
+    }
+    if let Some(o) = outcomes
+        .iter()
+        .filter(|o| !matches!(o.status, Status::TimedOut(_)))
+        .max_by(|a, b| a.seconds.total_cmp(&b.seconds))
+    {
+        let _ = writeln!(
+            s,
+            "\nslowest mutant that finished: {} ({:.1} s)",
+            o.id, o.seconds
+        );
+    }
     let bad: Vec<&Outcome> = outcomes.iter().filter(|o| o.inconsistent).collect();
     if !bad.is_empty() {
         let _ = writeln!(
@@ -544,7 +602,8 @@ pub fn to_json(manifest: &Value, config: &Config, outcomes: &[Outcome]) -> Value
         "points": config.points, "points_seed": config.seed,
         "verify": { "points": config.verify.points, "seed": config.verify.seed,
                     "t_end": config.verify.t_end, "rtol": config.verify.rtol,
-                    "trajectory_points": config.verify.trajectory_points },
+                    "trajectory_points": config.verify.trajectory_points,
+                    "max_steps": config.verify.max_steps },
         "mutants": list,
     })
 }
@@ -576,6 +635,7 @@ pub fn outcome_json(o: &Outcome) -> Value {
         "status": status, "killed_by": killed, "rows": rows,
         "golden_diff": golden.map(|g| if g.is_finite() { g } else { f64::MAX }),
         "inconsistent": o.inconsistent, "note": o.note,
+        "unfinished": o.unfinished, "seconds": o.seconds,
         "timeout_s": if let Status::TimedOut(t) = o.status { Some(t) } else { None },
     })
 }
@@ -614,5 +674,43 @@ pub fn outcome_from_json(v: &Value) -> Option<Outcome> {
         status,
         inconsistent: v["inconsistent"].as_bool()?,
         note: s("note").unwrap_or_default(),
+        unfinished: s("unfinished"),
+        seconds: v["seconds"].as_f64().unwrap_or(0.0),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_outcome_survives_the_workers_json() {
+        // The worker of one mutant prints outcome_json; the runner reads it back.
+        let mut killed = [false; 6];
+        killed[2] = true;
+        let o = Outcome {
+            id: "m0007".into(),
+            level: "derivation".into(),
+            target: "tau".into(),
+            change: "instruction 3 (mul): swap-op, a * b -> a / b".into(),
+            status: Status::Live {
+                killed,
+                rows: vec!["NOT MEASURED: (24) eta1e' = ...".into()],
+                golden: 0.25,
+            },
+            inconsistent: false,
+            note: String::new(),
+            unfinished: Some(
+                "INTEGRATION FAILED (paper): integration did not finish: 50000 steps".into(),
+            ),
+            seconds: 4.5,
+        };
+        assert_eq!(outcome_from_json(&outcome_json(&o)), Some(o.clone()));
+        let t = Outcome {
+            status: Status::TimedOut(20.0),
+            unfinished: None,
+            ..o
+        };
+        assert_eq!(outcome_from_json(&outcome_json(&t)), Some(t));
+    }
 }

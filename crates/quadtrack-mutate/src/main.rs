@@ -5,10 +5,16 @@
 //! (domain points of verify's checks per mutant, default 200), `--trajectory-points N` (default 16),
 //! `--seed S` (seed of both samples, default verify's), `--json FILE` (the outcomes, written
 //! atomically), `--require-derivation-kills` (exit 1 if a live derivation-level mutant survives
-//! FD, dual numbers and the identities), `--timeout S` (seconds per mutant, default 60).
+//! FD, dual numbers and the identities), `--report ID` (print verify's whole report on mutant ID at
+//! the same settings, and exit), `--require-model-kills` (exit 1 if a live model-level
+//! mutant survives every specification check: none is classed as an alternative valid law, so
+//! such a survivor is an unexplained gap), `--max-steps N` (verify's bound on the Dormand-Prince
+//! steps of one closed-loop run, default verify's), `--timeout S` (seconds per mutant, default 60).
 //!
-//! Each mutant is checked by a worker process (this program with `--single ID`), so that a mutant
-//! whose closed loop is too stiff to integrate in time is stopped and counted apart ("timeout").
+//! Each mutant is checked by a worker process (this program with `--single ID`). A mutant whose
+//! closed loop is too stiff to integrate within verify's step bound fails the closed-loop rows
+//! ("integration did not finish"); the timeout is a safety net beyond that, and a mutant stopped
+//! by it is counted apart ("timeout").
 
 use quadtrack_mutate::campaign::{self, Config, Outcome, Status};
 use std::path::{Path, PathBuf};
@@ -31,6 +37,7 @@ fn run() -> Result<ExitCode, String> {
     let mut dir = None;
     let mut json = None;
     let mut require = false;
+    let mut require_model = false;
     let mut verify = quadtrack_verify::Config {
         points: 200,
         trajectory_points: 16,
@@ -38,6 +45,7 @@ fn run() -> Result<ExitCode, String> {
     };
     let mut points = 300;
     let mut single = None;
+    let mut report_of = None;
     let mut timeout = 60.0;
     let num = |v: Option<String>, name: &str| -> Result<u64, String> {
         v.ok_or(format!("{name} needs a value"))?
@@ -54,10 +62,13 @@ fn run() -> Result<ExitCode, String> {
             "--seed" => verify.seed = num(args.next(), "--seed")?,
             "--json" => json = Some(PathBuf::from(args.next().ok_or("--json needs a file")?)),
             "--require-derivation-kills" => require = true,
+            "--require-model-kills" => require_model = true,
+            "--max-steps" => verify.max_steps = num(args.next(), "--max-steps")? as usize,
             "--single" => single = Some(args.next().ok_or("--single needs a mutant id")?),
+            "--report" => report_of = Some(args.next().ok_or("--report needs a mutant id")?),
             "--timeout" => timeout = num(args.next(), "--timeout")? as f64,
             "-h" | "--help" => {
-                println!("usage: quadtrack-mutate DIR [--points N] [--verify-points N] [--trajectory-points N] [--seed S] [--json FILE] [--require-derivation-kills]");
+                println!("usage: quadtrack-mutate DIR [--points N] [--verify-points N] [--trajectory-points N] [--seed S] [--max-steps N] [--timeout S] [--json FILE] [--require-derivation-kills] [--require-model-kills] [--report ID]");
                 return Ok(ExitCode::SUCCESS);
             }
             s if s.starts_with('-') => return Err(format!("unknown option {s}")),
@@ -65,6 +76,21 @@ fn run() -> Result<ExitCode, String> {
         }
     }
     let dir = dir.ok_or("give the folder of quadtrack_codegen.mutate's mutants")?;
+    if let Some(id) = report_of {
+        // verify's whole report on one mutant (what the campaign's kill table is made of).
+        let manifest = read_manifest(&dir)?;
+        let m = manifest["mutants"]
+            .as_array()
+            .and_then(|ms| ms.iter().find(|m| m["id"].as_str() == Some(id.as_str())))
+            .ok_or(format!("manifest.json: no mutant {id}"))?;
+        let file = m["export"]
+            .as_str()
+            .ok_or(format!("{id} has no export (failed to derive)"))?;
+        let text = std::fs::read_to_string(dir.join(file)).map_err(|e| format!("{file}: {e}"))?;
+        let law = quadtrack_mutate::ExportLaw::from_text(&id, &text).map_err(|e| e.to_string())?;
+        print!("{}", quadtrack_verify::run_with(&law, &verify));
+        return Ok(ExitCode::SUCCESS);
+    }
     let config = Config {
         points,
         seed: verify.seed,
@@ -78,10 +104,7 @@ fn run() -> Result<ExitCode, String> {
         return Ok(ExitCode::SUCCESS);
     }
     let start = std::time::Instant::now();
-    let manifest: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("manifest.json")).map_err(|e| e.to_string())?,
-    )
-    .map_err(|e| e.to_string())?;
+    let manifest = read_manifest(&dir)?;
     check_baseline(&dir, &config)?;
     let mut outcomes = vec![];
     for m in manifest["mutants"]
@@ -96,13 +119,14 @@ fn run() -> Result<ExitCode, String> {
         outcomes.push(o);
     }
     println!(
-        "\nquadtrack-mutate: {} mutants of seed {} ({} campaign points, verify at {} domain + {} trajectory points, seed {}, {timeout} s per mutant at most), {:.1} s\n",
+        "\nquadtrack-mutate: {} mutants of seed {} ({} campaign points, verify at {} domain + {} trajectory points, seed {}, at most {} steps per closed-loop run, {timeout} s per mutant at most), {:.1} s\n",
         outcomes.len(),
         manifest["seed"],
         config.points,
         config.verify.points,
         config.verify.trajectory_points,
         config.seed,
+        config.verify.max_steps,
         start.elapsed().as_secs_f64()
     );
     print!("{}", campaign::summary(&outcomes));
@@ -129,7 +153,20 @@ fn run() -> Result<ExitCode, String> {
         eprintln!("quadtrack-mutate: a live derivation-level mutant survived FD, dual numbers and the identities");
         return Ok(ExitCode::FAILURE);
     }
+    let model_survivors = outcomes.iter().any(|o| {
+        o.level == "model" && matches!(o.status, Status::Live { .. }) && !o.killed_by_spec()
+    });
+    if require_model && model_survivors {
+        eprintln!("quadtrack-mutate: a live model-level mutant survived every specification check (an unexplained gap)");
+        return Ok(ExitCode::FAILURE);
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+fn read_manifest(dir: &Path) -> Result<serde_json::Value, String> {
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The unchanged law must pass every check the campaign runs (else the kills mean nothing).
@@ -166,6 +203,7 @@ fn worker(
             &config.verify.trajectory_points.to_string(),
         ])
         .args(["--seed", &config.seed.to_string()])
+        .args(["--max-steps", &config.verify.max_steps.to_string()])
         .stdout(Stdio::piped())
         .spawn()
         .map_err(|e| format!("worker of {id}: {e}"))?;
@@ -192,6 +230,8 @@ fn worker(
                 status: Status::TimedOut(timeout),
                 inconsistent: false,
                 note: String::new(),
+                unfinished: None,
+                seconds: timeout,
             });
         }
         std::thread::sleep(Duration::from_millis(20));
