@@ -9,8 +9,10 @@
 //!    numbers (`num-dual`) pushed through the law's own primal functions;
 //! 3. **closed loop**: (64) solved, `omega_e(t) = expm(-K4 t) omega_e(0)`, and the residuals of
 //!    (24), (47), (61) (as corrected by ERRATA 7) and (46) along the paper's scenario integrated by
-//!    Dormand-Prince 5(4) at `rtol = 1e-10` with the law evaluated continuously;
-//! 4. **properties and errata**: dependencies (ERRATA 8), `q -> -q` (11), (66) inverts (3) (10), the
+//!    Dormand-Prince 5(4) at `rtol = 1e-10` with the law evaluated continuously, at most
+//!    [`Config::max_steps`] steps per run (a run that needs more fails every closed-loop row);
+//! 4. **properties and errata**: (47) and (61) at every point, `f R1(alpha_q) e3 = Omega`,
+//!    dependencies (ERRATA 8), `q -> -q` (11), (66) inverts (3) (10), the
 //!    infimum of det G1 (9), (33) (5b), the converged state, `tau_paper - tau_exact` (6).
 //!
 //! The points are at least 1000 seeded points of the valid domain (the golden domain of the build
