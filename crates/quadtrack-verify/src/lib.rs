@@ -9,8 +9,10 @@
 //!    numbers (`num-dual`) pushed through the law's own primal functions;
 //! 3. **closed loop**: (64) solved, `omega_e(t) = expm(-K4 t) omega_e(0)`, and the residuals of
 //!    (24), (47), (61) (as corrected by ERRATA 7) and (46) along the paper's scenario integrated by
-//!    Dormand-Prince 5(4) at `rtol = 1e-10` with the law evaluated continuously;
-//! 4. **properties and errata**: dependencies (ERRATA 8), `q -> -q` (11), (66) inverts (3) (10), the
+//!    Dormand-Prince 5(4) at `rtol = 1e-10` with the law evaluated continuously, at most
+//!    [`Config::max_steps`] steps per run (a run that needs more fails every closed-loop row);
+//! 4. **properties and errata**: (47) and (61) at every point, `f R1(alpha_q) e3 = Omega`,
+//!    dependencies (ERRATA 8), `q -> -q` (11), (66) inverts (3) (10), the
 //!    infimum of det G1 (9), (33) (5b), the converged state, `tau_paper - tau_exact` (6).
 //!
 //! The points are at least 1000 seeded points of the valid domain (the golden domain of the build
@@ -83,6 +85,11 @@ pub struct Config {
     pub rtol: f64,
     /// Points along the closed-loop trajectory added to the pointwise checks.
     pub trajectory_points: usize,
+    /// The most Dormand-Prince steps (accepted and rejected) one closed-loop run may take; a run
+    /// that needs more fails every closed-loop row with "integration did not finish". The
+    /// default, 50,000, is about 21 times what the generated law needs at the default horizon and
+    /// tolerance (docs/VERIFICATION.md, "Mutation campaign").
+    pub max_steps: usize,
 }
 
 impl Default for Config {
@@ -94,6 +101,7 @@ impl Default for Config {
             t_end: 20.0,
             rtol: 1e-10,
             trajectory_points: 64,
+            max_steps: 50_000,
         }
     }
 }
@@ -147,8 +155,7 @@ pub fn run(config: &Config) -> Report {
 /// domain points and `config.trajectory_points` points of the trajectory.
 pub fn run_with<L: Law>(law: &L, config: &Config) -> Report {
     let start = Instant::now();
-    let (cl_rows, traj) =
-        closed_loop::check(law, config.t_end, config.rtol, config.trajectory_points);
+    let (cl_rows, traj) = closed_loop::check(law, config);
     let pts = domain::sample(law, config.points, config.seed);
     let mut acc = pointwise::Pointwise::default();
     for pt in &pts {
