@@ -28,14 +28,14 @@ type S = f32;
 #[cfg(all(feature = "f64", not(feature = "f32")))]
 type S = f64;
 
-/// Sizes of the step's inputs (the law's layout) and its flat output.
-use quadtrack_generated::layout::{
-    f_d_hat::SIZE as FD_SIZE, p::SIZE as P_SIZE, r::SIZE as R_SIZE, x::SIZE as X_SIZE,
-};
-use quadtrack_generated::exact::step::{StepOutput, N_FLAT_OUTPUTS as N_OUT};
 use quadtrack::flight::{FlightController, Measurement, Status, Step};
 use quadtrack::layout::x as lx;
 use quadtrack::Params;
+// The step's output, its flat size and the sizes of its inputs (the law's layout).
+use quadtrack_generated::exact::step::{StepOutput, N_FLAT_OUTPUTS as N_OUT};
+use quadtrack_generated::layout::{
+    f_d_hat::SIZE as FD_SIZE, p::SIZE as P_SIZE, r::SIZE as R_SIZE, x::SIZE as X_SIZE,
+};
 
 mod golden {
     include!(concat!(env!("OUT_DIR"), "/golden.rs"));
