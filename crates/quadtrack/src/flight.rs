@@ -422,6 +422,18 @@ impl<S: Real> FlightController<S> {
     /// One control period: the command for `[t_k, t_k + h)` from the measurement and the
     /// reference sample `r` at `t_k` (slots of `layout::r`). Never panics.
     pub fn step(&mut self, meas: &Measurement<S>, r: &[S; r::SIZE]) -> Step<S> {
+        // The law's state first (v1 measured, or v1_hat of (68) as it will be after `start`),
+        // and the compiler may not sink its stores below the checks (`compiler_fence`): the law
+        // reads it with loads wider than these stores, which cannot be forwarded from the store
+        // buffer, so the stores should have reached the cache by then (x86: see BENCHMARKS.md,
+        // "The deployable controller").
+        let v1 = self.velocity(meas);
+        let mut xs = [S::cst(0.0); x::SIZE];
+        xs[x::ETA1].copy_from_slice(&meas.eta1);
+        xs[x::V1].copy_from_slice(&v1);
+        xs[x::Q].copy_from_slice(&meas.q);
+        xs[x::OMEGA].copy_from_slice(&meas.omega);
+        core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
         if let Err(e) = check_measurement(meas, r) {
             // The measurement cannot drive the observers: hold their state.
             return self.fail(e, None);
@@ -429,18 +441,12 @@ impl<S: Real> FlightController<S> {
         if !self.started {
             self.start(meas);
         }
-        let v1 = self.velocity(meas);
         let eta1_hat = if self.vel.is_some() {
             self.eta1_hat
         } else {
             meas.eta1
         };
         let (f_d_hat, tau_d_hat) = self.disturbance(meas, &v1);
-        let mut xs = [S::cst(0.0); x::SIZE];
-        xs[x::ETA1].copy_from_slice(&meas.eta1);
-        xs[x::V1].copy_from_slice(&v1);
-        xs[x::Q].copy_from_slice(&meas.q);
-        xs[x::OMEGA].copy_from_slice(&meas.omega);
         let fd: [S; f_d_hat::SIZE] = if self.compensate { f_d_hat } else { zero3() };
         let law = match self.law(&xs, r, &fd) {
             Ok(w) => w,
@@ -512,10 +518,18 @@ impl<S: Real> FlightController<S> {
         }
     }
 
+    /// v1 for the law: measured, or v1_hat = xi + K01 (eta1 - eta1_hat) of (68), with the
+    /// observer's state as `start` sets it when it has not started (eta1_hat = eta1, xi = the
+    /// initial estimate), so that it can be computed before the measurement is checked.
     fn velocity(&self, meas: &Measurement<S>) -> [S; 3] {
         match self.vel {
             Some(VelocityZoh { k01, .. }) => {
-                core::array::from_fn(|i| self.xi[i] + k01[i] * (meas.eta1[i] - self.eta1_hat[i]))
+                let (eta1_hat, xi) = if self.started {
+                    (self.eta1_hat, self.xi)
+                } else {
+                    (meas.eta1, self.v1_hat0)
+                };
+                core::array::from_fn(|i| xi[i] + k01[i] * (meas.eta1[i] - eta1_hat[i]))
             }
             None => meas.v1,
         }
