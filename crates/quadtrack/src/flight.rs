@@ -590,6 +590,9 @@ impl<S: Real> FlightController<S> {
         }
     }
 
+    /// The velocity observer (68) per axis ([`AxisZoh`]) and the disturbance observers (75) over
+    /// one period, exactly for the held inputs: `xi1(h) = e1 xi1 - (1 - e1) u1` and the same for
+    /// `xi2` (see the comments for `u1`, `u2`).
     #[inline(never)]
     fn propagate_observers(&mut self, meas: &Measurement<S>, v1: &[S; 3], cmd: &Command<S>) {
         let b3 = r1_e3(&meas.q);
