@@ -844,7 +844,6 @@ mod tests {
     /// (beyond it each takes its own full reduction).
     #[test]
     fn scalar_lanes_are_the_vector_lanes() {
-        let mut n = 0;
         for k in 0..200_000 {
             let x = (k as f64 - 100_000.0) * 3.7e-4 + 1.1e-9;
             let y = 10f64.powf(-300.0 + k as f64 * (305.0 / 200_000.0));
@@ -858,7 +857,6 @@ mod tests {
             let (s1, c1) = crate::lanes_f64::sin_cos_x4(v);
             let (s2, c2) = crate::lanes_scalar::sin_cos_x4(v);
             assert_eq!((bits(s1), bits(c1)), (bits(s2), bits(c2)), "{v:?}");
-            n += 1;
         }
         let edges = [
             0.0,
@@ -883,7 +881,6 @@ mod tests {
                 );
             }
         }
-        assert_eq!(n, 200_000);
     }
 
     fn poly<S: Scalar>(x: S) -> S {

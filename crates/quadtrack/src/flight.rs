@@ -439,7 +439,7 @@ impl<S: Real> FlightController<S> {
             return self.fail(e, None);
         }
         if !self.started {
-            self.start(meas);
+            self.start(meas, &v1);
         }
         let eta1_hat = if self.vel.is_some() {
             self.eta1_hat
@@ -505,30 +505,35 @@ impl<S: Real> FlightController<S> {
         }
     }
 
-    /// Observers at the first good sample: eta1_hat = eta1, v1_hat = 0 (68); F_d_hat = 0 and
-    /// tau_d_hat = 0 (75): xi1 = -m Kd1 v1, xi2 = -Kd2 J omega.
-    fn start(&mut self, meas: &Measurement<S>) {
-        self.eta1_hat = meas.eta1;
-        self.xi = self.v1_hat0; // v1_hat = xi + K01 (eta1 - eta1_hat) = xi at the first sample
+    /// Observers at the first good sample: eta1_hat = eta1, v1_hat = xi = the initial estimate
+    /// (68); F_d_hat = 0 and tau_d_hat = 0 (75): xi1 = -m Kd1 v1, xi2 = -Kd2 J omega, with `v1` the
+    /// velocity of this sample (`velocity`).
+    fn start(&mut self, meas: &Measurement<S>, v1: &[S; 3]) {
+        (self.eta1_hat, self.xi) = self.observer_state(meas);
         self.started = true;
-        let v1 = self.velocity(meas);
         if let Some(DisturbanceZoh { mk1, kj2, .. }) = self.dist {
             self.xi1 = core::array::from_fn(|i| -(mk1[i] * v1[i]));
             self.xi2 = core::array::from_fn(|i| -(kj2[i] * meas.omega[i]));
         }
     }
 
-    /// v1 for the law: measured, or v1_hat = xi + K01 (eta1 - eta1_hat) of (68), with the
-    /// observer's state as `start` sets it when it has not started (eta1_hat = eta1, xi = the
-    /// initial estimate), so that it can be computed before the measurement is checked.
+    /// (eta1_hat, xi) of the velocity observer (68) at this sample: its own, or, before it has
+    /// started, what `start` sets (eta1_hat = eta1, xi = the initial estimate, so v1_hat = xi).
+    fn observer_state(&self, meas: &Measurement<S>) -> ([S; 3], [S; 3]) {
+        if self.started {
+            (self.eta1_hat, self.xi)
+        } else {
+            (meas.eta1, self.v1_hat0)
+        }
+    }
+
+    /// v1 for the law: measured, or v1_hat = xi + K01 (eta1 - eta1_hat) of (68) with the
+    /// observer's state of `observer_state` (so it can be computed before the measurement is
+    /// checked and the observer started).
     fn velocity(&self, meas: &Measurement<S>) -> [S; 3] {
         match self.vel {
             Some(VelocityZoh { k01, .. }) => {
-                let (eta1_hat, xi) = if self.started {
-                    (self.eta1_hat, self.xi)
-                } else {
-                    (meas.eta1, self.v1_hat0)
-                };
+                let (eta1_hat, xi) = self.observer_state(meas);
                 core::array::from_fn(|i| xi[i] + k01[i] * (meas.eta1[i] - eta1_hat[i]))
             }
             None => meas.v1,
