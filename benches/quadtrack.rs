@@ -514,13 +514,7 @@ fn flight_points(pts: &[Point], observers: bool) -> Vec<FlightPoint> {
         .map(|pt| {
             let ctl = FlightController::new(&quadtrack::Params::from_array(pt.p), &options)
                 .expect("golden parameters are valid");
-            let s = quadtrack::State::from_array(&pt.x);
-            let meas = Measurement {
-                eta1: s.eta1.into(),
-                v1: s.v1.into(),
-                q: s.q.into(),
-                omega: s.omega.into(),
-            };
+            let meas = Measurement { x: pt.x };
             let mut fp = FlightPoint { ctl, meas, r: pt.r };
             flight_step(&mut fp);
             fp

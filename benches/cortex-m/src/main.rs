@@ -29,7 +29,6 @@ type S = f32;
 type S = f64;
 
 use quadtrack::flight::{FlightController, Measurement, Status, Step};
-use quadtrack::layout::x as lx;
 use quadtrack::Params;
 // The step's output, its flat size and the sizes of its inputs (the law's layout).
 use quadtrack_generated::exact::step::{StepOutput, N_FLAT_OUTPUTS as N_OUT};
@@ -72,21 +71,9 @@ pub fn qt_flight_step(
 mod flight_options;
 use flight_options::flight_options;
 
-/// The measurement of golden point `i` (its state x by the layout's slots).
+/// The measurement of golden point `i` (its state x, in the layout the measurement shares).
 fn measurement(i: usize) -> Measurement<S> {
-    let x = &golden::X[i];
-    let slot = |range: core::ops::Range<usize>, out: &mut [S]| out.copy_from_slice(&x[range]);
-    let mut m = Measurement {
-        eta1: [0.0; 3],
-        v1: [0.0; 3],
-        q: [0.0; 4],
-        omega: [0.0; 3],
-    };
-    slot(lx::ETA1, &mut m.eta1);
-    slot(lx::V1, &mut m.v1);
-    slot(lx::Q, &mut m.q);
-    slot(lx::OMEGA, &mut m.omega);
-    m
+    Measurement { x: golden::X[i] }
 }
 
 /// A controller per golden point for the configuration `observers`, built for the point's

@@ -34,13 +34,7 @@ fn main() {
         );
         let mut fc = FlightController::<f64>::new(&Params::from_array(pa), &Options::new(1e-3))
             .expect("golden parameters are valid");
-        let three = |s: core::ops::Range<usize>| -> [f64; 3] { xa[s].try_into().unwrap() };
-        let m = Measurement {
-            eta1: three(x::ETA1),
-            v1: three(x::V1),
-            q: xa[x::Q].try_into().unwrap(),
-            omega: three(x::OMEGA),
-        };
+        let m = Measurement { x: xa };
         let s = fc.step(&m, &ra);
         let code = match s.status {
             Status::Ok => 0,

@@ -339,12 +339,7 @@ macro_rules! step_call {
         }
         // SAFETY (of the caller): `meas` is a valid measurement.
         let m = core::ptr::read(meas);
-        let meas = Measurement {
-            eta1: m.eta1,
-            v1: m.v1,
-            q: m.q,
-            omega: m.omega,
-        };
+        let meas = Measurement::new(m.eta1, m.v1, m.q, m.omega);
         let Some(s) = step::<$s>($magic, $storage, meas, $reference) else {
             return QtStatus::InvalidArgument;
         };

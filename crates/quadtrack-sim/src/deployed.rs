@@ -60,10 +60,7 @@ fn back<S: Real, const N: usize>(v: &[S; N]) -> [f64; N] {
 
 fn step_in<S: Real>(fc: &mut FlightController<S>, meas: &State, r: &Reference) -> Sample {
     let m = Measurement {
-        eta1: cvt(&meas.eta1.into()),
-        v1: cvt(&meas.v1.into()),
-        q: cvt(&meas.q.into()),
-        omega: cvt(&meas.omega.into()),
+        x: cvt(&meas.to_array()),
     };
     // psid reduced modulo 4 pi in f64 before the rounding (the f32 path's reduction).
     let s: Step<S> = fc.step(&m, &cvt(&quadtrack::wrap_psid(&r.to_array())));

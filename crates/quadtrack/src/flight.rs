@@ -3,13 +3,15 @@
 //!
 //! [`FlightController`] runs once per control period `h`, at the sample `t_k`:
 //!
-//! 1. checks the measurement (finite, |q| within [`crate::QUATERNION_NORM_TOLERANCE`] of 1);
-//! 2. forms the estimates at `t_k`: `v1_hat = xi + K01 (eta1 - eta1_hat)` of the velocity observer
-//!    (68) (ERRATA 3: its second line is algebraic) when it is on, else the measured `v1`; and
-//!    `F_d_hat = xi1 + m Kd1 v1`, `tau_d_hat = xi2 + Kd2 J omega` of the disturbance observers (75)
-//!    (ERRATA 4) when they are on;
-//! 3. evaluates the generated law (`exact` or `paper` `step`) at the state with that velocity and,
-//!    when compensation is on, that `F_d_hat` (certainty equivalence in (39));
+//! 1. forms the law's state: the measurement itself (read in place, no copy) in state feedback, or,
+//!    with the velocity observer (68) on, the measurement with `v1` replaced by
+//!    `v1_hat = xi + K01 (eta1 - eta1_hat)` (ERRATA 3: its second line is algebraic);
+//! 2. checks that state and the reference (finite, |q| within
+//!    [`crate::QUATERNION_NORM_TOLERANCE`] of 1);
+//! 3. forms `F_d_hat = xi1 + m Kd1 v1`, `tau_d_hat = xi2 + Kd2 J omega` of the disturbance
+//!    observers (75) (ERRATA 4) when they are on, and evaluates the generated law (`exact` or
+//!    `paper` `step`) at that state and, when compensation is on, that `F_d_hat` (certainty
+//!    equivalence in (39));
 //! 4. saturates: each rotor force of (66) is clamped to `[rotor_min, rotor_max]` and the *applied*
 //!    thrust and moment are those of the clamped forces through (3);
 //! 5. propagates the observers over `[t_k, t_k + h]` with the applied thrust and moment and the
@@ -37,14 +39,16 @@
 //! opts.rotor_limits = (0.0, 3.0); // N
 //! let mut fc = FlightController::<f32>::new(&Params::paper(), &opts).unwrap();
 //! // Hovering at the origin on a set point: every rotor carries m g / 4.
-//! let m = Measurement { eta1: [0.0; 3], v1: [0.0; 3], q: [1.0, 0.0, 0.0, 0.0], omega: [0.0; 3] };
+//! let m = Measurement::new([0.0; 3], [0.0; 3], [1.0, 0.0, 0.0, 0.0], [0.0; 3]);
 //! let r = [0.0_f32; layout::r::SIZE];
 //! let out = fc.step(&m, &r);
 //! assert_eq!(out.status, Status::Ok);
 //! assert!(out.command.rotors.iter().all(|f| (f - 0.5 * 9.81 / 4.0).abs() < 1e-6));
 //! ```
 
-use quadtrack_generated::layout::{f_d_hat, p, r, x};
+use core::ops::Range;
+
+use quadtrack_generated::layout::{f_d_hat, p, r, x, Slot};
 use quadtrack_generated::{exact, paper, Scalar};
 
 use crate::{Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
@@ -128,17 +132,61 @@ impl Options {
     }
 }
 
-/// One measurement at a sample.
+/// One measurement at a sample: the vehicle's state in the law's own layout, `layout::x`.
+///
+/// In state feedback the law reads it in place: the controller adds no copy of the state to the
+/// step (see BENCHMARKS.md, "The deployable controller"). A slot added to the law's state reaches
+/// it without a hand edit; [`Measurement::new`] and the accessors name today's slots.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurement<S> {
-    /// Position eta1 (m), earth frame.
-    pub eta1: [S; 3],
-    /// Velocity v1 (m/s), earth frame; ignored when the velocity observer is on.
-    pub v1: [S; 3],
+    /// The state, slot by slot as `layout::x` names them: `x[x::ETA1]` the position eta1 (m,
+    /// earth frame), `x[x::V1]` the velocity v1 (m/s, earth frame; not read when the velocity
+    /// observer is on), `x[x::Q]` the attitude quaternion (scalar first), `x[x::OMEGA]` the body
+    /// rate omega (rad/s).
+    pub x: [S; x::SIZE],
+}
+
+impl<S: Real> Measurement<S> {
+    /// The measurement of position `eta1`, velocity `v1`, quaternion `q` and body rate `omega`.
+    pub fn new(eta1: [S; 3], v1: [S; 3], q: [S; 4], omega: [S; 3]) -> Self {
+        let mut m = Measurement {
+            x: [S::cst(0.0); x::SIZE],
+        };
+        let parts: [(Range<usize>, &[S]); 4] = [
+            (x::ETA1, &eta1),
+            (x::V1, &v1),
+            (x::Q, &q),
+            (x::OMEGA, &omega),
+        ];
+        for (slot, v) in parts {
+            for (dst, &src) in m.x[slot].iter_mut().zip(v) {
+                *dst = src;
+            }
+        }
+        m
+    }
+    /// Position eta1 (m).
+    pub fn eta1(&self) -> [S; 3] {
+        slot(&self.x, x::ETA1)
+    }
+    /// Velocity v1 (m/s).
+    pub fn v1(&self) -> [S; 3] {
+        slot(&self.x, x::V1)
+    }
     /// Attitude quaternion, scalar first.
-    pub q: [S; 4],
+    pub fn q(&self) -> [S; 4] {
+        slot(&self.x, x::Q)
+    }
     /// Body rate omega (rad/s).
-    pub omega: [S; 3],
+    pub fn omega(&self) -> [S; 3] {
+        slot(&self.x, x::OMEGA)
+    }
+}
+
+/// The `N` entries of `v` from `range.start` (`range` one of the layout's slots, of size `N`).
+#[inline(always)]
+fn slot<S: Copy, const N: usize>(v: &[S], range: Range<usize>) -> [S; N] {
+    core::array::from_fn(|i| v[range.start + i])
 }
 
 /// The command of one step.
@@ -422,33 +470,42 @@ impl<S: Real> FlightController<S> {
     /// One control period: the command for `[t_k, t_k + h)` from the measurement and the
     /// reference sample `r` at `t_k` (slots of `layout::r`). Never panics.
     pub fn step(&mut self, meas: &Measurement<S>, r: &[S; r::SIZE]) -> Step<S> {
-        // The law's state first (v1 measured, or v1_hat of (68) as it will be after `start`),
-        // and the compiler may not sink its stores below the checks (`compiler_fence`): the law
-        // reads it with loads wider than these stores, which cannot be forwarded from the store
-        // buffer, so the stores should have reached the cache by then (x86: see BENCHMARKS.md,
-        // "The deployable controller").
-        let v1 = self.velocity(meas);
-        let mut xs = [S::cst(0.0); x::SIZE];
-        xs[x::ETA1].copy_from_slice(&meas.eta1);
-        xs[x::V1].copy_from_slice(&v1);
-        xs[x::Q].copy_from_slice(&meas.q);
-        xs[x::OMEGA].copy_from_slice(&meas.omega);
-        core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
-        if let Err(e) = check_measurement(meas, r) {
+        // The law's state: the measurement in place, or, with the velocity observer, a copy
+        // with v1_hat of (68) (as it will be after `start`) written first, and the compiler may
+        // not sink its stores below the checks (`compiler_fence`): the law reads it with loads
+        // wider than these stores, which cannot be forwarded from the store buffer, so the
+        // stores should have reached the cache by then (x86: see BENCHMARKS.md, "The deployable
+        // controller").
+        let own: [S; x::SIZE];
+        let xs = match &self.vel {
+            None => &meas.x,
+            Some(vel) => {
+                let v1_hat = self.velocity_hat(vel, meas);
+                own = {
+                    let mut xs = meas.x;
+                    xs[x::V1].copy_from_slice(&v1_hat);
+                    xs
+                };
+                core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
+                &own
+            }
+        };
+        if let Err(e) = check_input(xs, r) {
             // The measurement cannot drive the observers: hold their state.
             return self.fail(e, None);
         }
+        let v1: [S; 3] = slot(xs, x::V1);
         if !self.started {
             self.start(meas, &v1);
         }
         let eta1_hat = if self.vel.is_some() {
             self.eta1_hat
         } else {
-            meas.eta1
+            meas.eta1()
         };
         let (f_d_hat, tau_d_hat) = self.disturbance(meas, &v1);
         let fd: [S; f_d_hat::SIZE] = if self.compensate { f_d_hat } else { zero3() };
-        let law = match self.law(&xs, r, &fd) {
+        let law = match self.law(xs, r, &fd) {
             Ok(w) => w,
             Err(e) => {
                 let mut out = self.fail(e, Some((meas, v1)));
@@ -513,7 +570,8 @@ impl<S: Real> FlightController<S> {
         self.started = true;
         if let Some(DisturbanceZoh { mk1, kj2, .. }) = self.dist {
             self.xi1 = core::array::from_fn(|i| -(mk1[i] * v1[i]));
-            self.xi2 = core::array::from_fn(|i| -(kj2[i] * meas.omega[i]));
+            let w = meas.omega();
+            self.xi2 = core::array::from_fn(|i| -(kj2[i] * w[i]));
         }
     }
 
@@ -523,29 +581,28 @@ impl<S: Real> FlightController<S> {
         if self.started {
             (self.eta1_hat, self.xi)
         } else {
-            (meas.eta1, self.v1_hat0)
+            (meas.eta1(), self.v1_hat0)
         }
     }
 
-    /// v1 for the law: measured, or v1_hat = xi + K01 (eta1 - eta1_hat) of (68) with the
-    /// observer's state of `observer_state` (so it can be computed before the measurement is
-    /// checked and the observer started).
-    fn velocity(&self, meas: &Measurement<S>) -> [S; 3] {
-        match self.vel {
-            Some(VelocityZoh { k01, .. }) => {
-                let (eta1_hat, xi) = self.observer_state(meas);
-                core::array::from_fn(|i| xi[i] + k01[i] * (meas.eta1[i] - eta1_hat[i]))
-            }
-            None => meas.v1,
-        }
+    /// v1_hat = xi + K01 (eta1 - eta1_hat) of (68) with the observer's state of
+    /// `observer_state` (so it can be computed before the measurement is checked and the
+    /// observer started).
+    fn velocity_hat(&self, vel: &VelocityZoh<S>, meas: &Measurement<S>) -> [S; 3] {
+        let (eta1_hat, xi) = self.observer_state(meas);
+        let eta1 = meas.eta1();
+        core::array::from_fn(|i| xi[i] + vel.k01[i] * (eta1[i] - eta1_hat[i]))
     }
 
     fn disturbance(&self, meas: &Measurement<S>, v1: &[S; 3]) -> ([S; 3], [S; 3]) {
         match self.dist {
-            Some(DisturbanceZoh { mk1, kj2, .. }) => (
-                core::array::from_fn(|i| self.xi1[i] + mk1[i] * v1[i]),
-                core::array::from_fn(|i| self.xi2[i] + kj2[i] * meas.omega[i]),
-            ),
+            Some(DisturbanceZoh { mk1, kj2, .. }) => {
+                let w = meas.omega();
+                (
+                    core::array::from_fn(|i| self.xi1[i] + mk1[i] * v1[i]),
+                    core::array::from_fn(|i| self.xi2[i] + kj2[i] * w[i]),
+                )
+            }
             None => (zero3(), zero3()),
         }
     }
@@ -600,12 +657,13 @@ impl<S: Real> FlightController<S> {
     /// `xi2` (see the comments for `u1`, `u2`).
     #[inline(never)]
     fn propagate_observers(&mut self, meas: &Measurement<S>, v1: &[S; 3], cmd: &Command<S>) {
-        let b3 = r1_e3(&meas.q);
+        let b3 = r1_e3(&meas.q());
+        let eta1 = meas.eta1();
         let fb = b3.map(|b| cmd.f * b);
         if let Some(VelocityZoh { axis, .. }) = &self.vel {
             for i in 0..3 {
                 let z = (self.eta1_hat[i], self.xi[i]);
-                (self.eta1_hat[i], self.xi[i]) = axis[i].apply(z, fb[i], meas.eta1[i], i == 2);
+                (self.eta1_hat[i], self.xi[i]) = axis[i].apply(z, fb[i], eta1[i], i == 2);
             }
         }
         if let Some(DisturbanceZoh {
@@ -620,7 +678,7 @@ impl<S: Real> FlightController<S> {
         {
             let j = self.model.j;
             let mg = self.model.m * self.model.g;
-            let w = meas.omega;
+            let w = meas.omega();
             let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
             let gyro = [
                 w[1] * jw[2] - w[2] * jw[1],
@@ -641,27 +699,19 @@ impl<S: Real> FlightController<S> {
     }
 }
 
-fn check_measurement<S: Real>(meas: &Measurement<S>, r: &[S; r::SIZE]) -> Result<(), Error> {
-    let parts: [(&'static str, &[S]); 5] = [
-        ("eta1", &meas.eta1),
-        ("v1", &meas.v1),
-        ("q", &meas.q),
-        ("omega", &meas.omega),
-        ("r", r),
-    ];
-    let probe = (finite_probe(&meas.eta1) + finite_probe(&meas.v1))
-        + (finite_probe(&meas.q) + finite_probe(&meas.omega))
-        + finite_probe(r);
-    if !probe.finite() {
-        for (quantity, vals) in parts {
-            if let Some(index) = vals.iter().position(|v| !v.finite()) {
-                return Err(Error::NonFiniteInput { quantity, index });
-            }
+/// The law's state `xs` and the reference `r` finite, and |q| within the tolerance of 1.
+fn check_input<S: Real>(xs: &[S; x::SIZE], r: &[S; r::SIZE]) -> Result<(), Error> {
+    if !(sum_probe(xs) + sum_probe(r)).finite() {
+        if let Some(e) = non_finite(xs, &x::SLOTS).or_else(|| non_finite(r, &r::SLOTS)) {
+            return Err(e);
         }
+        // Every entry is finite and their sum overflowed: nothing to report.
     }
     // |q| within the tolerance of 1 as |q|^2 within [(1 - tol)^2, (1 + tol)^2] (no square root
-    // on the common path), in S; the inputs are finite here, so |q|^2 is not NaN.
-    let n2 = meas.q.iter().fold(S::cst(0.0), |acc, &c| c.mul_add(c, acc));
+    // on the common path), in S; the inputs are finite here, so |q|^2 is not NaN (it can be
+    // infinite, and is then refused).
+    let q: [S; 4] = slot(xs, x::Q);
+    let n2 = q.iter().fold(S::cst(0.0), |acc, &c| c.mul_add(c, acc));
     const LO: f64 = (1.0 - QUATERNION_NORM_TOLERANCE) * (1.0 - QUATERNION_NORM_TOLERANCE);
     const HI: f64 = (1.0 + QUATERNION_NORM_TOLERANCE) * (1.0 + QUATERNION_NORM_TOLERANCE);
     let (lo, hi) = (S::cst(LO), S::cst(HI));
@@ -673,22 +723,32 @@ fn check_measurement<S: Real>(meas: &Measurement<S>, r: &[S; r::SIZE]) -> Result
     Ok(())
 }
 
-/// `v * 0` summed over `v`: 0 when every value is finite, NaN otherwise (`v * 0` is 0 for a
-/// finite `v` and NaN for an infinite or NaN one, and a sum of zeros cannot overflow, unlike a
-/// plain sum). No branch, two operations a value, and the additions in four interleaved chains,
-/// so that they do not form one long chain of dependent operations (an out-of-order core would
-/// make the law wait for it; measured: `flight_step` in benches/quadtrack.rs). Callers test the
-/// result and look for the offending value only when it is not finite.
+/// The first non-finite entry of `v`, named by its slot and the index within the slot.
+#[cold]
+fn non_finite<S: Real>(v: &[S], slots: &'static [Slot]) -> Option<Error> {
+    slots.iter().find_map(|s| {
+        let index = v.get(s.range())?.iter().position(|c| !c.finite())?;
+        Some(Error::NonFiniteInput {
+            quantity: s.name,
+            index,
+        })
+    })
+}
+
+/// The sum of `v`, in four interleaved chains: finite whenever every value is finite, except
+/// when the sum overflows; never finite when a value is not (an infinity stays infinite through
+/// additions of finite values or meets the opposite one and gives NaN, and NaN stays NaN). So a
+/// finite sum proves every value finite at one addition a value; callers look for the offending
+/// value only when the sum is not finite, and go on when there is none (an overflow). The four
+/// chains keep the additions from forming one long chain of dependent operations (an
+/// out-of-order core would make the law wait for it; measured: `flight_step` in
+/// benches/quadtrack.rs).
 #[inline(always)]
-fn finite_probe<S: Real, const N: usize>(v: &[S; N]) -> S {
+fn sum_probe<S: Real, const N: usize>(v: &[S; N]) -> S {
     let zero = S::cst(0.0);
     let mut acc = [zero; 4];
     for (k, &x) in v.iter().enumerate() {
-        acc[k % 4] = if k < 4 {
-            x * zero
-        } else {
-            acc[k % 4] + x * zero
-        };
+        acc[k % 4] = if k < 4 { x } else { acc[k % 4] + x };
     }
     match N {
         0 => zero,
@@ -765,13 +825,18 @@ fn checked<S: Real>(
     }
     let [t1, t2, t3] = tau;
     let [r1, r2, r3, r4] = rotors;
-    if !finite_probe(&[f, t1, t2, t3, r1, r2, r3, r4]).finite() {
-        let quantity = if f.finite() && tau.iter().all(|v| v.finite()) {
-            "rotors"
+    if !sum_probe(&[f, t1, t2, t3, r1, r2, r3, r4]).finite() {
+        let quantity = if !(f.finite() && tau.iter().all(|v| v.finite())) {
+            Some("tau")
+        } else if !rotors.iter().all(|v| v.finite()) {
+            Some("rotors")
         } else {
-            "tau"
+            // Every value is finite and their sum overflowed.
+            None
         };
-        return Err(Error::NonFiniteResult { quantity });
+        if let Some(quantity) = quantity {
+            return Err(Error::NonFiniteResult { quantity });
+        }
     }
     Ok(Command { f, tau, rotors })
 }

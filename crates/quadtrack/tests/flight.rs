@@ -114,14 +114,7 @@ fn helix(t: f64) -> Reference {
 }
 
 fn measurement(s: &State) -> Measurement<f64> {
-    let a = s.to_array();
-    let part = |rg: core::ops::Range<usize>| -> [f64; 3] { a[rg].try_into().unwrap() };
-    Measurement {
-        eta1: part(x::ETA1),
-        v1: part(x::V1),
-        q: a[x::Q].try_into().unwrap(),
-        omega: part(x::OMEGA),
-    }
+    Measurement { x: s.to_array() }
 }
 
 #[test]
@@ -169,7 +162,7 @@ fn a_bad_step_falls_back_and_the_next_good_one_is_controlled() {
         let good = fc.step(&measurement(&s), &rf);
         assert_eq!(good.status, Status::Ok);
         let mut bad = measurement(&s);
-        bad.eta1[1] = f64::NAN;
+        bad.x[x::ETA1][1] = f64::NAN;
         let out = fc.step(&bad, &rf);
         assert_eq!(
             out.status,
@@ -184,15 +177,15 @@ fn a_bad_step_falls_back_and_the_next_good_one_is_controlled() {
             Fallback::LevelHover => assert_eq!(out.command.rotors, [hover; 4]),
         }
         let mut q_off = measurement(&s);
-        q_off.q[0] *= 1.01;
+        q_off.x[x::Q][0] *= 1.01;
         assert!(matches!(
             fc.step(&q_off, &rf).status,
             Status::Fallback(Error::NonUnitQuaternion { .. })
         ));
         // Upside down with the reference far below: Omega_3 <= 0 is a fallback too.
         let mut flip = measurement(&s);
-        flip.v1 = [0.0, 0.0, 40.0];
-        flip.eta1 = [5.0, 1.0, 200.0];
+        flip.x[x::V1].copy_from_slice(&[0.0, 0.0, 40.0]);
+        flip.x[x::ETA1].copy_from_slice(&[5.0, 1.0, 200.0]);
         let o = fc.step(&flip, &rf);
         assert!(
             matches!(
@@ -220,6 +213,77 @@ fn the_velocity_observer_starts_at_the_given_estimate() {
     // After one period eta1_hat has moved by about h v1_hat (the measured eta1 is held).
     let moved = fc.eta1_hat()[0] - s.eta1[0];
     assert!((moved - 0.5e-3).abs() < 1e-5, "{moved}");
+}
+
+/// With the velocity observer on, the measured v1 is not read: a NaN there changes nothing, bit
+/// for bit (the law runs at v1_hat of (68)).
+#[test]
+fn with_the_velocity_observer_the_measured_v1_is_not_read() {
+    let mut opts = Options::new(1e-3);
+    opts.velocity_observer = Some(([10.0; 3], [25.0; 3]));
+    let params = Params::paper();
+    let (s, rf) = (paper_state(), helix(0.0).to_array());
+    let mut with_v1 = FlightController::<f64>::new(&params, &opts).unwrap();
+    let mut without = with_v1;
+    let mut blind = measurement(&s);
+    blind.x[x::V1].fill(f64::NAN);
+    for _ in 0..3 {
+        let (a, b) = (
+            with_v1.step(&measurement(&s), &rf),
+            without.step(&blind, &rf),
+        );
+        assert!(matches!(a.status, Status::Ok | Status::Saturated));
+        assert_eq!(a, b);
+    }
+}
+
+/// Non-finite entries are named by their slot of the law's layout and the index within it (the
+/// reference's too), and finite entries whose sum overflows are not reported as non-finite.
+#[test]
+fn non_finite_inputs_are_named_by_their_slot() {
+    use quadtrack::layout::r;
+    let params = Params::paper();
+    let s = paper_state();
+    let mut fc = FlightController::<f64>::new(&params, &Options::new(1e-3)).unwrap();
+    let mut rf = helix(0.0).to_array();
+    rf[r::PSID_D1] = f64::INFINITY;
+    assert_eq!(
+        fc.step(&measurement(&s), &rf).status,
+        Status::Fallback(Error::NonFiniteInput {
+            quantity: "psid_d1",
+            index: 0
+        })
+    );
+    let mut m = measurement(&s);
+    m.x[x::OMEGA][2] = f64::NEG_INFINITY;
+    assert_eq!(
+        fc.step(&m, &helix(0.0).to_array()).status,
+        Status::Fallback(Error::NonFiniteInput {
+            quantity: "omega",
+            index: 2
+        })
+    );
+    // 1e308 + 1e308 overflows the check's sum; the inputs are finite, so whatever the law makes
+    // of such a reference, it is not a non-finite input.
+    let mut far = helix(0.0).to_array();
+    far[r::ETA1D].copy_from_slice(&[1e308, 1e308, 0.0]);
+    let st = fc.step(&measurement(&s), &far).status;
+    assert!(
+        !matches!(st, Status::Fallback(Error::NonFiniteInput { .. })),
+        "{st:?}"
+    );
+}
+
+/// The measurement's constructor and accessors are the layout's slots.
+#[test]
+fn a_measurement_is_the_state_in_the_layout() {
+    let s = paper_state();
+    let m = Measurement::new(s.eta1.into(), s.v1.into(), s.q.into(), s.omega.into());
+    assert_eq!(m, measurement(&s));
+    assert_eq!(m.eta1(), <[f64; 3]>::from(s.eta1));
+    assert_eq!(m.v1(), <[f64; 3]>::from(s.v1));
+    assert_eq!(m.q(), <[f64; 4]>::from(s.q));
+    assert_eq!(m.omega(), <[f64; 3]>::from(s.omega));
 }
 
 #[test]
@@ -347,17 +411,15 @@ fn the_quaternion_norm_is_checked_at_its_tolerance() {
     let params = Params::paper();
     let (s, rf) = (paper_state(), helix(1.0).to_array());
     let m = measurement(&s);
-    let scaled = |k: f64| Measurement {
-        q: m.q.map(|c| c * k),
-        ..m
+    let scaled = |k: f64| {
+        let mut s = m;
+        s.x[x::Q].iter_mut().for_each(|c| *c *= k);
+        s
     };
     let mut fc = FlightController::<f64>::new(&params, &Options::new(1e-3)).unwrap();
     let mut f32c = FlightController::<f32>::new(&params, &Options::new(1e-3)).unwrap();
     let to32 = |m: &Measurement<f64>| Measurement {
-        eta1: m.eta1.map(|v| v as f32),
-        v1: m.v1.map(|v| v as f32),
-        q: m.q.map(|v| v as f32),
-        omega: m.omega.map(|v| v as f32),
+        x: m.x.map(|v| v as f32),
     };
     let rf32 = rf.map(|v| v as f32);
     for k in [1.0 - 0.6e-6, 1.0, 1.0 + 0.6e-6] {
