@@ -31,15 +31,6 @@ static int failures = 0;
 
 static _Alignas(QT_STORAGE_ALIGN) unsigned char storage[QT_STORAGE_SIZE];
 
-static QtMeasurement measurement_of(const double *x) {
-    QtMeasurement m;
-    memcpy(m.eta1, x + QT_X_ETA1, sizeof m.eta1);
-    memcpy(m.v1, x + QT_X_V1, sizeof m.v1);
-    memcpy(m.q, x + QT_X_Q, sizeof m.q);
-    memcpy(m.omega, x + QT_X_OMEGA, sizeof m.omega);
-    return m;
-}
-
 static int same(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
 static void golden_points(FILE *cases, double *p0, double *x0, double *r0) {
@@ -67,9 +58,8 @@ static void golden_points(FILE *cases, double *p0, double *x0, double *r0) {
         QtError err = QT_ERROR_INVALID_OPTION;
         CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_OK, "init at point %d", n);
         CHECK(err == QT_ERROR_NONE, "init error %d at point %d", (int)err, n);
-        QtMeasurement m = measurement_of(x);
         QtCommand c;
-        QtStatus s = qt_step(storage, &m, r, &c);
+        QtStatus s = qt_step(storage, x, r, &c);
         CHECK((int)s == want_status, "point %d: status %d, Rust %d", n, (int)s, want_status);
         CHECK(same(c.f, want_f), "point %d: f %.17g, Rust %.17g", n, c.f, want_f);
         for (int i = 0; i < 3; i++)
@@ -81,17 +71,11 @@ static void golden_points(FILE *cases, double *p0, double *x0, double *r0) {
 
         /* Single precision, where the double law's thrust is well away from rounding trouble. */
         CHECK(qt_init_f32(storage, sizeof storage, p, &opt, NULL) == QT_STATUS_OK, "init_f32 %d", n);
-        QtMeasurementF32 mf;
-        float rf[QT_R_SIZE];
-        for (int i = 0; i < 3; i++) {
-            mf.eta1[i] = (float)m.eta1[i];
-            mf.v1[i] = (float)m.v1[i];
-            mf.omega[i] = (float)m.omega[i];
-        }
-        for (int i = 0; i < 4; i++) mf.q[i] = (float)m.q[i];
+        float xf[QT_X_SIZE], rf[QT_R_SIZE];
+        for (int i = 0; i < QT_X_SIZE; i++) xf[i] = (float)x[i];
         for (int i = 0; i < QT_R_SIZE; i++) rf[i] = (float)r[i];
         QtCommandF32 cf;
-        QtStatus sf = qt_step_f32(storage, &mf, rf, &cf);
+        QtStatus sf = qt_step_f32(storage, xf, rf, &cf);
         if (sf == QT_STATUS_OK && s == QT_STATUS_OK) {
             double e = fabs((double)cf.f - c.f) / c.f;
             if (e > worst_f32) worst_f32 = e;
@@ -120,11 +104,10 @@ static void bad_inputs(const double *p, const double *x, const double *r) {
 
     /* Never-initialised (zeroed) storage is refused by step. */
     static _Alignas(QT_STORAGE_ALIGN) unsigned char blank[QT_STORAGE_SIZE];
-    QtMeasurement m = measurement_of(x);
     QtCommand c;
     memset(&c, 0xAB, sizeof c);
     QtCommand untouched = c;
-    CHECK(qt_step(blank, &m, r, &c) == QT_STATUS_INVALID_ARGUMENT, "uninitialised storage");
+    CHECK(qt_step(blank, x, r, &c) == QT_STATUS_INVALID_ARGUMENT, "uninitialised storage");
     CHECK(memcmp(&c, &untouched, sizeof c) == 0, "step wrote into out on a refused call");
 
     /* Parameters and options out of range. */
@@ -158,32 +141,35 @@ static void bad_inputs(const double *p, const double *x, const double *r) {
     }
     opt.fallback = 1; /* level hover */
     CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_OK, "init with observers");
-    QtStatus s0 = qt_step(storage, &m, r, &c);
+    QtStatus s0 = qt_step(storage, x, r, &c);
     CHECK(s0 == QT_STATUS_OK || s0 == QT_STATUS_SATURATED, "first step %d", (int)s0);
-    QtMeasurement nan_m = m;
-    nan_m.omega[1] = NAN;
-    CHECK(qt_step(storage, &nan_m, r, &c) == QT_STATUS_FALLBACK && c.error == QT_ERROR_NON_FINITE_INPUT,
+    double nan_x[QT_X_SIZE];
+    memcpy(nan_x, x, sizeof nan_x);
+    nan_x[QT_X_OMEGA + 1] = NAN;
+    CHECK(qt_step(storage, nan_x, r, &c) == QT_STATUS_FALLBACK && c.error == QT_ERROR_NON_FINITE_INPUT,
           "NaN omega: error %d", (int)c.error);
     double hover = p[QT_P_M] * p[QT_P_G] / 4.0;
     for (int i = 0; i < 4; i++) CHECK(fabs(c.rotors[i] - hover) < 1e-12, "hover rotor %d", i);
-    QtMeasurement long_q = m;
-    for (int i = 0; i < 4; i++) long_q.q[i] *= 1.01;
-    CHECK(qt_step(storage, &long_q, r, &c) == QT_STATUS_FALLBACK && c.error == QT_ERROR_NON_UNIT_QUATERNION,
+    double long_q[QT_X_SIZE];
+    memcpy(long_q, x, sizeof long_q);
+    for (int i = 0; i < QT_X_Q_LEN; i++) long_q[QT_X_Q + i] *= 1.01;
+    CHECK(qt_step(storage, long_q, r, &c) == QT_STATUS_FALLBACK && c.error == QT_ERROR_NON_UNIT_QUATERNION,
           "non-unit q: error %d", (int)c.error);
     double r_bad[QT_R_SIZE];
     memcpy(r_bad, r, sizeof r_bad);
     r_bad[QT_R_PSID] = INFINITY;
-    CHECK(qt_step(storage, &m, r_bad, &c) == QT_STATUS_FALLBACK && c.error == QT_ERROR_NON_FINITE_INPUT,
+    CHECK(qt_step(storage, x, r_bad, &c) == QT_STATUS_FALLBACK && c.error == QT_ERROR_NON_FINITE_INPUT,
           "infinite psid: error %d", (int)c.error);
-    CHECK(qt_step(storage, NULL, r, &c) == QT_STATUS_INVALID_ARGUMENT, "null measurement");
-    CHECK(qt_step(storage, &m, NULL, &c) == QT_STATUS_INVALID_ARGUMENT, "null reference");
-    CHECK(qt_step(storage, &m, r, NULL) == QT_STATUS_INVALID_ARGUMENT, "null out");
+    CHECK(qt_step(storage, NULL, r, &c) == QT_STATUS_INVALID_ARGUMENT, "null state");
+    CHECK(qt_step(storage, x, NULL, &c) == QT_STATUS_INVALID_ARGUMENT, "null reference");
+    CHECK(qt_step(storage, x, r, NULL) == QT_STATUS_INVALID_ARGUMENT, "null out");
     /* A double controller is not a single-precision one. */
-    QtMeasurementF32 mf = {{0}, {0}, {1, 0, 0, 0}, {0}};
+    float xf[QT_X_SIZE] = {0};
+    xf[QT_X_Q] = 1.0f;
     float rf[QT_R_SIZE] = {0};
     QtCommandF32 cf;
-    CHECK(qt_step_f32(storage, &mf, rf, &cf) == QT_STATUS_INVALID_ARGUMENT, "f32 step on f64 storage");
-    QtStatus s1 = qt_step(storage, &m, r, &c);
+    CHECK(qt_step_f32(storage, xf, rf, &cf) == QT_STATUS_INVALID_ARGUMENT, "f32 step on f64 storage");
+    QtStatus s1 = qt_step(storage, x, r, &c);
     CHECK(s1 == QT_STATUS_OK || s1 == QT_STATUS_SATURATED, "usable after failures: %d", (int)s1);
     for (int i = 0; i < 4; i++) CHECK(isfinite(c.rotors[i]), "finite rotor %d", i);
     printf("bad inputs: refused or fallen back as documented; the controller stays usable\n");

@@ -138,28 +138,6 @@ typedef struct {
 } QtOptions;
 
 /*
- One measurement, double precision.
- */
-typedef struct {
-  /*
-   Position (m), earth frame.
-   */
-  double eta1[3];
-  /*
-   Velocity (m/s), earth frame (ignored with the velocity observer).
-   */
-  double v1[3];
-  /*
-   Attitude quaternion, scalar first.
-   */
-  double q[4];
-  /*
-   Body rate (rad/s).
-   */
-  double omega[3];
-} QtMeasurement;
-
-/*
  The command of one step, double precision.
  */
 typedef struct {
@@ -192,28 +170,6 @@ typedef struct {
    */
   QtError error;
 } QtCommand;
-
-/*
- One measurement, single precision.
- */
-typedef struct {
-  /*
-   Position (m), earth frame.
-   */
-  float eta1[3];
-  /*
-   Velocity (m/s), earth frame (ignored with the velocity observer).
-   */
-  float v1[3];
-  /*
-   Attitude quaternion, scalar first.
-   */
-  float q[4];
-  /*
-   Body rate (rad/s).
-   */
-  float omega[3];
-} QtMeasurementF32;
 
 /*
  The command of one step, single precision.
@@ -277,16 +233,18 @@ QtStatus qt_init(void *storage,
 
 /*
  One control period of a double-precision controller: the command to apply until the next call
- from the measurement and the reference sample `reference` (`QT_R_SIZE` doubles) at this
- sample. `QT_STATUS_FALLBACK`: `out` holds the fallback command and `out->error` the reason;
- the controller stays usable. `QT_STATUS_INVALID_ARGUMENT`: nothing was written.
+ from the measured state `state` (`QT_X_SIZE` doubles, slots `QT_X_ETA1`, `QT_X_V1`, `QT_X_Q`,
+ `QT_X_OMEGA` of `quadtrack_layout.h`; v1 is not read with the velocity observer on) and the
+ reference sample `reference` (`QT_R_SIZE` doubles) at this sample. `QT_STATUS_FALLBACK`:
+ `out` holds the fallback command and `out->error` the reason; the controller stays usable.
+ `QT_STATUS_INVALID_ARGUMENT`: nothing was written.
 
  # Safety
  `storage` must hold a controller from `qt_init`, or be `QT_STORAGE_SIZE` initialised bytes
- (e.g. zeroed static storage), which are then refused; `meas` valid for one read, `reference`
- for `QT_R_SIZE` doubles, `out` for one write.
+ (e.g. zeroed static storage), which are then refused; `state` valid for `QT_X_SIZE` doubles,
+ `reference` for `QT_R_SIZE` doubles, `out` for one write.
  */
-QtStatus qt_step(void *storage, const QtMeasurement *meas, const double *reference, QtCommand *out);
+QtStatus qt_step(void *storage, const double *state, const double *reference, QtCommand *out);
 
 /*
  As `qt_init`, for a single-precision controller (the parameters and options are given in
@@ -302,15 +260,13 @@ QtStatus qt_init_f32(void *storage,
                      QtError *error);
 
 /*
- As `qt_step`, for a controller from `qt_init_f32` (`reference`: `QT_R_SIZE` floats).
+ As `qt_step`, for a controller from `qt_init_f32` (`state`: `QT_X_SIZE` floats, `reference`:
+ `QT_R_SIZE` floats).
 
  # Safety
  As `qt_step`.
  */
-QtStatus qt_step_f32(void *storage,
-                     const QtMeasurementF32 *meas,
-                     const float *reference,
-                     QtCommandF32 *out);
+QtStatus qt_step_f32(void *storage, const float *state, const float *reference, QtCommandF32 *out);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -8,14 +8,14 @@
 //! double p[QT_P_SIZE];            /* slots at QT_P_M, QT_P_J (QT_P_J_LEN entries), ... */
 //! QtOptions opt = qt_default_options(0.001);
 //! if (qt_init(storage, sizeof storage, p, &opt) != QT_STATUS_OK) { ... }
-//! QtMeasurement m = { ... };
+//! double x[QT_X_SIZE];            /* the measured state: x[QT_X_ETA1 + i], x[QT_X_Q + i], ... */
 //! double r[QT_R_SIZE];
 //! QtCommand c;
-//! QtStatus s = qt_step(storage, &m, r, &c);   /* QT_STATUS_FALLBACK: c holds the fallback */
+//! QtStatus s = qt_step(storage, x, r, &c);    /* QT_STATUS_FALLBACK: c holds the fallback */
 //! ```
 //!
-//! Sizes and slot offsets of the parameter vector `p` and the reference `r` are the law's layout:
-//! `quadtrack_layout.h`, generated from the model next to the Rust code. Every function checks
+//! Sizes and slot offsets of the parameter vector `p`, the measured state `x` and the reference
+//! `r` are the law's layout: `quadtrack_layout.h`, generated from the model next to the Rust code. Every function checks
 //! its pointers, the storage's size and alignment and that it was initialised, and returns
 //! [`QtStatus::InvalidArgument`] (writing nothing) when one is wrong. `_f32` functions run the
 //! controller in single precision (for FPUs without double precision, e.g. Cortex-M4F).
@@ -28,13 +28,18 @@ use core::mem::{align_of, size_of};
 use quadtrack::flight::{
     Command, Fallback, FlightController, Measurement, Options, Real, Status, Step,
 };
-use quadtrack::layout::{p, r};
+use quadtrack::layout::{p, r, x};
 use quadtrack::{Error, Params, Variant};
 
 /// Bytes of storage a controller needs (either precision).
 pub const QT_STORAGE_SIZE: usize = 1024;
 /// Alignment the storage needs (bytes).
 pub const QT_STORAGE_ALIGN: usize = 8;
+
+// The state a C caller passes is read in place as a `Measurement` (`repr(transparent)` over the
+// layout's `[S; x::SIZE]`).
+const _: () = assert!(size_of::<Measurement<f64>>() == size_of::<[f64; x::SIZE]>());
+const _: () = assert!(size_of::<Measurement<f32>>() == size_of::<[f32; x::SIZE]>());
 
 const MAGIC_F64: u64 = 0x7174_5f66_6c69_6764; // "qt_fligd"
 const MAGIC_F32: u64 = 0x7174_5f66_6c69_6773; // "qt_flig s"
@@ -120,34 +125,6 @@ pub struct QtOptions {
     pub rotor_max: f64,
     /// 0: hold the last command on failure; 1: level hover (f = m g, tau = 0).
     pub fallback: u32,
-}
-
-/// One measurement, double precision.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct QtMeasurement {
-    /// Position (m), earth frame.
-    pub eta1: [f64; 3],
-    /// Velocity (m/s), earth frame (ignored with the velocity observer).
-    pub v1: [f64; 3],
-    /// Attitude quaternion, scalar first.
-    pub q: [f64; 4],
-    /// Body rate (rad/s).
-    pub omega: [f64; 3],
-}
-
-/// One measurement, single precision.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct QtMeasurementF32 {
-    /// Position (m), earth frame.
-    pub eta1: [f32; 3],
-    /// Velocity (m/s), earth frame (ignored with the velocity observer).
-    pub v1: [f32; 3],
-    /// Attitude quaternion, scalar first.
-    pub q: [f32; 4],
-    /// Body rate (rad/s).
-    pub omega: [f32; 3],
 }
 
 /// The command of one step, double precision.
@@ -302,11 +279,11 @@ unsafe fn init<S: Real>(
 unsafe fn step<S: Real>(
     magic: u64,
     storage: *mut c_void,
-    meas: Measurement<S>,
+    state: *const S,
     reference: *const S,
 ) -> Option<Step<S>> {
     let st = slot::<S>(storage, size_of::<Storage<S>>())?;
-    if reference.is_null() {
+    if state.is_null() || reference.is_null() {
         return None;
     }
     // SAFETY: aligned and large enough (checked); the caller promises the bytes are initialised
@@ -318,7 +295,10 @@ unsafe fn step<S: Real>(
     let st = unsafe { &mut *st };
     // SAFETY: the caller promises `reference` points to r::SIZE values.
     let rv = unsafe { core::ptr::read(reference.cast::<[S; r::SIZE]>()) };
-    Some(st.fc.step(&meas, &rv))
+    // SAFETY: the caller promises `state` points to x::SIZE values, and `Measurement<S>` is
+    // `repr(transparent)` over `[S; x::SIZE]`: the controller reads the caller's state in place.
+    let meas = unsafe { &*state.cast::<Measurement<S>>() };
+    Some(st.fc.step(meas, &rv))
 }
 
 fn status(s: Status) -> (QtStatus, QtError) {
@@ -329,18 +309,15 @@ fn status(s: Status) -> (QtStatus, QtError) {
     }
 }
 
-/// The body of `qt_step` / `qt_step_f32`: null checks, the measurement read, one step, the
-/// command written. Used inside an `unsafe` block whose caller upholds the pointers' contracts.
+/// The body of `qt_step` / `qt_step_f32`: null checks, one step, the command written. Used
+/// inside an `unsafe` block whose caller upholds the pointers' contracts.
 macro_rules! step_call {
-    ($s:ty, $magic:expr, $cmd:ident, $storage:expr, $meas:expr, $reference:expr, $out:expr) => {{
-        let (meas, out) = ($meas, $out);
-        if meas.is_null() || out.is_null() {
+    ($s:ty, $magic:expr, $cmd:ident, $storage:expr, $state:expr, $reference:expr, $out:expr) => {{
+        let out = $out;
+        if out.is_null() {
             return QtStatus::InvalidArgument;
         }
-        // SAFETY (of the caller): `meas` is a valid measurement.
-        let m = core::ptr::read(meas);
-        let meas = Measurement::new(m.eta1, m.v1, m.q, m.omega);
-        let Some(s) = step::<$s>($magic, $storage, meas, $reference) else {
+        let Some(s) = step::<$s>($magic, $storage, $state, $reference) else {
             return QtStatus::InvalidArgument;
         };
         let (st, cmd) = command!($cmd, s);
@@ -391,23 +368,25 @@ pub unsafe extern "C" fn qt_init(
 }
 
 /// One control period of a double-precision controller: the command to apply until the next call
-/// from the measurement and the reference sample `reference` (`QT_R_SIZE` doubles) at this
-/// sample. `QT_STATUS_FALLBACK`: `out` holds the fallback command and `out->error` the reason;
-/// the controller stays usable. `QT_STATUS_INVALID_ARGUMENT`: nothing was written.
+/// from the measured state `state` (`QT_X_SIZE` doubles, slots `QT_X_ETA1`, `QT_X_V1`, `QT_X_Q`,
+/// `QT_X_OMEGA` of `quadtrack_layout.h`; v1 is not read with the velocity observer on) and the
+/// reference sample `reference` (`QT_R_SIZE` doubles) at this sample. `QT_STATUS_FALLBACK`:
+/// `out` holds the fallback command and `out->error` the reason; the controller stays usable.
+/// `QT_STATUS_INVALID_ARGUMENT`: nothing was written.
 ///
 /// # Safety
 /// `storage` must hold a controller from `qt_init`, or be `QT_STORAGE_SIZE` initialised bytes
-/// (e.g. zeroed static storage), which are then refused; `meas` valid for one read, `reference`
-/// for `QT_R_SIZE` doubles, `out` for one write.
+/// (e.g. zeroed static storage), which are then refused; `state` valid for `QT_X_SIZE` doubles,
+/// `reference` for `QT_R_SIZE` doubles, `out` for one write.
 #[no_mangle]
 pub unsafe extern "C" fn qt_step(
     storage: *mut c_void,
-    meas: *const QtMeasurement,
+    state: *const f64,
     reference: *const f64,
     out: *mut QtCommand,
 ) -> QtStatus {
     // SAFETY: forwarded from the caller.
-    unsafe { step_call!(f64, MAGIC_F64, QtCommand, storage, meas, reference, out) }
+    unsafe { step_call!(f64, MAGIC_F64, QtCommand, storage, state, reference, out) }
 }
 
 /// As `qt_init`, for a single-precision controller (the parameters and options are given in
@@ -427,19 +406,20 @@ pub unsafe extern "C" fn qt_init_f32(
     unsafe { init::<f32>(MAGIC_F32, storage, storage_size, params, options, error) }
 }
 
-/// As `qt_step`, for a controller from `qt_init_f32` (`reference`: `QT_R_SIZE` floats).
+/// As `qt_step`, for a controller from `qt_init_f32` (`state`: `QT_X_SIZE` floats, `reference`:
+/// `QT_R_SIZE` floats).
 ///
 /// # Safety
 /// As `qt_step`.
 #[no_mangle]
 pub unsafe extern "C" fn qt_step_f32(
     storage: *mut c_void,
-    meas: *const QtMeasurementF32,
+    state: *const f32,
     reference: *const f32,
     out: *mut QtCommandF32,
 ) -> QtStatus {
     // SAFETY: forwarded from the caller.
-    unsafe { step_call!(f32, MAGIC_F32, QtCommandF32, storage, meas, reference, out) }
+    unsafe { step_call!(f32, MAGIC_F32, QtCommandF32, storage, state, reference, out) }
 }
 
 /// Bare-metal builds need a panic handler to link; nothing here panics.

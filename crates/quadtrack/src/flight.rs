@@ -137,7 +137,11 @@ impl Options {
 /// In state feedback the law reads it in place: the controller adds no copy of the state to the
 /// step (see BENCHMARKS.md, "The deployable controller"). A slot added to the law's state reaches
 /// it without a hand edit; [`Measurement::new`] and the accessors name today's slots.
+///
+/// `repr(transparent)`: a `[S; x::SIZE]` in memory is a `Measurement<S>` (the C interface reads
+/// the caller's state in place).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(transparent)]
 pub struct Measurement<S> {
     /// The state, slot by slot as `layout::x` names them: `x[x::ETA1]` the position eta1 (m,
     /// earth frame), `x[x::V1]` the velocity v1 (m/s, earth frame; not read when the velocity
