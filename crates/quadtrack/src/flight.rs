@@ -59,7 +59,37 @@ pub trait Real: Scalar + PartialOrd {
     fn to_f64(self) -> f64;
     /// Neither infinite nor NaN, in the type's own arithmetic (no f64 on an f32-only FPU).
     fn finite(self) -> bool;
+    /// The law's state: the measurement `m` with its v1 slot replaced by `v1` (entry by entry;
+    /// f64 on x86-64 in vector stores, see [`StateBuf`]).
+    #[inline(always)]
+    fn law_state(m: &[Self; x::SIZE], v1: &[Self; 3]) -> [Self; x::SIZE] {
+        core::array::from_fn(|i| entry_with_v1(m, v1, i))
+    }
 }
+
+/// Entry `i` of the law's state: `m`'s, with the v1 slot taken from `v1`.
+#[inline(always)]
+fn entry_with_v1<S: Copy>(m: &[S; x::SIZE], v1: &[S; 3], i: usize) -> S {
+    if x::V1.contains(&i) {
+        v1[i - x::V1.start]
+    } else {
+        m[i]
+    }
+}
+
+/// The law's state where the controller builds it (velocity observer on), aligned for the
+/// vector stores of [`Real::law_state`] on x86-64.
+///
+/// Why vector stores: the generated law reads its state with loads as wide as the vector unit
+/// (32 bytes with AVX: entries 0..4 in one load). An out-of-order core forwards a store to a
+/// later load only when the store holds the whole load; written entry by entry (or by the
+/// compiler's mix of 8- and 16-byte stores), the law's first loads must wait until the stores
+/// reach the cache. Written in stores of the same width and alignment as those loads, they are
+/// forwarded. Measured (BENCHMARKS.md, "The deployable controller"): with both observers on,
+/// criterion's median 182-190 ns against 169 ns.
+#[derive(Clone, Copy)]
+#[cfg_attr(target_arch = "x86_64", repr(C, align(32)))]
+struct StateBuf<S>([S; x::SIZE]);
 
 impl Real for f64 {
     fn to_f64(self) -> f64 {
@@ -67,6 +97,36 @@ impl Real for f64 {
     }
     fn finite(self) -> bool {
         self.is_finite()
+    }
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    #[inline(always)]
+    fn law_state(m: &[f64; x::SIZE], v1: &[f64; 3]) -> [f64; x::SIZE] {
+        let e = |i: usize| entry_with_v1(m, v1, i);
+        let mut out = StateBuf([0.0; x::SIZE]);
+        let dst = &mut out.0;
+        #[cfg(target_feature = "avx")]
+        const W: usize = 4;
+        #[cfg(not(target_feature = "avx"))]
+        const W: usize = 2;
+        let mut chunks = dst.chunks_exact_mut(W);
+        for (k, c) in (&mut chunks).enumerate() {
+            let i = W * k;
+            #[cfg(target_feature = "avx")]
+            if let Ok(c) = <&mut [f64; 4]>::try_from(c) {
+                let v = safe_arch::set_m256d(e(i + 3), e(i + 2), e(i + 1), e(i));
+                safe_arch::store_unaligned_m256d(c, v);
+            }
+            #[cfg(not(target_feature = "avx"))]
+            if let Ok(c) = <&mut [f64; 2]>::try_from(c) {
+                safe_arch::store_unaligned_m128d(c, safe_arch::set_m128d(e(i + 1), e(i)));
+            }
+        }
+        let rest = chunks.into_remainder();
+        let start = x::SIZE - rest.len();
+        for (k, d) in rest.iter_mut().enumerate() {
+            *d = e(start + k);
+        }
+        out.0
     }
 }
 
@@ -480,18 +540,14 @@ impl<S: Real> FlightController<S> {
         // wider than these stores, which cannot be forwarded from the store buffer, so the
         // stores should have reached the cache by then (x86: see BENCHMARKS.md, "The deployable
         // controller").
-        let own: [S; x::SIZE];
+        let own: StateBuf<S>;
         let xs = match &self.vel {
             None => &meas.x,
             Some(vel) => {
                 let v1_hat = self.velocity_hat(vel, meas);
-                own = {
-                    let mut xs = meas.x;
-                    xs[x::V1].copy_from_slice(&v1_hat);
-                    xs
-                };
+                own = StateBuf(S::law_state(&meas.x, &v1_hat));
                 core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
-                &own
+                &own.0
             }
         };
         if let Err(e) = check_input(xs, r) {

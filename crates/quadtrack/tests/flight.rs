@@ -274,6 +274,21 @@ fn non_finite_inputs_are_named_by_their_slot() {
     );
 }
 
+/// The law's state the controller builds with the velocity observer on (on x86-64 in vector
+/// stores) is the measurement with its v1 slot replaced, entry for entry, in both precisions.
+#[test]
+fn the_law_state_is_the_measurement_with_v1_replaced() {
+    use quadtrack::flight::Real;
+    let m: [f64; x::SIZE] = core::array::from_fn(|i| 1.0 + i as f64 / 8.0);
+    let v1 = [-1.5, -2.5, -3.5];
+    let mut want = m;
+    want[x::V1].copy_from_slice(&v1);
+    assert_eq!(<f64 as Real>::law_state(&m, &v1), want);
+    let m32 = m.map(|c| c as f32);
+    let v32 = v1.map(|c| c as f32);
+    assert_eq!(<f32 as Real>::law_state(&m32, &v32), want.map(|c| c as f32));
+}
+
 /// The measurement's constructor and accessors are the layout's slots.
 #[test]
 fn a_measurement_is_the_state_in_the_layout() {
