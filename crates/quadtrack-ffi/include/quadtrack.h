@@ -241,8 +241,9 @@ QtStatus qt_init(void *storage,
 
  # Safety
  `storage` must hold a controller from `qt_init`, or be `QT_STORAGE_SIZE` initialised bytes
- (e.g. zeroed static storage), which are then refused; `state` valid for `QT_X_SIZE` doubles,
- `reference` for `QT_R_SIZE` doubles, `out` for one write.
+ (e.g. zeroed static storage), which are then refused; `state` valid for reading `QT_X_SIZE`
+ doubles, `reference` for `QT_R_SIZE` doubles (both aligned as C aligns `double`; each is read
+ once, at the start of the call), `out` for one write.
  */
 QtStatus qt_step(void *storage, const double *state, const double *reference, QtCommand *out);
 

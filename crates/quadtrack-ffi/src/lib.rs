@@ -36,11 +36,6 @@ pub const QT_STORAGE_SIZE: usize = 1024;
 /// Alignment the storage needs (bytes).
 pub const QT_STORAGE_ALIGN: usize = 8;
 
-// The state a C caller passes is read in place as a `Measurement` (`repr(transparent)` over the
-// layout's `[S; x::SIZE]`).
-const _: () = assert!(size_of::<Measurement<f64>>() == size_of::<[f64; x::SIZE]>());
-const _: () = assert!(size_of::<Measurement<f32>>() == size_of::<[f32; x::SIZE]>());
-
 const MAGIC_F64: u64 = 0x7174_5f66_6c69_6764; // "qt_fligd"
 const MAGIC_F32: u64 = 0x7174_5f66_6c69_6773; // "qt_flig s"
 
@@ -295,10 +290,13 @@ unsafe fn step<S: Real>(
     let st = unsafe { &mut *st };
     // SAFETY: the caller promises `reference` points to r::SIZE values.
     let rv = unsafe { core::ptr::read(reference.cast::<[S; r::SIZE]>()) };
-    // SAFETY: the caller promises `state` points to x::SIZE values, and `Measurement<S>` is
-    // `repr(transparent)` over `[S; x::SIZE]`: the controller reads the caller's state in place.
-    let meas = unsafe { &*state.cast::<Measurement<S>>() };
-    Some(st.fc.step(meas, &rv))
+    // SAFETY: the caller promises `state` points to x::SIZE values. Copied once, so that what
+    // the controller checks is what it uses even if the caller's buffer changes meanwhile (an
+    // interrupt or DMA filling it), and it cannot overlap the storage borrowed above.
+    let meas = Measurement {
+        x: unsafe { core::ptr::read(state.cast::<[S; x::SIZE]>()) },
+    };
+    Some(st.fc.step(&meas, &rv))
 }
 
 fn status(s: Status) -> (QtStatus, QtError) {
@@ -376,8 +374,9 @@ pub unsafe extern "C" fn qt_init(
 ///
 /// # Safety
 /// `storage` must hold a controller from `qt_init`, or be `QT_STORAGE_SIZE` initialised bytes
-/// (e.g. zeroed static storage), which are then refused; `state` valid for `QT_X_SIZE` doubles,
-/// `reference` for `QT_R_SIZE` doubles, `out` for one write.
+/// (e.g. zeroed static storage), which are then refused; `state` valid for reading `QT_X_SIZE`
+/// doubles, `reference` for `QT_R_SIZE` doubles (both aligned as C aligns `double`; each is read
+/// once, at the start of the call), `out` for one write.
 #[no_mangle]
 pub unsafe extern "C" fn qt_step(
     storage: *mut c_void,

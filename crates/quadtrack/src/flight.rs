@@ -86,7 +86,7 @@ fn entry_with_v1<S: Copy>(m: &[S; x::SIZE], v1: &[S; 3], i: usize) -> S {
 /// compiler's mix of 8- and 16-byte stores), the law's first loads must wait until the stores
 /// reach the cache. Written in stores of the same width and alignment as those loads, they are
 /// forwarded. Measured (BENCHMARKS.md, "The deployable controller"): with both observers on,
-/// criterion's median 182-190 ns against 169 ns.
+/// criterion's median 182-190 ns against 168-173 ns.
 #[derive(Clone, Copy)]
 #[cfg_attr(target_arch = "x86_64", repr(C, align(32)))]
 struct StateBuf<S>([S; x::SIZE]);
@@ -197,11 +197,7 @@ impl Options {
 /// In state feedback the law reads it in place: the controller adds no copy of the state to the
 /// step (see BENCHMARKS.md, "The deployable controller"). A slot added to the law's state reaches
 /// it without a hand edit; [`Measurement::new`] and the accessors name today's slots.
-///
-/// `repr(transparent)`: a `[S; x::SIZE]` in memory is a `Measurement<S>` (the C interface reads
-/// the caller's state in place).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(transparent)]
 pub struct Measurement<S> {
     /// The state, slot by slot as `layout::x` names them: `x[x::ETA1]` the position eta1 (m,
     /// earth frame), `x[x::V1]` the velocity v1 (m/s, earth frame; not read when the velocity
@@ -535,11 +531,9 @@ impl<S: Real> FlightController<S> {
     /// reference sample `r` at `t_k` (slots of `layout::r`). Never panics.
     pub fn step(&mut self, meas: &Measurement<S>, r: &[S; r::SIZE]) -> Step<S> {
         // The law's state: the measurement in place, or, with the velocity observer, a copy
-        // with v1_hat of (68) (as it will be after `start`) written first, and the compiler may
-        // not sink its stores below the checks (`compiler_fence`): the law reads it with loads
-        // wider than these stores, which cannot be forwarded from the store buffer, so the
-        // stores should have reached the cache by then (x86: see BENCHMARKS.md, "The deployable
-        // controller").
+        // with v1_hat of (68) (as it will be after `start`), written first (in stores the law's
+        // loads can be forwarded from: `StateBuf`), and the compiler may not sink its stores
+        // below the checks (`compiler_fence`).
         let own: StateBuf<S>;
         let xs = match &self.vel {
             None => &meas.x,
