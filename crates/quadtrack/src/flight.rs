@@ -544,7 +544,13 @@ impl<S: Real> FlightController<S> {
                 &own.0
             }
         };
-        if let Err(e) = check_input(xs, r) {
+        if let Err(mut e) = check_input(xs, r) {
+            if let Error::NonFiniteInput { quantity, .. } = &mut e {
+                if self.vel.is_some() && *quantity == "v1" {
+                    // Not the measured v1 (not read): the estimate of (68) overflowed.
+                    *quantity = "v1_hat";
+                }
+            }
             // The measurement cannot drive the observers: hold their state.
             return self.fail(e, None);
         }
@@ -880,7 +886,9 @@ fn checked<S: Real>(
     let [t1, t2, t3] = tau;
     let [r1, r2, r3, r4] = rotors;
     if !sum_probe(&[f, t1, t2, t3, r1, r2, r3, r4]).finite() {
-        let quantity = if !(f.finite() && tau.iter().all(|v| v.finite())) {
+        let quantity = if !f.finite() {
+            Some("f")
+        } else if !tau.iter().all(|v| v.finite()) {
             Some("tau")
         } else if !rotors.iter().all(|v| v.finite()) {
             Some("rotors")

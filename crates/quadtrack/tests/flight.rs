@@ -237,6 +237,32 @@ fn with_the_velocity_observer_the_measured_v1_is_not_read() {
     }
 }
 
+/// With the velocity observer on, a v1_hat of (68) that overflows (the position jumps by
+/// 3e38 m between two samples, in f32) is reported as `v1_hat`, not as the measured v1.
+#[test]
+fn an_overflowing_velocity_estimate_is_named_as_such() {
+    let mut opts = Options::new(1e-3);
+    opts.velocity_observer = Some(([10.0; 3], [25.0; 3]));
+    let mut fc = FlightController::<f32>::new(&Params::paper(), &opts).unwrap();
+    let rf = helix(0.0).to_array().map(|v| v as f32);
+    let m = Measurement {
+        x: paper_state().to_array().map(|v| v as f32),
+    };
+    assert!(matches!(
+        fc.step(&m, &rf).status,
+        Status::Ok | Status::Saturated
+    ));
+    let mut far = m;
+    far.x[x::ETA1][0] = 3e38;
+    assert_eq!(
+        fc.step(&far, &rf).status,
+        Status::Fallback(Error::NonFiniteInput {
+            quantity: "v1_hat",
+            index: 0
+        })
+    );
+}
+
 /// Non-finite entries are named by their slot of the law's layout and the index within it (the
 /// reference's too), and finite entries whose sum overflows are not reported as non-finite.
 #[test]
