@@ -51,7 +51,7 @@ use core::ops::Range;
 use quadtrack_generated::layout::{f_d_hat, p, r, x, Slot};
 use quadtrack_generated::{exact, paper, Scalar};
 
-use crate::{Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
+use crate::{check_finite, Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
 
 /// The floating-point types the flight controller runs in.
 pub trait Real: Scalar + PartialOrd {
@@ -209,21 +209,12 @@ pub struct Measurement<S> {
 impl<S: Real> Measurement<S> {
     /// The measurement of position `eta1`, velocity `v1`, quaternion `q` and body rate `omega`.
     pub fn new(eta1: [S; 3], v1: [S; 3], q: [S; 4], omega: [S; 3]) -> Self {
-        let mut m = Measurement {
-            x: [S::cst(0.0); x::SIZE],
-        };
-        let parts: [(Range<usize>, &[S]); 4] = [
-            (x::ETA1, &eta1),
-            (x::V1, &v1),
-            (x::Q, &q),
-            (x::OMEGA, &omega),
-        ];
-        for (slot, v) in parts {
-            for (dst, &src) in m.x[slot].iter_mut().zip(v) {
-                *dst = src;
-            }
-        }
-        m
+        let mut x = [S::cst(0.0); x::SIZE];
+        x[x::ETA1].copy_from_slice(&eta1);
+        x[x::V1].copy_from_slice(&v1);
+        x[x::Q].copy_from_slice(&q);
+        x[x::OMEGA].copy_from_slice(&omega);
+        Measurement { x }
     }
     /// Position eta1 (m).
     pub fn eta1(&self) -> [S; 3] {
@@ -535,22 +526,16 @@ impl<S: Real> FlightController<S> {
         // loads can be forwarded from: `StateBuf`), and the compiler may not sink its stores
         // below the checks (`compiler_fence`).
         let own: StateBuf<S>;
-        let xs = match &self.vel {
-            None => &meas.x,
+        let (xs, x_slots) = match &self.vel {
+            None => (&meas.x, &x::SLOTS),
             Some(vel) => {
                 let v1_hat = self.velocity_hat(vel, meas);
                 own = StateBuf(S::law_state(&meas.x, &v1_hat));
                 core::sync::atomic::compiler_fence(core::sync::atomic::Ordering::SeqCst);
-                &own.0
+                (&own.0, &OBSERVED_X_SLOTS)
             }
         };
-        if let Err(mut e) = check_input(xs, r) {
-            if let Error::NonFiniteInput { quantity, .. } = &mut e {
-                if self.vel.is_some() && *quantity == "v1" {
-                    // Not the measured v1 (not read): the estimate of (68) overflowed.
-                    *quantity = "v1_hat";
-                }
-            }
+        if let Err(e) = check_input(xs, x_slots, r) {
             // The measurement cannot drive the observers: hold their state.
             return self.fail(e, None);
         }
@@ -759,13 +744,29 @@ impl<S: Real> FlightController<S> {
     }
 }
 
-/// The law's state `xs` and the reference `r` finite, and |q| within the tolerance of 1.
-fn check_input<S: Real>(xs: &[S; x::SIZE], r: &[S; r::SIZE]) -> Result<(), Error> {
-    if !(sum_probe(xs) + sum_probe(r)).finite() {
-        if let Some(e) = non_finite(xs, &x::SLOTS).or_else(|| non_finite(r, &r::SLOTS)) {
-            return Err(e);
+/// The slots of the law's state with the velocity observer on: v1 is its estimate v1_hat of (68)
+/// (the measured v1 is not read), named so when it is not finite.
+const OBSERVED_X_SLOTS: [Slot; x::SLOTS.len()] = {
+    let mut slots = x::SLOTS;
+    let mut i = 0;
+    while i < slots.len() {
+        if slots[i].offset == x::V1.start {
+            slots[i].name = "v1_hat";
         }
-        // Every entry is finite and their sum overflowed: nothing to report.
+        i += 1;
+    }
+    slots
+};
+
+/// The law's state `xs` (its slots named by `x_slots`) and the reference `r` finite, and |q|
+/// within the tolerance of 1.
+fn check_input<S: Real>(
+    xs: &[S; x::SIZE],
+    x_slots: &'static [Slot],
+    r: &[S; r::SIZE],
+) -> Result<(), Error> {
+    if !(sum_probe(xs) + sum_probe(r)).finite() {
+        non_finite(xs, x_slots, r)?;
     }
     // |q| within the tolerance of 1 as |q|^2 within [(1 - tol)^2, (1 + tol)^2] (no square root
     // on the common path), in S; the inputs are finite here, so |q|^2 is not NaN (it can be
@@ -783,16 +784,17 @@ fn check_input<S: Real>(xs: &[S; x::SIZE], r: &[S; r::SIZE]) -> Result<(), Error
     Ok(())
 }
 
-/// The first non-finite entry of `v`, named by its slot and the index within the slot.
+/// The offending entry of `xs` or `r` (`check_finite`); none when every entry is finite and their
+/// sum overflowed. Out of line: the common path only adds.
 #[cold]
-fn non_finite<S: Real>(v: &[S], slots: &'static [Slot]) -> Option<Error> {
-    slots.iter().find_map(|s| {
-        let index = v.get(s.range())?.iter().position(|c| !c.finite())?;
-        Some(Error::NonFiniteInput {
-            quantity: s.name,
-            index,
-        })
-    })
+#[inline(never)]
+fn non_finite<S: Real>(
+    xs: &[S; x::SIZE],
+    x_slots: &'static [Slot],
+    r: &[S; r::SIZE],
+) -> Result<(), Error> {
+    check_finite(xs, x_slots)?;
+    check_finite(r, &r::SLOTS)
 }
 
 /// The sum of `v`, in four interleaved chains: finite whenever every value is finite, except

@@ -343,13 +343,15 @@ impl Controller {
 }
 
 /// The first non-finite entry of `v` (one of the law's input vectors, e.g. `layout::x`), named by
-/// its slot (`quantity`) and index within the slot.
+/// its slot (`quantity`) and index within the slot; in `v`'s own precision (a slot that `v` is
+/// too short for is not looked at: no panic).
 ///
 /// # Errors
 /// [`Error::NonFiniteInput`].
-pub fn check_finite(v: &[f64], slots: &'static [Slot]) -> Result<(), Error> {
+pub fn check_finite<S: flight::Real>(v: &[S], slots: &'static [Slot]) -> Result<(), Error> {
     for s in slots {
-        if let Some(index) = v[s.range()].iter().position(|c| !c.is_finite()) {
+        let entries = v.get(s.range()).unwrap_or_default();
+        if let Some(index) = entries.iter().position(|c| !c.finite()) {
             return Err(Error::NonFiniteInput {
                 quantity: s.name,
                 index,
