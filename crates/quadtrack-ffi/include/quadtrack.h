@@ -58,7 +58,8 @@ typedef enum {
    */
   QT_ERROR_INVALID_OPTION = 2,
   /*
-   A measurement or reference entry is NaN or infinite.
+   A measurement or reference entry is NaN or infinite, or, with the velocity observer on,
+   the velocity estimate v1_hat of (68) that stands in for the measured v1 (an overflow).
    */
   QT_ERROR_NON_FINITE_INPUT = 3,
   /*
@@ -243,7 +244,9 @@ QtStatus qt_init(void *storage,
  `storage` must hold a controller from `qt_init`, or be `QT_STORAGE_SIZE` initialised bytes
  (e.g. zeroed static storage), which are then refused; `state` valid for reading `QT_X_SIZE`
  doubles, `reference` for `QT_R_SIZE` doubles (both aligned as C aligns `double`; each is read
- once, at the start of the call), `out` for one write.
+ once, at the start of the call), `out` for one write. None of them may overlap `storage`, and
+ nothing (an interrupt handler, DMA) may write `state` or `reference` during the call: fill the
+ buffers, then call.
  */
 QtStatus qt_step(void *storage, const double *state, const double *reference, QtCommand *out);
 

@@ -7,7 +7,8 @@
 //! static _Alignas(QT_STORAGE_ALIGN) unsigned char storage[QT_STORAGE_SIZE];
 //! double p[QT_P_SIZE];            /* slots at QT_P_M, QT_P_J (QT_P_J_LEN entries), ... */
 //! QtOptions opt = qt_default_options(0.001);
-//! if (qt_init(storage, sizeof storage, p, &opt) != QT_STATUS_OK) { ... }
+//! QtError why;
+//! if (qt_init(storage, sizeof storage, p, &opt, &why) != QT_STATUS_OK) { ... }
 //! double x[QT_X_SIZE];            /* the measured state: x[QT_X_ETA1 + i], x[QT_X_Q + i], ... */
 //! double r[QT_R_SIZE];
 //! QtCommand c;
@@ -64,7 +65,8 @@ pub enum QtError {
     InvalidParameter = 1,
     /// An option is out of its range.
     InvalidOption = 2,
-    /// A measurement or reference entry is NaN or infinite.
+    /// A measurement or reference entry is NaN or infinite, or, with the velocity observer on,
+    /// the velocity estimate v1_hat of (68) that stands in for the measured v1 (an overflow).
     NonFiniteInput = 3,
     /// |q| differs from 1 by more than 1e-6.
     NonUnitQuaternion = 4,
@@ -290,9 +292,9 @@ unsafe fn step<S: Real>(
     let st = unsafe { &mut *st };
     // SAFETY: the caller promises `reference` points to r::SIZE values.
     let rv = unsafe { core::ptr::read(reference.cast::<[S; r::SIZE]>()) };
-    // SAFETY: the caller promises `state` points to x::SIZE values. Copied once, so that what
-    // the controller checks is what it uses even if the caller's buffer changes meanwhile (an
-    // interrupt or DMA filling it), and it cannot overlap the storage borrowed above.
+    // SAFETY: the caller promises `state` points to x::SIZE values that are not written during
+    // the call and do not overlap the storage. Read once into a local, so that the controller
+    // checks and uses one copy.
     let meas = Measurement {
         x: unsafe { core::ptr::read(state.cast::<[S; x::SIZE]>()) },
     };
@@ -376,7 +378,9 @@ pub unsafe extern "C" fn qt_init(
 /// `storage` must hold a controller from `qt_init`, or be `QT_STORAGE_SIZE` initialised bytes
 /// (e.g. zeroed static storage), which are then refused; `state` valid for reading `QT_X_SIZE`
 /// doubles, `reference` for `QT_R_SIZE` doubles (both aligned as C aligns `double`; each is read
-/// once, at the start of the call), `out` for one write.
+/// once, at the start of the call), `out` for one write. None of them may overlap `storage`, and
+/// nothing (an interrupt handler, DMA) may write `state` or `reference` during the call: fill the
+/// buffers, then call.
 #[no_mangle]
 pub unsafe extern "C" fn qt_step(
     storage: *mut c_void,

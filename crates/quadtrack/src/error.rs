@@ -43,7 +43,8 @@ pub enum Error {
         /// The number of values given.
         found: usize,
     },
-    /// An input is NaN or infinite.
+    /// An input is NaN or infinite (for the flight controller with the velocity observer on,
+    /// also its estimate `v1_hat`, which stands in for the measured v1).
     NonFiniteInput {
         /// Which input, e.g. `"q"`, `"eta1d''"`, `"F_d_hat"`.
         quantity: &'static str,

@@ -608,8 +608,9 @@ impl<S: Real> FlightController<S> {
     }
 
     /// Observers at the first good sample: eta1_hat = eta1, v1_hat = xi = the initial estimate
-    /// (68); F_d_hat = 0 and tau_d_hat = 0 (75): xi1 = -m Kd1 v1, xi2 = -Kd2 J omega, with `v1` the
-    /// velocity of this sample (`velocity`).
+    /// (68); F_d_hat = 0 and tau_d_hat = 0 (75): xi1 = -m Kd1 v1, xi2 = -Kd2 J omega, with `v1`
+    /// the velocity the law uses at this sample (the estimate of `velocity_hat` with the velocity
+    /// observer on, else the measured v1).
     fn start(&mut self, meas: &Measurement<S>, v1: &[S; 3]) {
         (self.eta1_hat, self.xi) = self.observer_state(meas);
         self.started = true;

@@ -263,6 +263,61 @@ fn an_overflowing_velocity_estimate_is_named_as_such() {
     );
 }
 
+/// The finiteness check leaves no entry out: a NaN or an infinity in any one entry of the
+/// measured state or of the reference is a fallback naming the one slot of the generated layout
+/// that holds the entry, and the entry's index within it. In both precisions, in state feedback
+/// and with the velocity observer on (which does not read the measured v1: its entries are left
+/// out there, see `with_the_velocity_observer_the_measured_v1_is_not_read`).
+#[test]
+fn every_input_entry_is_checked_and_named_by_its_slot() {
+    use quadtrack::flight::Real;
+    use quadtrack::layout::{r, Slot};
+    fn slot_of(slots: &[Slot], i: usize) -> (&'static str, usize) {
+        let holding: Vec<&Slot> = slots.iter().filter(|s| s.range().contains(&i)).collect();
+        assert_eq!(
+            holding.len(),
+            1,
+            "entry {i} lies in {} slots",
+            holding.len()
+        );
+        (holding[0].name, i - holding[0].offset)
+    }
+    fn run<S: Real + std::fmt::Debug>(observer: bool) {
+        let mut opts = Options::new(1e-3);
+        if observer {
+            opts.velocity_observer = Some(([10.0; 3], [25.0; 3]));
+        }
+        let params = Params::paper();
+        let (x0, r0) = (paper_state().to_array(), helix(1.0).to_array());
+        let step = |xv: [f64; x::SIZE], rv: [f64; r::SIZE]| {
+            let mut fc = FlightController::<S>::new(&params, &opts).unwrap();
+            fc.step(&Measurement { x: xv.map(S::cst) }, &rv.map(S::cst))
+                .status
+        };
+        assert!(matches!(step(x0, r0), Status::Ok | Status::Saturated));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in (0..x::SIZE).filter(|i| !(observer && x::V1.contains(i))) {
+                let mut xv = x0;
+                xv[i] = bad;
+                let (quantity, index) = slot_of(&x::SLOTS, i);
+                let want = Status::Fallback(Error::NonFiniteInput { quantity, index });
+                assert_eq!(step(xv, r0), want, "x[{i}] = {bad}, observer {observer}");
+            }
+            for i in 0..r::SIZE {
+                let mut rv = r0;
+                rv[i] = bad;
+                let (quantity, index) = slot_of(&r::SLOTS, i);
+                let want = Status::Fallback(Error::NonFiniteInput { quantity, index });
+                assert_eq!(step(x0, rv), want, "r[{i}] = {bad}, observer {observer}");
+            }
+        }
+    }
+    for observer in [false, true] {
+        run::<f64>(observer);
+        run::<f32>(observer);
+    }
+}
+
 /// Non-finite entries are named by their slot of the law's layout and the index within it (the
 /// reference's too), and finite entries whose sum overflows are not reported as non-finite.
 #[test]
