@@ -22,6 +22,9 @@
 //!   (68), disturbance observers (75), F_d_hat fed to the law), against the bare generated step
 //!   `generated_f64`. One controller per golden point (its parameters), started by one step before
 //!   timing; every iteration steps the next point's controller at that point's measurement.
+//! * `flight_step_fresh`: the same three, each iteration first writing the point's state and
+//!   reference value by value into the buffers the step reads, as a flight loop does just before
+//!   its step (in `flight_step` they were written long before).
 //! * `f`, `chi`, `alpha_omega`, `alpha_omega_dot`, `tau`: each generated function against the
 //!   same quantity from `num_dual` and, where it is a derivative, `finite_diff`.
 //! * `plant_step`: one RK4 step of the plant (1) (`quadtrack::plant::rhs`, f and tau held).
@@ -644,6 +647,57 @@ fn flight(c: &mut Criterion) {
         });
     }
     g.finish();
+    flight_fresh(c, &pts);
+}
+
+/// Writes `src` into `dst` one value at a time, each through `black_box`: the scalar stores of a
+/// flight loop that fills its measurement and reference from its sensors and its trajectory just
+/// before the step (the compiler cannot merge them into wide stores or hoist them).
+#[inline(always)]
+fn write_fresh(dst: &mut [f64], src: &[f64]) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = black_box(*s);
+    }
+}
+
+/// `flight_step_fresh`: as `flight_step`, but every iteration first writes the point's state and
+/// reference (31 values) into the buffers the step then reads (`write_fresh`), the bare step's
+/// included; the parameters are not rewritten (a flight loop sets them once). Like for like with
+/// a flight loop, where the inputs were just written; in `flight_step` they were written long
+/// before, so a wide load of the law never waits for a narrow store.
+fn flight_fresh(c: &mut Criterion, pts: &[Point]) {
+    let mut g = c.benchmark_group("flight_step_fresh");
+    g.bench_function("generated_f64", |b| {
+        let mut it = Cycle::new(pts);
+        let (mut xs, mut rs): (X, R) = (pts[0].x, pts[0].r);
+        b.iter(|| {
+            let pt = it.next();
+            write_fresh(&mut xs, &pt.x);
+            write_fresh(&mut rs, &pt.r);
+            keep(generated_f64_at(black_box(&xs), black_box(&rs), pt));
+        })
+    });
+    for (name, observers) in [("flight_state_feedback", false), ("flight_observers", true)] {
+        g.bench_function(name, |b| {
+            let mut fps = flight_points(pts, observers);
+            let mut i = 0;
+            b.iter(|| {
+                let fp = &mut fps[i];
+                write_fresh(&mut fp.meas.x, &pts[i].x);
+                write_fresh(&mut fp.r, &pts[i].r);
+                keep(flight_step(black_box(fp)));
+                i = if i + 1 == pts.len() { 0 } else { i + 1 };
+            })
+        });
+    }
+    g.finish();
+}
+
+/// The bare generated step at the state `x` and reference `r`, with the point's parameters and
+/// disturbance estimate.
+#[inline(never)]
+fn generated_f64_at(x: &X, r: &R, pt: &Point) -> exact::StepOutput<f64> {
+    exact::step(x, r, &pt.p, &pt.fd)
 }
 
 /// One group per generated function: the generated code against the same quantity computed by
