@@ -631,23 +631,8 @@ fn controller_step(c: &mut Criterion) {
 fn flight(c: &mut Criterion) {
     let pts = shuffled_points();
     check_flight(&pts);
-    let mut g = c.benchmark_group("flight_step");
-    g.bench_function("generated_f64", |b| {
-        let mut it = Cycle::new(&pts);
-        b.iter(|| keep(generated_f64(black_box(it.next()))))
-    });
-    for (name, observers) in [("flight_state_feedback", false), ("flight_observers", true)] {
-        g.bench_function(name, |b| {
-            let mut fps = flight_points(&pts, observers);
-            let mut i = 0;
-            b.iter(|| {
-                keep(flight_step(black_box(&mut fps[i])));
-                i = if i + 1 == fps.len() { 0 } else { i + 1 };
-            })
-        });
-    }
-    g.finish();
-    flight_fresh(c, &pts);
+    flight_group::<false>(c, "flight_step", &pts);
+    flight_group::<true>(c, "flight_step_fresh", &pts);
 }
 
 /// Writes `src` into `dst` one value at a time, each through `black_box`: the scalar stores of a
@@ -660,21 +645,27 @@ fn write_fresh(dst: &mut [f64], src: &[f64]) {
     }
 }
 
-/// `flight_step_fresh`: as `flight_step`, but every iteration first writes the point's state and
-/// reference (31 values) into the buffers the step then reads (`write_fresh`), the bare step's
-/// included; the parameters are not rewritten (a flight loop sets them once). Like for like with
-/// a flight loop, where the inputs were just written; in `flight_step` they were written long
-/// before, so a wide load of the law never waits for a narrow store.
-fn flight_fresh(c: &mut Criterion, pts: &[Point]) {
-    let mut g = c.benchmark_group("flight_step_fresh");
+/// The group `name`: the bare generated step and the flight controller in both configurations,
+/// every iteration at the next point. With `FRESH` (`flight_step_fresh`), every iteration first
+/// writes the point's state and reference (31 values) into the buffers the step then reads
+/// (`write_fresh`), the bare step's included; the parameters are not rewritten (a flight loop
+/// sets them once). That is like for like with a flight loop, where the inputs were just
+/// written; without it (`flight_step`) they were written long before, so a wide load of the law
+/// never waits for a narrow store.
+fn flight_group<const FRESH: bool>(c: &mut Criterion, name: &str, pts: &[Point]) {
+    let mut g = c.benchmark_group(name);
     g.bench_function("generated_f64", |b| {
         let mut it = Cycle::new(pts);
         let (mut xs, mut rs): (X, R) = (pts[0].x, pts[0].r);
         b.iter(|| {
-            let pt = it.next();
-            write_fresh(&mut xs, &pt.x);
-            write_fresh(&mut rs, &pt.r);
-            keep(generated_f64_at(black_box(&xs), black_box(&rs), pt));
+            if FRESH {
+                let pt = it.next();
+                write_fresh(&mut xs, &pt.x);
+                write_fresh(&mut rs, &pt.r);
+                keep(generated_f64_at(black_box(&xs), black_box(&rs), pt));
+            } else {
+                keep(generated_f64(black_box(it.next())));
+            }
         })
     });
     for (name, observers) in [("flight_state_feedback", false), ("flight_observers", true)] {
@@ -683,8 +674,10 @@ fn flight_fresh(c: &mut Criterion, pts: &[Point]) {
             let mut i = 0;
             b.iter(|| {
                 let fp = &mut fps[i];
-                write_fresh(&mut fp.meas.x, &pts[i].x);
-                write_fresh(&mut fp.r, &pts[i].r);
+                if FRESH {
+                    write_fresh(&mut fp.meas.x, &pts[i].x);
+                    write_fresh(&mut fp.r, &pts[i].r);
+                }
                 keep(flight_step(black_box(fp)));
                 i = if i + 1 == pts.len() { 0 } else { i + 1 };
             })

@@ -46,12 +46,10 @@
 //! assert!(out.command.rotors.iter().all(|f| (f - 0.5 * 9.81 / 4.0).abs() < 1e-6));
 //! ```
 
-use core::ops::Range;
-
 use quadtrack_generated::layout::{f_d_hat, p, r, x, Slot};
 use quadtrack_generated::{exact, paper, Scalar};
 
-use crate::{check_finite, Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
+use crate::{check_finite, slot, Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
 
 /// The floating-point types the flight controller runs in.
 pub trait Real: Scalar + PartialOrd {
@@ -232,12 +230,6 @@ impl<S: Real> Measurement<S> {
     pub fn omega(&self) -> [S; 3] {
         slot(&self.x, x::OMEGA)
     }
-}
-
-/// The `N` entries of `v` from `range.start` (`range` one of the layout's slots, of size `N`).
-#[inline(always)]
-fn slot<S: Copy, const N: usize>(v: &[S], range: Range<usize>) -> [S; N] {
-    core::array::from_fn(|i| v[range.start + i])
 }
 
 /// The command of one step.

@@ -342,6 +342,13 @@ impl Controller {
     }
 }
 
+/// The `N` entries of `v` in `range` (one of the layout's slots, of size `N`), as an array.
+#[inline(always)]
+pub(crate) fn slot<S: Copy, const N: usize>(v: &[S], range: core::ops::Range<usize>) -> [S; N] {
+    debug_assert_eq!(range.len(), N);
+    core::array::from_fn(|i| v[range.start + i])
+}
+
 /// The first non-finite entry of `v` (one of the law's input vectors, e.g. `layout::x`), named by
 /// its slot (`quantity`) and index within the slot; in `v`'s own precision (a slot that `v` is
 /// too short for is not looked at: no panic).

@@ -6,7 +6,7 @@
 
 use quadtrack_generated::layout::x;
 
-use crate::Params;
+use crate::{slot, Params};
 
 /// Number of entries of the state x.
 pub const NX: usize = x::SIZE;
@@ -33,12 +33,6 @@ pub fn quat_rate(q: &[f64; 4], w: &[f64; 3]) -> [f64; 4] {
     ]
 }
 
-fn part<const N: usize>(v: &[f64], r: core::ops::Range<usize>) -> [f64; N] {
-    let mut out = [0.0; N];
-    out.copy_from_slice(&v[r]);
-    out
-}
-
 /// Right-hand side of (71) (and of (1) when `f_d = tau_d = 0` and D = 0), with the vehicle
 /// parameters (m, g, J, linear drag D) of `params`:
 ///
@@ -59,8 +53,8 @@ pub fn rhs(
     tau_d: &[f64; 3],
 ) -> [f64; NX] {
     let (m, g, j, d) = (params.m(), params.g(), params.j(), params.d());
-    let q: [f64; 4] = part(state, x::Q);
-    let w: [f64; 3] = part(state, x::OMEGA);
+    let q: [f64; 4] = slot(state, x::Q);
+    let w: [f64; 3] = slot(state, x::OMEGA);
     let b3 = r1_e3(&q);
     let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
     let gyro = [
