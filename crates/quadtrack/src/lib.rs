@@ -312,6 +312,32 @@ impl Controller {
         ra: &[f64; r::SIZE],
         f_d_hat: &[f64; f_d_hat::SIZE],
     ) -> Result<Output, Error> {
+        self.evaluate(xa, ra, f_d_hat).map(|(out, _)| out)
+    }
+
+    /// [`Controller::step_array`] with every output flattened in the generated step's order
+    /// ([`OUTPUT_NAMES`], [`OUTPUT_SIZES`]): for bindings that hand the outputs on by name.
+    ///
+    /// # Errors
+    /// As [`Controller::step`].
+    pub fn step_flat(
+        &self,
+        xa: &[f64; x::SIZE],
+        ra: &[f64; r::SIZE],
+        f_d_hat: &[f64; f_d_hat::SIZE],
+    ) -> Result<[f64; N_OUTPUTS], Error> {
+        self.evaluate(xa, ra, f_d_hat).map(|(_, flat)| flat)
+    }
+
+    /// The checks and the evaluation of [`Controller::step_array`], with the outputs both typed
+    /// and flat (each caller keeps one; the other is dead code once inlined).
+    #[inline(always)]
+    fn evaluate(
+        &self,
+        xa: &[f64; x::SIZE],
+        ra: &[f64; r::SIZE],
+        f_d_hat: &[f64; f_d_hat::SIZE],
+    ) -> Result<(Output, [f64; N_OUTPUTS]), Error> {
         check_finite(xa, &x::SLOTS)?;
         check_finite(ra, &r::SLOTS)?;
         check_finite(f_d_hat, &f_d_hat::SLOTS)?;
@@ -320,7 +346,7 @@ impl Controller {
             return Err(Error::NonUnitQuaternion { norm });
         }
         let p = self.params.as_array();
-        let (out, non_finite) = match self.precision {
+        let (out, flat, non_finite) = match self.precision {
             Precision::F64 => eval::<f64>(self.variant, xa, ra, p, f_d_hat, |v| v),
             Precision::F32 => {
                 let ra = &wrap_psid(ra);
@@ -337,7 +363,7 @@ impl Controller {
         }
         match non_finite {
             Some(quantity) => Err(Error::NonFiniteResult { quantity }),
-            None => Ok(out),
+            None => Ok((out, flat)),
         }
     }
 }
@@ -410,6 +436,14 @@ fn conv<S: Scalar, const N: usize>(a: &[f64; N]) -> [S; N] {
     a.map(S::cst)
 }
 
+/// Names of the law's outputs, in the order of [`Controller::step_flat`] (the generated `step`'s;
+/// `exact` and `paper` have the same outputs).
+pub const OUTPUT_NAMES: [&str; exact::step::OUTPUT_NAMES.len()] = exact::step::OUTPUT_NAMES;
+/// Number of entries of each of [`OUTPUT_NAMES`].
+pub const OUTPUT_SIZES: [usize; exact::step::OUTPUT_NAMES.len()] = exact::step::OUTPUT_SIZES;
+/// Number of entries of [`Controller::step_flat`]'s result.
+pub const N_OUTPUTS: usize = exact::step::N_FLAT_OUTPUTS;
+
 fn eval<S: Scalar>(
     variant: Variant,
     x: &[f64; x::SIZE],
@@ -417,7 +451,7 @@ fn eval<S: Scalar>(
     p: &[f64; p::SIZE],
     fd: &[f64; f_d_hat::SIZE],
     back: impl Fn(S) -> f64 + Copy,
-) -> (Output, Option<&'static str>) {
+) -> (Output, [f64; N_OUTPUTS], Option<&'static str>) {
     let (x, r, p, fd) = (
         conv::<S, _>(x),
         conv::<S, _>(r),
@@ -427,7 +461,8 @@ fn eval<S: Scalar>(
     macro_rules! out {
         ($o:expr) => {{
             let o = $o;
-            let non_finite = first_non_finite(&o.to_flat().map(back));
+            let flat = o.to_flat().map(back);
+            let non_finite = first_non_finite(&flat);
             let v3 = |a: [S; 3]| Vector3::new(back(a[0]), back(a[1]), back(a[2]));
             let v4 = |a: [S; 4]| Vector4::new(back(a[0]), back(a[1]), back(a[2]), back(a[3]));
             let out = Output {
@@ -450,7 +485,7 @@ fn eval<S: Scalar>(
                 delta: back(o.delta),
                 det_g1: back(o.det_g1),
             };
-            (out, non_finite)
+            (out, flat, non_finite)
         }};
     }
     match variant {
