@@ -13,7 +13,7 @@ use quadtrack_generated::exact::step;
 /// (6e-8 relative) and the law amplifies input and rounding errors by its condition numbers;
 /// alpha_omega_dot, which carries second derivatives of the saturations divided by Delta^2,
 /// det G1 and Omega_3, reaches about 4e-6 at the golden points, as CasADi's own C in f32 does on
-/// the M4F (BENCHMARKS.md). 5e-5 (the harness's F32_TOL) leaves a factor of about ten.
+/// the M4F (BENCHMARKS.md, "Cortex-M4F and Cortex-M7"). 5e-5 (the harness's F32_TOL) leaves a factor of about ten.
 const F32_TOL: f64 = 5e-5;
 
 fn to32<const N: usize>(a: &[f64; N]) -> [f32; N] {

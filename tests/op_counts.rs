@@ -1,6 +1,7 @@
 //! Operation counts of every generated function, read from `generated/export/law.json` through the
 //! emitter's own IR: CasADi's algorithm (after dead-code elimination only) and what the emitter
-//! writes (after its default passes). `BENCHMARKS.md` quotes the table:
+//! writes (after its default passes). `BENCHMARKS.md` quotes the table
+//! ("Generated functions and op counts"):
 //!
 //! ```text
 //! cargo test --release --test op_counts -- --nocapture

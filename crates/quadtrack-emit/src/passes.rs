@@ -127,8 +127,8 @@ pub fn lower_pow(mut f: Function) -> Result<Function> {
 ///
 /// It changes rounding: `a * (1/d)` is within about 1.5 ulp of the correctly rounded `a / d`,
 /// not equal to it. The golden test (`tests/golden.rs`, `|a - b|_inf <= 1e-12 max(|b|_inf, 1)`
-/// against CasADi's own evaluation) still passes; the worst error it reports is in
-/// `BENCHMARKS.md`. Signs are preserved exactly (`(-a) * inv == -(a * inv)`), so identities
+/// against CasADi's own evaluation) still passes; the worst error it reports (about 4e-15) is in
+/// this crate's README. Signs are preserved exactly (`(-a) * inv == -(a * inv)`), so identities
 /// that hold bit for bit under `q -> -q` still do.
 ///
 /// Slots for the reciprocals come from [`Function::fresh_slot`]; the pass is idempotent (the
@@ -213,7 +213,7 @@ fn shared_reciprocals_pass(f: Function) -> Result<Function> {
 /// A level with a single `tanh` is left alone; a single `sin` or `cos` without its partner too.
 /// Rounding: `f64`'s `_x4` methods are within 3 ulp of std's functions (tested in
 /// `quadtrack-scalar`), so results move in the last bits; the golden test still passes at
-/// 1e-12, and `BENCHMARKS.md` has the worst error.
+/// 1e-12, and this crate's README has the worst error it reports.
 pub fn group_calls(f: Function) -> Function {
     let f = group_kind(f, LaneFn::Tanh);
     group_kind(f, LaneFn::SinCos)

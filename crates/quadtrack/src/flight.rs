@@ -83,7 +83,7 @@ fn entry_with_v1<S: Copy>(m: &[S; x::SIZE], v1: &[S; 3], i: usize) -> S {
 /// later load only when the store holds the whole load; written entry by entry (or by the
 /// compiler's mix of 8- and 16-byte stores), the law's first loads must wait until the stores
 /// reach the cache. Written in stores of the same width and alignment as those loads, they are
-/// forwarded. Measured (BENCHMARKS.md, "The deployable controller"): with both observers on,
+/// forwarded. Measured (BENCHMARKS.md, "The flight controller's overhead"): with both observers on,
 /// criterion's median 182-190 ns against 168-173 ns.
 #[derive(Clone, Copy)]
 #[cfg_attr(target_arch = "x86_64", repr(C, align(32)))]
@@ -193,7 +193,7 @@ impl Options {
 /// One measurement at a sample: the vehicle's state in the law's own layout, `layout::x`.
 ///
 /// In state feedback the law reads it in place: the controller adds no copy of the state to the
-/// step (see BENCHMARKS.md, "The deployable controller"). A slot added to the law's state reaches
+/// step (see BENCHMARKS.md, "The flight controller's overhead"). A slot added to the law's state reaches
 /// it without a hand edit; [`Measurement::new`] and the accessors name today's slots.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurement<S> {
