@@ -382,6 +382,9 @@ pub struct FlightController<S: Real> {
     xi1: [S; 3],
     xi2: [S; 3],
     last: Command<S>,
+    /// Whether the observers were propagated over the last period with `last` (what
+    /// [`FlightController::correct_applied`] corrects).
+    propagated: bool,
 }
 
 fn positive3(name: &'static str, v: &[f64; 3]) -> Result<(), Error> {
@@ -496,6 +499,7 @@ impl<S: Real> FlightController<S> {
             xi1: zero3(),
             xi2: zero3(),
             last: hover,
+            propagated: false,
         })
     }
 
@@ -504,9 +508,43 @@ impl<S: Real> FlightController<S> {
         self.eta1_hat
     }
 
+    /// Re-feeds the observers over the last period with the thrust `f` and moment `tau` that
+    /// were actually applied (e.g. computed from measured rotor speeds, when the motors lag the
+    /// command) instead of the command the last [`step`](Self::step) fed them; `meas` is the
+    /// measurement that step was given. The observers' zero-order-hold propagation (68), (75) is
+    /// linear in the held input, so their state moves by the response to the difference:
+    /// `(eta1_hat, xi) += thrust_i (f - f_cmd) (R1(q) e3)_i` per axis of (68),
+    /// `xi1 -= (1 - e^{-Kd1 h}) (f - f_cmd) R1(q) e3` and `xi2 -= (1 - e^{-Kd2 h}) (tau - tau_cmd)`
+    /// of (75). Does nothing when the observers are off, when the last step could not propagate
+    /// them (a measurement the observers cannot use) or when it was already called for this
+    /// period; call it before the next `step`. The fallback `HoldLast` still holds the command.
+    pub fn correct_applied(&mut self, meas: &Measurement<S>, f: S, tau: [S; 3]) {
+        if !self.propagated {
+            return;
+        }
+        let b3 = r1_e3(&meas.q());
+        let df = f - self.last.f;
+        let dfb = b3.map(|b| df * b);
+        if let Some(VelocityZoh { axis, .. }) = &self.vel {
+            for i in 0..3 {
+                self.eta1_hat[i] = self.eta1_hat[i] + axis[i].thrust[0] * dfb[i];
+                self.xi[i] = self.xi[i] + axis[i].thrust[1] * dfb[i];
+            }
+        }
+        if let Some(DisturbanceZoh { g1, g2, .. }) = &self.dist {
+            for i in 0..3 {
+                self.xi1[i] = self.xi1[i] - g1[i] * dfb[i];
+                self.xi2[i] = self.xi2[i] - g2[i] * (tau[i] - self.last.tau[i]);
+            }
+        }
+        // Once per period: a second call would apply the difference again.
+        self.propagated = false;
+    }
+
     /// Forgets the observers' state: the next good measurement starts them again.
     pub fn reset(&mut self) {
         self.started = false;
+        self.propagated = false;
         self.last = hover_command(&self.model);
     }
 
@@ -529,6 +567,7 @@ impl<S: Real> FlightController<S> {
         };
         if let Err(e) = check_input(xs, x_slots, r) {
             // The measurement cannot drive the observers: hold their state.
+            self.propagated = false;
             return self.fail(e, None);
         }
         let v1: [S; 3] = slot(xs, x::V1);
@@ -695,6 +734,7 @@ impl<S: Real> FlightController<S> {
     /// `xi2` (see the comments for `u1`, `u2`).
     #[inline(never)]
     fn propagate_observers(&mut self, meas: &Measurement<S>, v1: &[S; 3], cmd: &Command<S>) {
+        self.propagated = true;
         let b3 = r1_e3(&meas.q());
         let eta1 = meas.eta1();
         let fb = b3.map(|b| cmd.f * b);

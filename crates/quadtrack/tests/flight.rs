@@ -541,3 +541,102 @@ fn the_quaternion_norm_is_checked_at_its_tolerance() {
         }
     }
 }
+
+/// R1(q) e3, the body z axis in the earth frame (2).
+fn body_z(q: &[f64; 4]) -> [f64; 3] {
+    let [q0, q1, q2, q3] = *q;
+    [
+        2.0 * (q1 * q3 + q0 * q2),
+        2.0 * (q2 * q3 - q0 * q1),
+        q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
+    ]
+}
+
+/// `correct_applied`: the observers over the last period as if the given thrust and moment had
+/// been held instead of the command, against RK4 (1000 steps over h) of (75) and (68) with that
+/// input: a linear ODE with rates <= 30/s, so RK4's error (~(30 h / 1000)^4) is far below the
+/// 1e-12 asked for (relative to the estimates' scale, m g).
+#[test]
+fn correct_applied_refeeds_the_observers_with_the_applied_input() {
+    let params = Params::paper();
+    let (m, g, h) = (params.m(), params.g(), 1e-3);
+    let j = params.j();
+    let (kd1, kd2) = (5.0, 20.0);
+    let (k01, k02) = (10.0, 25.0);
+    let s = paper_state();
+    let meas = measurement(&s);
+    let rf = helix(3.0).to_array();
+    let b3 = body_z(&meas.q());
+    let w = meas.omega();
+    // (75) alone (state feedback): F_d_hat and tau_d_hat at the next sample.
+    let mut opts = Options::new(h);
+    opts.disturbance_observer = Some(([kd1; 3], [kd2; 3]));
+    let mut fc = FlightController::<f64>::new(&params, &opts).unwrap();
+    let first = fc.step(&meas, &rf);
+    let (f2, tau2) = (
+        first.command.f * 1.1,
+        [
+            first.command.tau[0] + 1e-3,
+            first.command.tau[1] - 2e-3,
+            5e-4,
+        ],
+    );
+    fc.correct_applied(&meas, f2, tau2);
+    fc.correct_applied(&meas, 0.0, [0.0; 3]); // once per period: ignored
+    let next = fc.step(&meas, &rf);
+    let v1 = meas.v1();
+    let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
+    let gyro = [
+        w[1] * jw[2] - w[2] * jw[1],
+        w[2] * jw[0] - w[0] * jw[2],
+        w[0] * jw[1] - w[1] * jw[0],
+    ];
+    let rk4 = |x0: f64, k: f64, u: f64| {
+        let f = |x: f64| -k * x - k * u;
+        let (mut x, dt) = (x0, h / 1000.0);
+        for _ in 0..1000 {
+            let (a, b) = (f(x), f(x + 0.5 * dt * f(x)));
+            let c = f(x + 0.5 * dt * b);
+            let d = f(x + dt * c);
+            x += dt / 6.0 * (a + 2.0 * b + 2.0 * c + d);
+        }
+        x
+    };
+    for i in 0..3 {
+        let grav = if i == 2 { m * g } else { 0.0 };
+        let u1 = f2 * b3[i] - grav + m * kd1 * v1[i];
+        let want_f = rk4(-m * kd1 * v1[i], kd1, u1) + m * kd1 * v1[i];
+        let u2 = tau2[i] - gyro[i] + kd2 * jw[i];
+        let want_tau = rk4(-kd2 * jw[i], kd2, u2) + kd2 * jw[i];
+        assert!(
+            (next.f_d_hat[i] - want_f).abs() < 1e-12 * m * g,
+            "F_d_hat[{i}]"
+        );
+        assert!(
+            (next.tau_d_hat[i] - want_tau).abs() < 1e-12 * m * g,
+            "tau_d_hat[{i}]"
+        );
+    }
+    // (68) alone: eta1_hat and v1_hat at the next sample.
+    let mut opts = Options::new(h);
+    opts.velocity_observer = Some(([k01; 3], [k02; 3]));
+    let mut fc = FlightController::<f64>::new(&params, &opts).unwrap();
+    let first = fc.step(&meas, &rf);
+    fc.correct_applied(&meas, first.command.f * 0.9, first.command.tau);
+    let next = fc.step(&meas, &rf);
+    let eta1 = meas.eta1();
+    for i in 0..3 {
+        let a = first.command.f * 0.9 * b3[i] / m - if i == 2 { g } else { 0.0 };
+        let (eh, xi) = rk4_axis(k01, k02, 0.0, a, eta1[i], (eta1[i], 0.0), h, 1000);
+        assert!((next.eta1_hat[i] - eh).abs() < 1e-12, "eta1_hat[{i}]");
+        assert!(
+            (next.v1[i] - (xi + k01 * (eta1[i] - eh))).abs() < 1e-12,
+            "v1_hat[{i}]"
+        );
+    }
+    // Without observers, or after a step the observers could not use, nothing changes.
+    let mut fc = FlightController::<f64>::new(&params, &Options::new(h)).unwrap();
+    let a = fc.step(&meas, &rf);
+    fc.correct_applied(&meas, 0.0, [0.0; 3]);
+    assert_eq!(fc.step(&meas, &rf), a);
+}
