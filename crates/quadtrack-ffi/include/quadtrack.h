@@ -11,7 +11,7 @@
 /*
  Bytes of storage a controller needs (either precision).
  */
-#define QT_STORAGE_SIZE 1024
+#define QT_STORAGE_SIZE 1280
 
 /*
  Alignment the storage needs (bytes).
@@ -78,6 +78,12 @@ typedef enum {
    A result of the law is not finite.
    */
   QT_ERROR_NON_FINITE_RESULT = 7,
+  /*
+   The rotor geometry (`QtOptions::geometry`) is refused: a position not finite, a spin not
+   +-1, the ratio not > 0, the rotors on one line, or its allocation matrix singular or
+   badly conditioned (condition number above 1e6, see `quadtrack::allocation::MAX_CONDITION`).
+   */
+  QT_ERROR_INVALID_GEOMETRY = 8,
 } QtError;
 
 /*
@@ -136,6 +142,30 @@ typedef struct {
    0: hold the last command on failure; 1: level hover (f = m g, tau = 0).
    */
   uint32_t fallback;
+  /*
+   Non-zero: the vehicle's own rotor geometry (`rotor_x`, `rotor_y`, `rotor_spin`,
+   `rotor_ratio`) allocates the law's thrust and moment ((66) generalised) and gives the
+   applied thrust and moment of the clamped forces ((3) generalised); 0: the paper's '+' of
+   the parameters L and Ca.
+   */
+  uint32_t geometry;
+  /*
+   Rotor positions along body x (m), rotors 1..4.
+   */
+  double rotor_x[4];
+  /*
+   Rotor positions along body y (m), rotors 1..4 (body z up).
+   */
+  double rotor_y[4];
+  /*
+   Spins (+1 or -1): the sign of each rotor's yaw moment.
+   */
+  double rotor_spin[4];
+  /*
+   Torque/thrust coefficient ratio (N m per N, > 0): rotor i's yaw moment is
+   `rotor_spin[i] * rotor_ratio * f_i`.
+   */
+  double rotor_ratio;
 } QtOptions;
 
 /*

@@ -26,6 +26,7 @@
 use core::ffi::c_void;
 use core::mem::{align_of, size_of};
 
+use quadtrack::allocation::RotorGeometry;
 use quadtrack::flight::{
     Command, Fallback, FlightController, Measurement, Options, Real, Status, Step,
 };
@@ -33,7 +34,7 @@ use quadtrack::layout::{p, r, x};
 use quadtrack::{Error, Params, Variant};
 
 /// Bytes of storage a controller needs (either precision).
-pub const QT_STORAGE_SIZE: usize = 1024;
+pub const QT_STORAGE_SIZE: usize = 1280;
 /// Alignment the storage needs (bytes).
 pub const QT_STORAGE_ALIGN: usize = 8;
 
@@ -76,6 +77,10 @@ pub enum QtError {
     DetG1NotPositive = 6,
     /// A result of the law is not finite.
     NonFiniteResult = 7,
+    /// The rotor geometry (`QtOptions::geometry`) is refused: a position not finite, a spin not
+    /// +-1, the ratio not > 0, the rotors on one line, or its allocation matrix singular or
+    /// badly conditioned (condition number above 1e6, see `quadtrack::allocation::MAX_CONDITION`).
+    InvalidGeometry = 8,
 }
 
 impl From<Error> for QtError {
@@ -88,6 +93,7 @@ impl From<Error> for QtError {
             Error::OmegaThreeNotPositive { .. } => QtError::OmegaThreeNotPositive,
             Error::DetG1NotPositive { .. } => QtError::DetG1NotPositive,
             Error::NonFiniteResult { .. } => QtError::NonFiniteResult,
+            Error::InvalidGeometry { .. } => QtError::InvalidGeometry,
         }
     }
 }
@@ -122,6 +128,20 @@ pub struct QtOptions {
     pub rotor_max: f64,
     /// 0: hold the last command on failure; 1: level hover (f = m g, tau = 0).
     pub fallback: u32,
+    /// Non-zero: the vehicle's own rotor geometry (`rotor_x`, `rotor_y`, `rotor_spin`,
+    /// `rotor_ratio`) allocates the law's thrust and moment ((66) generalised) and gives the
+    /// applied thrust and moment of the clamped forces ((3) generalised); 0: the paper's '+' of
+    /// the parameters L and Ca.
+    pub geometry: u32,
+    /// Rotor positions along body x (m), rotors 1..4.
+    pub rotor_x: [f64; 4],
+    /// Rotor positions along body y (m), rotors 1..4 (body z up).
+    pub rotor_y: [f64; 4],
+    /// Spins (+1 or -1): the sign of each rotor's yaw moment.
+    pub rotor_spin: [f64; 4],
+    /// Torque/thrust coefficient ratio (N m per N, > 0): rotor i's yaw moment is
+    /// `rotor_spin[i] * rotor_ratio * f_i`.
+    pub rotor_ratio: f64,
 }
 
 /// The command of one step, double precision.
@@ -193,6 +213,11 @@ pub extern "C" fn qt_default_options(period: f64) -> QtOptions {
         rotor_min: 0.0,
         rotor_max: f64::INFINITY,
         fallback: 0,
+        geometry: 0,
+        rotor_x: [0.0; 4],
+        rotor_y: [0.0; 4],
+        rotor_spin: [0.0; 4],
+        rotor_ratio: 0.0,
     }
 }
 
@@ -219,6 +244,12 @@ fn options(o: &QtOptions) -> Result<Options, Error> {
             0 => Fallback::HoldLast,
             1 => Fallback::LevelHover,
             v => return Err(bad("fallback", v)),
+        },
+        geometry: if o.geometry != 0 {
+            let pos = core::array::from_fn(|i| [o.rotor_x[i], o.rotor_y[i]]);
+            Some(RotorGeometry::new(pos, o.rotor_spin, o.rotor_ratio)?)
+        } else {
+            None
         },
     })
 }

@@ -71,6 +71,80 @@ pub enum Error {
         /// Which output, e.g. `"tau"`.
         quantity: &'static str,
     },
+    /// A rotor geometry ([`crate::allocation::RotorGeometry`]) with no usable inverse of its
+    /// allocation (3)/(66).
+    InvalidGeometry {
+        /// What is wrong with it.
+        problem: GeometryProblem,
+    },
+}
+
+/// Why a [`crate::allocation::RotorGeometry`] is refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GeometryProblem {
+    /// A rotor position is NaN or infinite.
+    NonFinitePosition {
+        /// The rotor (0-based).
+        rotor: usize,
+        /// 0: x, 1: y.
+        axis: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A spin is neither +1 nor -1.
+    BadSpin {
+        /// The rotor (0-based).
+        rotor: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// The torque/thrust ratio is not finite and > 0.
+    BadRatio {
+        /// The value given.
+        value: f64,
+    },
+    /// An arm length (of the '+' or X constructor) is not finite and > 0.
+    BadArm {
+        /// The value given.
+        value: f64,
+    },
+    /// Every rotor lies on one line: no moment about that line.
+    Collinear,
+    /// The allocation matrix is singular or its condition number (rows scaled to a largest entry
+    /// of 1, 1-norm) exceeds [`crate::allocation::MAX_CONDITION`].
+    IllConditioned {
+        /// The condition number (infinite: singular).
+        condition: f64,
+    },
+}
+
+impl fmt::Display for GeometryProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            GeometryProblem::NonFinitePosition { rotor, axis, value } => write!(
+                f,
+                "rotor {} position {} = {value} is not finite",
+                rotor + 1,
+                ["x", "y"][axis.min(1)]
+            ),
+            GeometryProblem::BadSpin { rotor, value } => {
+                write!(f, "rotor {} spin = {value} is not +1 or -1", rotor + 1)
+            }
+            GeometryProblem::BadRatio { value } => write!(
+                f,
+                "torque/thrust ratio = {value} is invalid: must be finite and > 0"
+            ),
+            GeometryProblem::BadArm { value } => {
+                write!(f, "arm length = {value} is invalid: must be finite and > 0")
+            }
+            GeometryProblem::Collinear => f.write_str("the four rotors lie on one line"),
+            GeometryProblem::IllConditioned { condition } => write!(
+                f,
+                "the allocation matrix is singular or badly conditioned: condition number {condition} > {}",
+                crate::allocation::MAX_CONDITION
+            ),
+        }
+    }
 }
 
 impl fmt::Display for Error {
@@ -131,6 +205,7 @@ impl fmt::Display for Error {
             Error::NonFiniteResult { quantity } => {
                 write!(f, "the law's result {quantity} is not finite")
             }
+            Error::InvalidGeometry { problem } => write!(f, "invalid rotor geometry: {problem}"),
         }
     }
 }

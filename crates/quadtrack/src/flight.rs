@@ -12,8 +12,11 @@
 //!    observers (75) (ERRATA 4) when they are on, and evaluates the generated law (`exact` or
 //!    `paper` `step`) at that state and, when compensation is on, that `F_d_hat` (certainty
 //!    equivalence in (39));
-//! 4. saturates: each rotor force of (66) is clamped to `[rotor_min, rotor_max]` and the *applied*
-//!    thrust and moment are those of the clamped forces through (3);
+//! 4. allocates and saturates: the rotor forces of the law's thrust and moment are those of (66)
+//!    for the paper's '+' layout (the default), or of the vehicle's own
+//!    [`RotorGeometry`](crate::allocation::RotorGeometry) ([`Options::geometry`]: (66)
+//!    generalised); each is clamped to `[rotor_min, rotor_max]` and the *applied* thrust and
+//!    moment are those of the clamped forces through (3) (generalised likewise);
 //! 5. propagates the observers over `[t_k, t_k + h]` with the applied thrust and moment and the
 //!    measurement held (zero-order hold), by the exact solution of their linear dynamics (a 2x2
 //!    matrix exponential per axis for (68), a scalar exponential per axis for (75)), so the only
@@ -49,6 +52,7 @@
 use quadtrack_generated::layout::{f_d_hat, p, r, x, Slot};
 use quadtrack_generated::{exact, paper, Scalar};
 
+use crate::allocation::{mat_vec, RotorGeometry};
 use crate::{check_finite, slot, Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
 
 /// The floating-point types the flight controller runs in.
@@ -170,6 +174,11 @@ pub struct Options {
     pub rotor_limits: (f64, f64),
     /// What to command when a step fails.
     pub fallback: Fallback,
+    /// The vehicle's rotor geometry: the allocation of the law's thrust (42) and moment (63) to
+    /// rotor forces ((66) generalised), the saturation and the applied thrust and moment of the
+    /// clamped forces ((3) generalised). `None`, or the paper's '+'
+    /// ([`RotorGeometry::plus`]) with the parameters' L and Ca: the law's own (66) and (3).
+    pub geometry: Option<RotorGeometry>,
 }
 
 impl Options {
@@ -186,6 +195,7 @@ impl Options {
             initial_velocity_estimate: None,
             rotor_limits: (0.0, f64::INFINITY),
             fallback: Fallback::HoldLast,
+            geometry: None,
         }
     }
 }
@@ -261,8 +271,8 @@ pub struct Step<S> {
     pub status: Status,
     /// The command to apply until the next step.
     pub command: Command<S>,
-    /// The law's rotor forces (66) before clamping (moment compensation included); the
-    /// fallback's on a failed step.
+    /// The law's rotor forces (66) (or those of [`Options::geometry`]) before clamping (moment
+    /// compensation included); the fallback's on a failed step.
     pub law_rotors: [S; 4],
     /// The velocity the law used (measured or v1_hat of (68)).
     pub v1: [S; 3],
@@ -283,6 +293,19 @@ struct Model<S> {
     d: [S; 3],
     l: S,
     ca: S,
+}
+
+/// The allocation of the law's thrust and moment to rotor forces, in the controller's precision.
+#[derive(Clone, Copy, Debug)]
+enum Allocation<S> {
+    /// The paper's '+' of the parameters L and Ca: the law's own (66), and (3).
+    Paper,
+    /// Another [`RotorGeometry`]: its forward map ((3) generalised) and inverse ((66)
+    /// generalised).
+    Geometry {
+        forward: [[S; 4]; 4],
+        inverse: [[S; 4]; 4],
+    },
 }
 
 /// The velocity observer (68) with its zero-order-hold transition over one period per axis,
@@ -368,6 +391,7 @@ impl<S: Real> AxisZoh<S> {
 pub struct FlightController<S: Real> {
     p: [S; p::SIZE],
     model: Model<S>,
+    alloc: Allocation<S>,
     variant: Variant,
     vel: Option<VelocityZoh<S>>,
     dist: Option<DisturbanceZoh<S>>,
@@ -452,10 +476,21 @@ impl<S: Real> FlightController<S> {
             l: S::cst(params.l()),
             ca: S::cst(params.ca()),
         };
-        let hover = hover_command(&model);
+        let alloc = match &options.geometry {
+            Some(g) if g.plus_layout() != Some((params.l(), params.ca())) => {
+                let c = |m: [[f64; 4]; 4]| m.map(|row| row.map(S::cst));
+                Allocation::Geometry {
+                    forward: c(g.forward_matrix()),
+                    inverse: c(g.inverse_matrix()),
+                }
+            }
+            _ => Allocation::Paper,
+        };
+        let hover = hover_command(&model, &alloc);
         Ok(FlightController {
             p: params.as_array().map(S::cst),
             model,
+            alloc,
             variant: options.variant,
             vel: options.velocity_observer.map(|(a, b)| {
                 let (k01, k02) = (a.map(S::cst), b.map(S::cst));
@@ -507,7 +542,7 @@ impl<S: Real> FlightController<S> {
     /// Forgets the observers' state: the next good measurement starts them again.
     pub fn reset(&mut self) {
         self.started = false;
-        self.last = hover_command(&self.model);
+        self.last = hover_command(&self.model, &self.alloc);
     }
 
     /// One control period: the command for `[t_k, t_k + h)` from the measurement and the
@@ -551,15 +586,32 @@ impl<S: Real> FlightController<S> {
                 return out;
             }
         };
-        let law = if self.compensate_moment {
-            let tau = core::array::from_fn(|i| law.tau[i] - tau_d_hat[i]);
-            Command {
-                f: law.f,
-                tau,
-                rotors: rotor_forces(&self.model, law.f, &tau),
+        let law = match &self.alloc {
+            Allocation::Paper => {
+                if self.compensate_moment {
+                    let tau = core::array::from_fn(|i| law.tau[i] - tau_d_hat[i]);
+                    Command {
+                        f: law.f,
+                        tau,
+                        rotors: rotor_forces(&self.model, law.f, &tau),
+                    }
+                } else {
+                    law
+                }
             }
-        } else {
-            law
+            Allocation::Geometry { inverse, .. } => {
+                let tau = if self.compensate_moment {
+                    core::array::from_fn(|i| law.tau[i] - tau_d_hat[i])
+                } else {
+                    law.tau
+                };
+                let [t1, t2, t3] = tau;
+                Command {
+                    f: law.f,
+                    tau,
+                    rotors: mat_vec(inverse, &[law.f, t1, t2, t3]),
+                }
+            }
         };
         let (command, clamped) = self.saturate(&law);
         self.propagate(meas, &v1, &command);
@@ -582,7 +634,7 @@ impl<S: Real> FlightController<S> {
     fn fail(&mut self, e: Error, usable: Option<(&Measurement<S>, [S; 3])>) -> Step<S> {
         let command = match self.fallback {
             Fallback::HoldLast => self.last,
-            Fallback::LevelHover => hover_command(&self.model),
+            Fallback::LevelHover => hover_command(&self.model, &self.alloc),
         };
         if let Some((meas, v1)) = usable {
             self.propagate(meas, &v1, &command);
@@ -659,7 +711,8 @@ impl<S: Real> FlightController<S> {
     }
 
     /// Clamps each rotor force to the limits; when one is clamped, the applied thrust and moment
-    /// follow from (3) (otherwise they are the law's, not recomputed, which would round again).
+    /// follow from (3) (or the geometry's forward map; otherwise they are the law's, not
+    /// recomputed, which would round again).
     fn saturate(&self, law: &Command<S>) -> (Command<S>, bool) {
         let (lo, hi) = self.limits;
         let mut clamped = false;
@@ -675,7 +728,7 @@ impl<S: Real> FlightController<S> {
             }
         });
         if clamped {
-            (wrench(&self.model, applied), true)
+            (wrench(&self.model, &self.alloc, applied), true)
         } else {
             (*law, false)
         }
@@ -814,13 +867,30 @@ fn sum_probe<S: Real, const N: usize>(v: &[S; N]) -> S {
     }
 }
 
-fn hover_command<S: Real>(model: &Model<S>) -> Command<S> {
-    let quarter = model.m * model.g / S::cst(4.0);
-    wrench(model, [quarter; 4])
+/// Level hover: every rotor m g / 4 for the paper's '+'; for another geometry the rotor forces
+/// of f = m g, tau = 0 by its inverse ((66) generalised), and their thrust and moment.
+fn hover_command<S: Real>(model: &Model<S>, alloc: &Allocation<S>) -> Command<S> {
+    let mg = model.m * model.g;
+    let rotors = match alloc {
+        Allocation::Paper => [mg / S::cst(4.0); 4],
+        Allocation::Geometry { inverse, .. } => {
+            let zero = S::cst(0.0);
+            mat_vec(inverse, &[mg, zero, zero, zero])
+        }
+    };
+    wrench(model, alloc, rotors)
 }
 
-/// Thrust and moment of rotor forces, eq. (3).
-fn wrench<S: Real>(model: &Model<S>, rotors: [S; 4]) -> Command<S> {
+/// Thrust and moment of rotor forces, eq. (3), or the geometry's forward map ((3) generalised).
+fn wrench<S: Real>(model: &Model<S>, alloc: &Allocation<S>, rotors: [S; 4]) -> Command<S> {
+    if let Allocation::Geometry { forward, .. } = alloc {
+        let [f, t1, t2, t3] = mat_vec(forward, &rotors);
+        return Command {
+            f,
+            tau: [t1, t2, t3],
+            rotors,
+        };
+    }
     let [f1, f2, f3, f4] = rotors;
     Command {
         f: f1 + f2 + f3 + f4,

@@ -32,7 +32,7 @@ pub mod flight;
 pub mod params;
 pub mod plant;
 
-pub use error::Error;
+pub use error::{Error, GeometryProblem};
 pub use nalgebra::{Vector3, Vector4};
 pub use params::Params;
 /// The law's input layout (sizes and named slots), as generated from the model.
