@@ -10,6 +10,7 @@
  *    to the f32 law's accuracy.
  *
  * Usage: ffi_test CASES_FILE. Exit status 0 when every check passes. */
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -175,6 +176,39 @@ static void bad_inputs(const double *p, const double *x, const double *r) {
     printf("bad inputs: refused or fallen back as documented; the controller stays usable\n");
 }
 
+/* An X-configured vehicle (RotorPy's hummingbird: rotors front left, front right, rear right,
+ * rear left at 0.17 m, spins 1, -1, 1, -1, k_m / k_eta = 1.36e-7 / 5.57e-6) hovering on its set
+ * point: every rotor m g / 4; and a spin that is not +-1 is refused as an invalid geometry. */
+static void x_geometry(const double *p) {
+    QtOptions opt = qt_default_options(0.001);
+    const double a = 0.17 * 0.70710678118654752;
+    const double xs[4] = {a, a, -a, -a}, ys[4] = {a, -a, -a, a}, spin[4] = {1, -1, 1, -1};
+    opt.geometry = 1;
+    for (int i = 0; i < 4; i++) {
+        opt.rotor_x[i] = xs[i];
+        opt.rotor_y[i] = ys[i];
+        opt.rotor_spin[i] = spin[i];
+    }
+    opt.rotor_ratio = 1.36e-7 / 5.57e-6;
+    QtError err = QT_ERROR_INVALID_OPTION;
+    CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_OK && err == QT_ERROR_NONE,
+          "init with an X geometry: error %d", (int)err);
+    double x[QT_X_SIZE] = {0}, r[QT_R_SIZE] = {0};
+    x[QT_X_Q] = 1.0;
+    QtCommand c;
+    CHECK(qt_step(storage, x, r, &c) == QT_STATUS_OK, "X hover step");
+    double mg = p[QT_P_M] * p[QT_P_G];
+    /* The X inverse's thrust column is 1/4 to a few ulp. */
+    for (int i = 0; i < 4; i++)
+        CHECK(fabs(c.rotors[i] - mg / 4.0) <= 8 * DBL_EPSILON * mg, "X hover rotor %d: %.17g", i,
+              c.rotors[i]);
+    opt.rotor_spin[2] = 0.5;
+    CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_INVALID_ARGUMENT &&
+              err == QT_ERROR_INVALID_GEOMETRY,
+          "spin 0.5: error %d", (int)err);
+    printf("X geometry: hovers on m g / 4 per rotor; a bad spin is refused\n");
+}
+
 int main(int argc, char **argv) {
     if (argc != 2) {
         fprintf(stderr, "usage: %s CASES_FILE\n", argv[0]);
@@ -189,6 +223,7 @@ int main(int argc, char **argv) {
     golden_points(cases, p, x, r);
     fclose(cases);
     bad_inputs(p, x, r);
+    x_geometry(p);
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

@@ -131,7 +131,7 @@ impl RotorGeometry {
             Some(inv) if inv.iter().all(|v| v.is_finite()) => norm1(&scaled) * norm1(&inv),
             _ => f64::INFINITY,
         };
-        if !(condition <= MAX_CONDITION) {
+        if condition.is_nan() || condition > MAX_CONDITION {
             return Err(geometry_error(GeometryProblem::IllConditioned {
                 condition,
             }));

@@ -124,7 +124,8 @@ fn an_x_layout_has_its_hand_computed_allocation() {
 }
 
 /// RotorPy 3.0.0's vehicles: (name, rotor_pos 'r1'..'r4' (x, y), rotor_directions, k_m, k_eta).
-#[allow(clippy::type_complexity)]
+// RotorPy writes 1/sqrt 2 as the literal 0.70710678118: kept as it is.
+#[allow(clippy::type_complexity, clippy::approx_constant)]
 fn rotorpy_vehicles() -> [(&'static str, [[f64; 2]; 4], [f64; 4], f64, f64); 4] {
     // rotorpy/vehicles/hummingbird_params.py: d = 0.17, rotor_pos r1..r4 = d * (+-0.70710678118,
     // +-0.70710678118, 0), rotor_directions [1, -1, 1, -1], k_eta 5.57e-06, k_m 1.36e-07.
@@ -466,5 +467,84 @@ fn the_plus_geometry_of_the_parameters_is_todays_controller_bit_for_bit() {
     let f66 = wrench_to_forces(want.f, &want.tau, &other);
     for i in 0..4 {
         assert!((out.law_rotors[i] - f66[i]).abs() <= 1e-12 * f66.amax().max(1.0));
+    }
+}
+
+#[test]
+fn the_inverse_is_rotorpys_own_tm_to_f() {
+    // RotorPy 3.0.0's `Multirotor.TM_to_f` (numpy.linalg.inv of its `f_to_TM`, built from
+    // rotor_pos, rotor_directions and k_m / k_eta), printed with numpy 2.4.6 for
+    // rotorpy/vehicles/hummingbird_params.py and px4_sihsim_quadx_params.py. Rows rotors
+    // r1..r4, columns thrust, moment x, y, z. Two independent inverses of the same matrix agree
+    // to rounding: 16 ulp of the row's largest entry.
+    let hummingbird = [
+        [
+            0.25,
+            2.079725827038515,
+            -2.079725827038515,
+            10.238970588235293,
+        ],
+        [
+            0.24999999999999997,
+            -2.0797258270385153,
+            -2.079725827038514,
+            -10.238970588235292,
+        ],
+        [
+            0.25,
+            -2.079725827038514,
+            2.0797258270385144,
+            10.238970588235293,
+        ],
+        [
+            0.24999999999999997,
+            2.0797258270385144,
+            2.0797258270385144,
+            -10.238970588235295,
+        ],
+    ];
+    let px4 = [
+        [
+            0.25,
+            -1.4705882352941175,
+            -1.4705882352941175,
+            -12.500000000000002,
+        ],
+        [
+            0.25,
+            1.4705882352941175,
+            1.4705882352941175,
+            -12.500000000000002,
+        ],
+        [
+            0.25,
+            1.4705882352941175,
+            -1.4705882352941175,
+            12.500000000000002,
+        ],
+        [
+            0.25,
+            -1.4705882352941175,
+            1.4705882352941175,
+            12.500000000000002,
+        ],
+    ];
+    let vehicles = rotorpy_vehicles();
+    for (k, want) in [(0, hummingbird), (3, px4)] {
+        let (name, pos, spins, k_m, k_eta) = vehicles[k];
+        let got = RotorGeometry::new(pos, spins, k_m / k_eta)
+            .unwrap()
+            .inverse_matrix();
+        for i in 0..4 {
+            let big = want[i].iter().fold(0.0_f64, |m, v: &f64| m.max(v.abs()));
+            for j in 0..4 {
+                assert!(
+                    (got[i][j] - want[i][j]).abs() <= 16.0 * f64::EPSILON * big,
+                    "{name} [{i}][{j}]: {} vs RotorPy {}",
+                    got[i][j],
+                    want[i][j]
+                );
+            }
+        }
     }
 }
