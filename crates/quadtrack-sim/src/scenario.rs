@@ -2,7 +2,8 @@
 //!
 //! The schema is documented in `docs/SCENARIOS.md` at the workspace root. In short:
 //! `[vehicle]`, `[gains]`, `[reference]`, `[initial]` and `[simulation]` are required;
-//! `[plant]`, `[disturbance]`, `[observers]` and `[realism]` are optional. Unknown fields are
+//! `[plant]`, `[disturbance]`, `[observers]`, `[realism]` and `[rotors]` (the vehicle's own
+//! rotor geometry, [`quadtrack::allocation::RotorGeometry`]) are optional. Unknown fields are
 //! rejected.
 //!
 //! `[vehicle]` and `[gains]` are read slot by slot from the law's layout (`quadtrack::layout::p`):
@@ -24,6 +25,7 @@ use crate::math::{quat_norm, Vec3};
 use crate::observer::{DisturbanceObserver, VelocityObserver};
 use crate::plant::{Disturbance, Sinusoid3};
 use crate::reference::{check_condition_6, check_condition_77, AxisSignal, SineTerm, Trajectory};
+use quadtrack::allocation::RotorGeometry;
 use quadtrack::layout::{self, Bound, Slot};
 use quadtrack::{Controller, Params, Precision, State, Vector3, Vector4};
 use serde::de::{self, DeserializeOwned, SeqAccess, Visitor};
@@ -125,6 +127,16 @@ struct RawScenario {
     disturbance: Option<RawDisturbance>,
     observers: Option<RawObservers>,
     realism: Option<RawRealism>,
+    rotors: Option<RawRotors>,
+}
+
+/// `[rotors]`: the vehicle's own rotor geometry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRotors {
+    positions: [[f64; 2]; 4],
+    spins: [f64; 4],
+    ratio: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -648,6 +660,9 @@ pub struct Scenario {
     pub observers: Option<ObserverConfig>,
     /// `[realism]`.
     pub realism: Realism,
+    /// `[rotors]`: the vehicle's own rotor geometry (the plant's allocation (3) generalised and
+    /// the controller's (66) generalised); `None`: the paper's '+' of L and Ca.
+    pub rotors: Option<RotorGeometry>,
     /// What the loader did or noticed (e.g. that it normalised `q(0)`).
     pub notes: Vec<String>,
 }
@@ -1155,6 +1170,14 @@ fn validate(raw: RawScenario, src: &str, file: &str) -> Result<Scenario, SimErro
     if let Some(t) = &raw.plant {
         c.read_slots(p, ("plant", "vehicle"), t, &mut plant, false)?;
     }
+    // [rotors]: the vehicle's rotor geometry, for the plant and the controller alike.
+    let rotors = match &raw.rotors {
+        Some(r) => Some(
+            RotorGeometry::new(r.positions, r.spins, r.ratio)
+                .map_err(|e| c.err("rotors", e.to_string()))?,
+        ),
+        None => None,
+    };
     if let Some(r) = &raw.realism {
         for (key, slot, v) in [("plant_m", "m", &r.plant_m), ("plant_J", "J", &r.plant_J)] {
             if v.is_some() {
@@ -1449,10 +1472,14 @@ fn validate(raw: RawScenario, src: &str, file: &str) -> Result<Scenario, SimErro
                 None => None,
             };
             if let Some(fm) = f_max {
-                let need = plant.m() * plant.g() / 4.0;
+                let mg = plant.m() * plant.g();
+                let need = match &rotors {
+                    Some(g) => g.inverse(mg, &[0.0; 3]).into_iter().fold(0.0, f64::max),
+                    None => mg / 4.0,
+                };
                 if fm < need {
                     notes.push(format!(
-                        "realism.f_max = {fm} N is below the hover force per rotor m g / 4 = {need} N: the vehicle cannot hover"
+                        "realism.f_max = {fm} N is below the largest hover force per rotor (m g / 4 for a symmetric vehicle) = {need} N: the vehicle cannot hover"
                     ));
                 }
             }
@@ -1483,6 +1510,7 @@ fn validate(raw: RawScenario, src: &str, file: &str) -> Result<Scenario, SimErro
         disturbance,
         observers,
         realism,
+        rotors,
         notes,
     })
 }

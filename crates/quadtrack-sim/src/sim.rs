@@ -68,6 +68,7 @@ use crate::observer::{DisturbanceObserver, DriftModel, VelocityObserver};
 use crate::reference::{check_condition_6, ReferenceTrajectory};
 use crate::rng::Rng;
 use crate::scenario::{ControlMode, IntegratorConfig, NoiseConfig, ObserverConfig, Scenario};
+use quadtrack::allocation::RotorGeometry;
 use quadtrack::flight::{Fallback, Options, Status};
 use quadtrack::layout::x;
 use quadtrack::plant::{self, NX};
@@ -306,6 +307,7 @@ fn flight_options(sc: &Scenario, period: f64, notes: &mut Vec<String>) -> Option
         None => (-f64::MAX, f64::INFINITY),
     };
     o.fallback = sc.simulation.fallback;
+    o.geometry = sc.rotors;
     if let Some(obs) = sc.observers {
         if let Some(vo) = obs.velocity {
             if obs.output_feedback {
@@ -366,6 +368,9 @@ struct Model<'a> {
     geo: Geometry,
     /// The plant's rotor geometry (3), when it differs from the law's.
     plant_geo: Option<Geometry>,
+    /// `[rotors]`: the vehicle's own rotor geometry, for the commands ((66) generalised) and the
+    /// plant ((3) generalised) alike; replaces `geo` and `plant_geo`.
+    rotors: Option<RotorGeometry>,
     vel: Option<VelocityObserver>,
     dist: Option<DisturbanceObserver>,
     output_feedback: bool,
@@ -508,6 +513,10 @@ impl Model<'_> {
         } else {
             (out.tau, out.rotors)
         };
+        let rotors_cmd = match &self.rotors {
+            Some(g) => g.inverse(out.f, &tau_cmd),
+            None => rotors_cmd,
+        };
         let rotors_target = match self.saturation {
             Some(fm) => rotors_cmd.map(|r| r.clamp(0.0, fm)),
             None => rotors_cmd,
@@ -523,13 +532,17 @@ impl Model<'_> {
     /// Applied (f, tau, rotor forces).
     fn applied(&self, y: &AugState, c: &Control) -> (f64, Vec3, [f64; 4]) {
         let geo = self.plant_geo.as_ref().unwrap_or(&self.geo);
+        let forward = |rot: &[f64; 4]| match &self.rotors {
+            Some(g) => g.forward(rot),
+            None => allocate(rot, geo),
+        };
         if self.motor.is_some() {
             let mut rot = [0.0; 4];
             rot.copy_from_slice(&y[I_ROT..I_ROT + 4]);
-            let (f, tau) = allocate(&rot, geo);
+            let (f, tau) = forward(&rot);
             (f, tau, rot)
-        } else if self.saturation.is_some() || self.plant_geo.is_some() {
-            let (f, tau) = allocate(&c.rotors_target, geo);
+        } else if self.saturation.is_some() || (self.plant_geo.is_some() && self.rotors.is_none()) {
+            let (f, tau) = forward(&c.rotors_target);
             (f, tau, c.rotors_target)
         } else {
             (c.f_cmd, c.tau_cmd, c.rotors_cmd)
@@ -679,6 +692,7 @@ fn run_inner(
         plant: sc.plant,
         geo,
         plant_geo: (plant_geo != geo).then_some(plant_geo),
+        rotors: sc.rotors,
         // With the deployable controller its own observers run; the integrated ones do not.
         vel: obs.and_then(|o| o.velocity).filter(|_| !on_board),
         dist: obs.and_then(|o| o.disturbance).filter(|_| !on_board),
