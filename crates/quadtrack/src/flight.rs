@@ -431,7 +431,8 @@ impl<S: Real> FlightController<S> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a parameter, [`Error::InvalidOption`] for an option (period
-    /// not > 0, an observer gain not > 0, rotor limits not finite-low <= high).
+    /// not > 0, an observer gain not > 0, rotor limits not finite-low <= high). A rotor geometry
+    /// ([`Options::geometry`]) was validated when it was built ([`Error::InvalidGeometry`]).
     pub fn new(params: &Params, options: &Options) -> Result<Self, Error> {
         params.validate()?;
         if !(options.period.is_finite() && options.period > 0.0) {
