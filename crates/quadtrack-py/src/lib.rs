@@ -361,6 +361,7 @@ fn field(e: &Error) -> String {
         Error::NonFiniteResult { quantity } => quantity.into(),
         Error::InvalidParameter { name, .. } | Error::InvalidOption { name, .. } => name.into(),
         Error::WrongSize { name, .. } => name.into(),
+        Error::InvalidGeometry { .. } => "geometry".into(),
     }
 }
 
@@ -451,6 +452,44 @@ fn evaluate<'py>(
     Ok(d)
 }
 
+/// The benchmark baseline of `evaluate` (not API; benches/bench.py): the generated exact step
+/// over the same points in a plain Rust loop, every flat output written, no checks, with the GIL
+/// released. Returns the seconds the loop took and a checksum of the outputs (so the loop is
+/// not optimised away).
+#[pyfunction]
+fn _baseline_loop(
+    py: Python<'_>,
+    x: &Bound<'_, PyAny>,
+    r: &Bound<'_, PyAny>,
+    params: &Params,
+) -> PyResult<(f64, f64)> {
+    let xs = owned_rows(&Rows::new(x, "x", x::SIZE)?, x::SIZE)?;
+    let rs = owned_rows(&Rows::new(r, "r", r::SIZE)?, r::SIZE)?;
+    if xs.nrows() != rs.nrows() {
+        return Err(PyValueError::new_err(
+            "x and r need the same number of rows",
+        ));
+    }
+    let p = *params.inner.as_array();
+    Ok(py.detach(|| {
+        let n = xs.nrows();
+        let fd = [0.0; f_d_hat::SIZE];
+        let mut out = vec![0.0; n * N_OUTPUTS];
+        let start = std::time::Instant::now();
+        for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
+            let step = quadtrack_generated::exact::step(
+                &row::<{ x::SIZE }>(&xs.view(), i),
+                &row::<{ r::SIZE }>(&rs.view(), i),
+                &p,
+                &fd,
+            );
+            o.copy_from_slice(&step.to_flat());
+        }
+        let secs = start.elapsed().as_secs_f64();
+        (secs, std::hint::black_box(out).iter().sum())
+    }))
+}
+
 /// The rows of a batch input in a standard-layout array of their own (a contiguous input is
 /// copied once, a strided one read through its strides), so that the loop runs without the GIL.
 fn owned_rows(rows: &Rows<'_>, width: usize) -> PyResult<Array2<f64>> {
@@ -458,6 +497,90 @@ fn owned_rows(rows: &Rows<'_>, width: usize) -> PyResult<Array2<f64>> {
     let n = if rows.batched { a.shape()[0] } else { 1 };
     let v: Vec<f64> = a.iter().copied().collect();
     Array2::from_shape_vec((n, width), v).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rotor geometry
+// ---------------------------------------------------------------------------------------------
+
+/// Four rotors' body positions, spins and torque/thrust ratio: (3)/(66) generalised.
+#[pyclass(module = "quadtrack._quadtrack", frozen, from_py_object)]
+#[derive(Clone)]
+struct RotorGeometry {
+    inner: quadtrack::allocation::RotorGeometry,
+}
+
+#[pymethods]
+impl RotorGeometry {
+    #[new]
+    fn new(positions: Vec<Vec<f64>>, spins: Vec<f64>, ratio: f64) -> PyResult<Self> {
+        let rows: Vec<[f64; 2]> = positions
+            .iter()
+            .map(|p| {
+                <[f64; 2]>::try_from(p.as_slice()).map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "positions: each rotor's position is [x, y], got {} numbers",
+                        p.len()
+                    ))
+                })
+            })
+            .collect::<PyResult<_>>()?;
+        let positions = <[[f64; 2]; 4]>::try_from(rows.as_slice()).map_err(|_| {
+            PyValueError::new_err(format!("positions: expected 4 rotors, got {}", rows.len()))
+        })?;
+        let spins = <[f64; 4]>::try_from(spins.as_slice()).map_err(|_| {
+            PyValueError::new_err(format!("spins: expected 4 values, got {}", spins.len()))
+        })?;
+        quadtrack::allocation::RotorGeometry::new(positions, spins, ratio)
+            .map(|inner| RotorGeometry { inner })
+            .map_err(|e| value_error(&e))
+    }
+
+    /// The paper's '+' layout of (3) with arm length `l` and yaw coefficient `ca`.
+    #[staticmethod]
+    fn plus(l: f64, ca: f64) -> PyResult<Self> {
+        quadtrack::allocation::RotorGeometry::plus(l, ca)
+            .map(|inner| RotorGeometry { inner })
+            .map_err(|e| value_error(&e))
+    }
+
+    /// Total thrust and body moment of four rotor forces, (3) generalised.
+    fn wrench<'py>(&self, py: Python<'py>, forces: [f64; 4]) -> (f64, Bound<'py, PyArrayDyn<f64>>) {
+        let (f, tau) = self.inner.forward(&forces);
+        (f, arr(py, &tau))
+    }
+
+    /// The rotor forces of a thrust and moment, (66) generalised.
+    fn forces<'py>(&self, py: Python<'py>, f: f64, tau: [f64; 3]) -> Bound<'py, PyArrayDyn<f64>> {
+        arr(py, &self.inner.inverse(f, &tau))
+    }
+
+    /// The rotors' body positions [x, y] (m).
+    #[getter]
+    fn positions(&self) -> Vec<[f64; 2]> {
+        self.inner.positions().to_vec()
+    }
+
+    /// The spin directions (+1 or -1).
+    #[getter]
+    fn spins(&self) -> [f64; 4] {
+        self.inner.spins()
+    }
+
+    /// The torque/thrust ratio (m).
+    #[getter]
+    fn ratio(&self) -> f64 {
+        self.inner.ratio()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "RotorGeometry(positions={:?}, spins={:?}, ratio={})",
+            self.inner.positions(),
+            self.inner.spins(),
+            self.inner.ratio()
+        )
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -630,7 +753,8 @@ impl FlightController {
     #[new]
     #[pyo3(signature = (params, period, *, variant="exact", precision="f64", velocity_observer=None,
         disturbance_observer=None, compensate_force=false, compensate_moment=false,
-        initial_velocity_estimate=None, rotor_limits=(0.0, f64::INFINITY), fallback="hold_last"))]
+        initial_velocity_estimate=None, rotor_limits=(0.0, f64::INFINITY), geometry=None,
+        fallback="hold_last"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Params,
@@ -643,6 +767,7 @@ impl FlightController {
         compensate_moment: bool,
         initial_velocity_estimate: Option<&Bound<'_, PyAny>>,
         rotor_limits: (f64, f64),
+        geometry: Option<RotorGeometry>,
         fallback: &str,
     ) -> PyResult<Self> {
         let mut o = flight::Options::new(period);
@@ -656,6 +781,7 @@ impl FlightController {
             _ => None,
         };
         o.rotor_limits = rotor_limits;
+        o.geometry = geometry.map(|g| g.inner);
         o.fallback = match fallback {
             "hold_last" => Fallback::HoldLast,
             "level_hover" => Fallback::LevelHover,
@@ -696,6 +822,54 @@ impl FlightController {
         })
     }
 
+    /// Refines the observers' propagation over the last period once the next measurement is
+    /// known (quadtrack::flight::FlightController::refine_last_period): a first-order hold of
+    /// (75)'s inputs between `x_prev` (the measurement the last `step` was given) and `x_next`,
+    /// and, with `f` and `tau`, the thrust and moment actually applied instead of the command.
+    #[pyo3(signature = (x_prev, x_next, f=None, tau=None))]
+    fn refine_last_period(
+        &mut self,
+        x_prev: &Bound<'_, PyAny>,
+        x_next: &Bound<'_, PyAny>,
+        f: Option<f64>,
+        tau: Option<[f64; 3]>,
+    ) -> PyResult<()> {
+        let applied = match (f, tau) {
+            (Some(f), Some(t)) => Some((f, t)),
+            (None, None) => None,
+            _ => {
+                return Err(PyValueError::new_err(
+                    "refine_last_period: give both f and tau (the applied thrust and moment) or neither",
+                ))
+            }
+        };
+        match &mut self.inner {
+            Inner::F64(c) => {
+                let p = Measurement {
+                    x: vector::<f64, { x::SIZE }>(x_prev, "x_prev")?,
+                };
+                let n = Measurement {
+                    x: vector::<f64, { x::SIZE }>(x_next, "x_next")?,
+                };
+                c.refine_last_period(&p, &n, applied);
+            }
+            Inner::F32(c) => {
+                let p = Measurement {
+                    x: vector::<f32, { x::SIZE }>(x_prev, "x_prev")?,
+                };
+                let n = Measurement {
+                    x: vector::<f32, { x::SIZE }>(x_next, "x_next")?,
+                };
+                c.refine_last_period(
+                    &p,
+                    &n,
+                    applied.map(|(f, t)| (f as f32, t.map(|v| v as f32))),
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// Forgets the observers' state: the next good measurement starts them again.
     fn reset(&mut self) {
         match &mut self.inner {
@@ -733,9 +907,11 @@ fn _quadtrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(layout_table, m)?)?;
     m.add_function(wrap_pyfunction!(output_names, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(_baseline_loop, m)?)?;
     m.add_class::<Params>()?;
     m.add_class::<FlightController>()?;
     m.add_class::<Step>()?;
+    m.add_class::<RotorGeometry>()?;
     m.add("PointError", m.py().get_type::<PointError>())?;
     m.add(
         "QUATERNION_NORM_TOLERANCE",

@@ -331,6 +331,10 @@ struct DisturbanceZoh<S> {
     /// 1 - e1, 1 - e2.
     g1: [S; 3],
     g2: [S; 3],
+    /// 1 - (1 - e) / (Kd h) for Kd1 and Kd2: the response of `xi1`, `xi2` over one period to an
+    /// input ramping from 0 to -1 (the first-order hold of `refine_last_period`).
+    ramp1: [S; 3],
+    ramp2: [S; 3],
 }
 
 /// One axis of the velocity observer (68) over one period `h`, with the input `a = fb / m - g_i`
@@ -519,6 +523,8 @@ impl<S: Real> FlightController<S> {
                     e2,
                     g1: e1.map(|e| one - e),
                     g2: e2.map(|e| one - e),
+                    ramp1: a.map(|k| S::cst(ramp_response(k * options.period))),
+                    ramp2: b.map(|k| S::cst(ramp_response(k * options.period))),
                 }
             }),
             compensate: options.compensate_force,
@@ -544,21 +550,44 @@ impl<S: Real> FlightController<S> {
         self.eta1_hat
     }
 
-    /// Re-feeds the observers over the last period with the thrust `f` and moment `tau` that
-    /// were actually applied (e.g. computed from measured rotor speeds, when the motors lag the
-    /// command) instead of the command the last [`step`](Self::step) fed them; `meas` is the
-    /// measurement that step was given. The observers' zero-order-hold propagation (68), (75) is
-    /// linear in the held input, so their state moves by the response to the difference:
-    /// `(eta1_hat, xi) += thrust_i (f - f_cmd) (R1(q) e3)_i` per axis of (68),
-    /// `xi1 -= (1 - e^{-Kd1 h}) (f - f_cmd) R1(q) e3` and `xi2 -= (1 - e^{-Kd2 h}) (tau - tau_cmd)`
-    /// of (75). Does nothing when the observers are off, when the last step could not propagate
-    /// them (a measurement the observers cannot use) or when it was already called for this
-    /// period; call it before the next `step`. The fallback `HoldLast` still holds the command.
-    pub fn correct_applied(&mut self, meas: &Measurement<S>, f: S, tau: [S; 3]) {
-        if !self.propagated {
+    /// Refines the observers' propagation over the last period, `[t_k, t_k + h]`, once the next
+    /// measurement `next` (at `t_k + h`) is known; `prev` is the measurement the step at `t_k`
+    /// was given. [`step`](Self::step) propagates with the command and the measurement held
+    /// (zero-order hold), which biases the disturbance estimate (75) by about `Kd h / 2` times
+    /// the change of its inputs over a period (m Kd1 h / 2 |v1'| in F_d_hat): small at 1 kHz, a
+    /// few centimetres of tracking error at 100 Hz on a brisk trajectory. Two corrections, both
+    /// exact for the linear observer dynamics and its input as stated:
+    ///
+    /// * `applied`: the thrust and moment actually applied over the period (e.g. of measured
+    ///   rotor speeds, when the motors lag the command) instead of the command:
+    ///   `(eta1_hat, xi) += P (f - f_cmd) (R1(q) e3)_i` per axis of (68),
+    ///   `xi1 -= (1 - e^{-Kd1 h}) (f - f_cmd) R1(q) e3`, `xi2 -= (1 - e^{-Kd2 h}) (tau - tau_cmd)`;
+    /// * a first-order hold of (75)'s inputs between the two samples: the thrust direction
+    ///   `f R1(q) e3` and the velocity term `(m Kd1 - D) v1` of `u1`, and the rate term
+    ///   `Kd2 J omega` of `u2` (the gyroscopic term stays held) ramp linearly from `prev` to
+    ///   `next`: `xi1 -= r1 (f (b3_next - b3_prev) + (m Kd1 - D) (v1_next - v1_prev))`,
+    ///   `xi2 -= r2 Kd2 J (omega_next - omega_prev)` with `r = 1 - (1 - e^{-Kd h}) / (Kd h)`.
+    ///   With the velocity observer on, v1 is its estimate and is not ramped; (68) keeps the
+    ///   hold of the position.
+    ///
+    /// Does nothing when the observers are off, when the last step could not propagate them (a
+    /// measurement the observers cannot use) or when it was already called for this period; call
+    /// it before the next `step`, with that step's measurement as `next`. Not for a bad `next`:
+    /// a non-finite one is ignored (the next `step` reports it). The fallback `HoldLast` still
+    /// holds the command.
+    pub fn refine_last_period(
+        &mut self,
+        prev: &Measurement<S>,
+        next: &Measurement<S>,
+        applied: Option<(S, [S; 3])>,
+    ) {
+        if !self.propagated || !next.x.iter().all(|v| v.finite()) {
             return;
         }
-        let b3 = r1_e3(&meas.q());
+        // Once per period: a second call would apply the corrections again.
+        self.propagated = false;
+        let (f, tau) = applied.unwrap_or((self.last.f, self.last.tau));
+        let b3 = r1_e3(&prev.q());
         let df = f - self.last.f;
         let dfb = b3.map(|b| df * b);
         if let Some(VelocityZoh { axis, .. }) = &self.vel {
@@ -567,14 +596,30 @@ impl<S: Real> FlightController<S> {
                 self.xi[i] = self.xi[i] + axis[i].thrust[1] * dfb[i];
             }
         }
-        if let Some(DisturbanceZoh { g1, g2, .. }) = &self.dist {
+        if let Some(DisturbanceZoh {
+            g1,
+            g2,
+            kv,
+            kj2,
+            ramp1,
+            ramp2,
+            ..
+        }) = &self.dist
+        {
+            let b3n = r1_e3(&next.q());
+            let (v0, v1) = (prev.v1(), next.v1());
+            let (w0, w1) = (prev.omega(), next.omega());
+            let ramp_v = self.vel.is_none();
             for i in 0..3 {
-                self.xi1[i] = self.xi1[i] - g1[i] * dfb[i];
-                self.xi2[i] = self.xi2[i] - g2[i] * (tau[i] - self.last.tau[i]);
+                let mut du1 = f * (b3n[i] - b3[i]);
+                if ramp_v {
+                    du1 = du1 + kv[i] * (v1[i] - v0[i]);
+                }
+                self.xi1[i] = self.xi1[i] - g1[i] * dfb[i] - ramp1[i] * du1;
+                let du2 = kj2[i] * (w1[i] - w0[i]);
+                self.xi2[i] = self.xi2[i] - g2[i] * (tau[i] - self.last.tau[i]) - ramp2[i] * du2;
             }
         }
-        // Once per period: a second call would apply the difference again.
-        self.propagated = false;
     }
 
     /// Forgets the observers' state: the next good measurement starts them again.
@@ -829,6 +874,13 @@ impl<S: Real> FlightController<S> {
             }
         }
     }
+}
+
+/// `1 - (1 - e^{-x}) / x` for `x = Kd h > 0`, in f64 (the cancellation for small `x` costs a few of
+/// f64's digits, not f32's): the response over one period of `xi' = -Kd xi - Kd u` to the input
+/// `u` ramping from 0 to -1 (see [`FlightController::refine_last_period`]).
+fn ramp_response(x: f64) -> f64 {
+    1.0 - (1.0 - (-x).exp()) / x
 }
 
 /// The slots of the law's state with the velocity observer on: v1 is its estimate v1_hat of (68)

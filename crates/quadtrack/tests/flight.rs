@@ -552,12 +552,12 @@ fn body_z(q: &[f64; 4]) -> [f64; 3] {
     ]
 }
 
-/// `correct_applied`: the observers over the last period as if the given thrust and moment had
-/// been held instead of the command, against RK4 (1000 steps over h) of (75) and (68) with that
+/// `refine_last_period` with the applied input: the observers over the last period as if the
+/// given thrust and moment had been held instead of the command, against RK4 (1000 steps over h) of (75) and (68) with that
 /// input: a linear ODE with rates <= 30/s, so RK4's error (~(30 h / 1000)^4) is far below the
 /// 1e-12 asked for (relative to the estimates' scale, m g).
 #[test]
-fn correct_applied_refeeds_the_observers_with_the_applied_input() {
+fn refine_last_period_refeeds_the_observers_with_the_applied_input() {
     let params = Params::paper();
     let (m, g, h) = (params.m(), params.g(), 1e-3);
     let j = params.j();
@@ -581,8 +581,8 @@ fn correct_applied_refeeds_the_observers_with_the_applied_input() {
             5e-4,
         ],
     );
-    fc.correct_applied(&meas, f2, tau2);
-    fc.correct_applied(&meas, 0.0, [0.0; 3]); // once per period: ignored
+    fc.refine_last_period(&meas, &meas, Some((f2, tau2)));
+    fc.refine_last_period(&meas, &meas, Some((0.0, [0.0; 3]))); // once per period: ignored
     let next = fc.step(&meas, &rf);
     let v1 = meas.v1();
     let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
@@ -622,7 +622,11 @@ fn correct_applied_refeeds_the_observers_with_the_applied_input() {
     opts.velocity_observer = Some(([k01; 3], [k02; 3]));
     let mut fc = FlightController::<f64>::new(&params, &opts).unwrap();
     let first = fc.step(&meas, &rf);
-    fc.correct_applied(&meas, first.command.f * 0.9, first.command.tau);
+    fc.refine_last_period(
+        &meas,
+        &meas,
+        Some((first.command.f * 0.9, first.command.tau)),
+    );
     let next = fc.step(&meas, &rf);
     let eta1 = meas.eta1();
     for i in 0..3 {
@@ -637,6 +641,71 @@ fn correct_applied_refeeds_the_observers_with_the_applied_input() {
     // Without observers, or after a step the observers could not use, nothing changes.
     let mut fc = FlightController::<f64>::new(&params, &Options::new(h)).unwrap();
     let a = fc.step(&meas, &rf);
-    fc.correct_applied(&meas, 0.0, [0.0; 3]);
+    fc.refine_last_period(&meas, &meas, Some((0.0, [0.0; 3])));
     assert_eq!(fc.step(&meas, &rf), a);
+}
+
+/// `refine_last_period` with the next measurement: (75) over the last period with its inputs'
+/// thrust direction, velocity term and rate term ramping linearly from the previous measurement
+/// to the next (the gyroscopic term held), against RK4 (1000 steps) of that ODE, to 1e-12 (m g).
+#[test]
+fn refine_last_period_holds_the_disturbance_observers_inputs_to_first_order() {
+    let params = Params::paper();
+    let (m, g, h) = (params.m(), params.g(), 1e-2);
+    let j = params.j();
+    let (kd1, kd2) = (5.0, 20.0);
+    let mut opts = Options::new(h);
+    opts.disturbance_observer = Some(([kd1; 3], [kd2; 3]));
+    let mut fc = FlightController::<f64>::new(&params, &opts).unwrap();
+    let s0 = paper_state();
+    let mut s1 = s0;
+    s1.v1 += Vector3::new(0.02, -0.01, 0.03);
+    s1.omega += Vector3::new(0.05, 0.02, -0.04);
+    s1.q = (s1.q + nalgebra::Vector4::new(0.0, 0.01, 0.0, -0.02)).normalize();
+    let (p0, p1) = (measurement(&s0), measurement(&s1));
+    let rf = helix(3.0).to_array();
+    let first = fc.step(&p0, &rf);
+    fc.refine_last_period(&p0, &p1, None);
+    let next = fc.step(&p1, &rf);
+    let f = first.command.f;
+    let (b0, b1) = (body_z(&p0.q()), body_z(&p1.q()));
+    let (v0, v1, w0, w1) = (p0.v1(), p1.v1(), p0.omega(), p1.omega());
+    let jw0 = [j[0] * w0[0], j[1] * w0[1], j[2] * w0[2]];
+    let gyro = [
+        w0[1] * jw0[2] - w0[2] * jw0[1],
+        w0[2] * jw0[0] - w0[0] * jw0[2],
+        w0[0] * jw0[1] - w0[1] * jw0[0],
+    ];
+    // xi' = -k xi - k u(t), u linear from u0 to u1 over h.
+    let rk4 = |x0: f64, k: f64, u0: f64, u1: f64| {
+        let f = |t: f64, x: f64| -k * x - k * (u0 + (u1 - u0) * t / h);
+        let (mut x, dt) = (x0, h / 1000.0);
+        for n in 0..1000 {
+            let t = n as f64 * dt;
+            let a = f(t, x);
+            let b = f(t + 0.5 * dt, x + 0.5 * dt * a);
+            let c = f(t + 0.5 * dt, x + 0.5 * dt * b);
+            let d = f(t + dt, x + dt * c);
+            x += dt / 6.0 * (a + 2.0 * b + 2.0 * c + d);
+        }
+        x
+    };
+    for i in 0..3 {
+        let grav = if i == 2 { m * g } else { 0.0 };
+        let u = |b: &[f64; 3], v: &[f64; 3]| f * b[i] - grav + m * kd1 * v[i];
+        let xi1 = rk4(-m * kd1 * v0[i], kd1, u(&b0, &v0), u(&b1, &v1));
+        let want_f = xi1 + m * kd1 * v1[i];
+        let u2 = |w: &[f64; 3]| first.command.tau[i] - gyro[i] + kd2 * j[i] * w[i];
+        let xi2 = rk4(-kd2 * jw0[i], kd2, u2(&w0), u2(&w1));
+        let want_tau = xi2 + kd2 * j[i] * w1[i];
+        assert!(
+            (next.f_d_hat[i] - want_f).abs() < 1e-12 * m * g,
+            "F_d_hat[{i}]: {} vs {want_f}",
+            next.f_d_hat[i]
+        );
+        assert!(
+            (next.tau_d_hat[i] - want_tau).abs() < 1e-12 * m * g,
+            "tau_d_hat[{i}]"
+        );
+    }
 }

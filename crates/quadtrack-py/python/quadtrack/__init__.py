@@ -8,7 +8,8 @@ equation numbers are the paper's. This package is a thin layer over quadtrack's 
 * :class:`Params`: the parameter vector p, read and set by slot name, validated;
 * :func:`evaluate`: every named output of the law's step at one point or a batch;
 * :class:`FlightController`: the deployable controller with its observers (68), (75), rotor
-  limits and fallback, one ``step`` per control period;
+  limits, the vehicle's rotor geometry (:class:`RotorGeometry`) and fallback, one ``step`` per
+  control period;
 * :mod:`quadtrack.rotorpy`: a drop-in RotorPy controller.
 
 Conventions (the law's): q = [q0, q1, q2, q3], scalar first, body to earth; omega the body rate;
@@ -28,6 +29,7 @@ from ._quadtrack import (
     FlightController,
     Params,
     PointError,
+    RotorGeometry,
     Step,
 )
 from ._quadtrack import evaluate as _evaluate
@@ -37,6 +39,7 @@ __all__ = [
     "Params",
     "evaluate",
     "FlightController",
+    "RotorGeometry",
     "Step",
     "PointError",
     "QUATERNION_NORM_TOLERANCE",

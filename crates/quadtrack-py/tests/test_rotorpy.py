@@ -1,0 +1,227 @@
+"""quadtrack.rotorpy: conventions against RotorPy's own model, the adapter's checks, the derivative
+report and its corrections, and flights on RotorPy's multirotor for each of its vehicle files."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+rotorpy = pytest.importorskip("rotorpy", reason="RotorPy is not installed (.ci/python installs it)")
+
+from rotorpy.controllers.quadrotor_control import SE3Control  # noqa: E402
+from rotorpy.trajectories.circular_traj import ThreeDCircularTraj  # noqa: E402
+from rotorpy.trajectories.lissajous_traj import TwoDLissajous  # noqa: E402
+from rotorpy.trajectories.minsnap import MinSnap  # noqa: E402
+from rotorpy.vehicles import (  # noqa: E402
+    crazyflie_params,
+    crazyfliebrushless_params,
+    hummingbird_params,
+    px4_sihsim_quadx_params,
+)
+from rotorpy.vehicles.multirotor import Multirotor  # noqa: E402
+
+import quadtrack  # noqa: E402
+import quadtrack.rotorpy as qr  # noqa: E402
+
+VEHICLES = {
+    "hummingbird": hummingbird_params.quad_params,
+    "crazyflie": crazyflie_params.quad_params,
+    "crazyfliebrushless": crazyfliebrushless_params.quad_params,
+    "px4_sihsim_quadx": px4_sihsim_quadx_params.quad_params,
+    "paper (hummingbird aero)": qr.paper_vehicle(hummingbird_params.quad_params),
+}
+
+
+def circle():
+    return ThreeDCircularTraj(center=np.array([0.0, 0.0, 1.0]), radius=np.array([1.0, 1.0, 0.3]),
+                              freq=np.array([0.2, 0.2, 0.1]))
+
+
+def lissajous():
+    return TwoDLissajous(A=1.0, B=1.0, a=0.5, b=1.0, height=1.0)
+
+
+def minsnap():
+    pts = np.array([[0, 0, 1], [1.5, 0, 1.5], [1.5, 1.5, 1], [0, 1.5, 1.5], [0, 0, 1]], dtype=float)
+    return MinSnap(points=pts, v_avg=0.8, verbose=False)
+
+
+# ------------------------------------------------------------------------------------------
+# Conventions
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_geometry_is_rotorpys_allocation(name):
+    """The geometry built from quad_params is RotorPy's own f_to_TM (up to rounding: 1e-15
+    relative) and its inverse TM_to_f."""
+    qp = VEHICLES[name]
+    geo = qr.geometry_from_rotorpy(qp)
+    veh = Multirotor(qp)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        f = rng.uniform(0.0, 1.0, 4) * qr.rotor_limits_from_rotorpy(qp)[1]
+        thrust, tau = geo.wrench(f)
+        tm = veh.f_to_TM @ f
+        assert np.allclose([thrust, *tau], tm, rtol=1e-13, atol=1e-15 * np.max(np.abs(tm)))
+        assert np.allclose(geo.forces(thrust, tau), veh.TM_to_f @ tm, rtol=1e-10, atol=1e-12 * np.max(f))
+
+
+def test_state_and_reference_mapping():
+    yaw = 0.7
+    state = {"x": np.array([1.0, 2.0, 3.0]), "v": np.array([0.1, 0.2, 0.3]),
+             "q": np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]), "w": np.array([0.4, 0.5, 0.6])}
+    x = qr.law_state(state)
+    L = quadtrack.layout.x
+    assert np.array_equal(x[L["eta1"].slice], state["x"]) and np.array_equal(x[L["omega"].slice], state["w"])
+    assert np.allclose(x[L["q"].slice], [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)], rtol=0, atol=1e-16)
+    # A norm drift within 1e-3 is normalised; a bad quaternion is passed on for the controller to refuse.
+    state["q"] = state["q"] * (1 + 5e-4)
+    assert abs(np.linalg.norm(qr.law_state(state)[L["q"].slice]) - 1) < 1e-15
+    state["q"] = state["q"] * 1.1
+    assert abs(np.linalg.norm(qr.law_state(state)[L["q"].slice]) - 1.1 * (1 + 5e-4)) < 1e-12
+    flat = qr.PaperHelix().update(3.0)
+    r = qr.law_reference(flat)
+    R = quadtrack.layout.r
+    assert np.array_equal(r[R["eta1d_d4"].slice], flat["x_ddddot"]) and r[R["psid"].offset] == 0.03
+    del flat["yaw_ddot"]
+    assert qr.law_reference(flat)[R["psid_d2"].offset] == 0.0
+
+
+def test_hover_command_is_rotorpys_hover():
+    """On a set point at hover the law asks each rotor for m g / 4 (RotorPy's g = 9.81)."""
+    qp = VEHICLES["crazyflie"]
+    c = qr.QuadtrackController(qp, 0.01, disturbance_observer=None)
+    state = {"x": np.zeros(3), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]), "w": np.zeros(3),
+             "rotor_speeds": np.zeros(4)}
+    flat = {k: np.zeros(3) for k in ("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")}
+    out = c.update(0.0, state, {**flat, "yaw": 0.0, "yaw_dot": 0.0, "yaw_ddot": 0.0})
+    mg4 = qp["mass"] * 9.81 / 4
+    assert np.allclose(out["cmd_motor_thrusts"], mg4, rtol=1e-14)
+    assert np.allclose(out["cmd_motor_speeds"], np.sqrt(mg4 / qp["k_eta"]), rtol=1e-14)
+    assert out["cmd_thrust"] == pytest.approx(4 * mg4, rel=1e-14) and np.allclose(out["cmd_moment"], 0, atol=1e-18)
+    assert set(out) >= {"cmd_motor_speeds", "cmd_motor_thrusts", "cmd_thrust", "cmd_moment",
+                        "cmd_q", "cmd_w", "cmd_v", "cmd_acc"}
+    assert np.allclose(out["cmd_q"], [0, 0, 0, 1], atol=1e-15)
+
+
+def test_adapter_refuses_what_it_cannot_fly():
+    qp = dict(VEHICLES["hummingbird"], Ixy=1e-5)
+    with pytest.raises(ValueError, match="diagonal"):
+        qr.QuadtrackController(qp, 0.01)
+    c = qr.QuadtrackController(VEHICLES["hummingbird"], 0.01)
+    traj = qr.PaperHelix()
+    st = qr.start_on(traj, c.params)
+    st["rotor_speeds"] = np.zeros(4)
+    c.update(0.0, st, traj.update(0.0))
+    c.update(0.01, st, traj.update(0.01))
+    with pytest.raises(ValueError, match="period"):
+        c.update(0.03, st, traj.update(0.03))
+    c.reset()
+    c.update(5.0, st, traj.update(5.0))  # a new run after reset
+    with pytest.raises(ValueError, match="observer_input"):
+        qr.QuadtrackController(VEHICLES["hummingbird"], 0.01, observer_input="imu")
+    # A non-finite measurement is the controller's fallback, not an exception.
+    bad = dict(st, x=np.array([np.nan, 0.0, 0.0]))
+    c.update(5.01, bad, traj.update(5.01))
+    assert c.last_step.status == "fallback" and c.last_step.error_field == "eta1[0]"
+
+
+def test_derivative_check_warns_on_wrong_derivatives_only():
+    qp = VEHICLES["hummingbird"]
+    # The circle's z jerk has the wrong sign: the jerk disagrees with the difference of the
+    # acceleration, and the snap with the difference of the (wrong) jerk; one warning each.
+    for traj, expect in ((circle(), ["x_dddot", "x_ddddot"]), (qr.corrected(circle()), [])):
+        c = qr.QuadtrackController(qp, 0.01, check_derivatives=True)
+        st = qr.start_on(traj, c.params)
+        st["rotor_speeds"] = np.zeros(4)
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            for k in range(300):
+                c.update(k * 0.01, st, traj.update(k * 0.01))
+        msgs = [str(m.message) for m in w if issubclass(m.category, RuntimeWarning)]
+        assert [m.split("'")[1] for m in msgs] == expect, msgs
+
+
+# ------------------------------------------------------------------------------------------
+# RotorPy's trajectories
+# ------------------------------------------------------------------------------------------
+
+
+def wrong(report, limit=1e-6):
+    return {k: v for k, v in report.items() if v[0] > limit}
+
+
+def test_derivative_report_finds_rotorpys_errors_and_corrected_fixes_them():
+    """Central differences at h = 1e-4 s: their own error is h^2/6 |next derivative| < 1e-8 on
+    these trajectories, so a derivative off by more than 1e-6 is wrong."""
+    ms = minsnap()
+    end = float(ms.t_keyframes[-1])
+    cases = [
+        ("circle", circle(), ["x_dddot", "x_ddddot"]),
+        ("circle yaw_bool", ThreeDCircularTraj(yaw_bool=True), ["x_dddot", "x_ddddot", "yaw_ddot"]),
+        ("lissajous", lissajous(), []),
+        ("lissajous yaw_bool", TwoDLissajous(yaw_bool=True), ["yaw_ddot"]),
+        ("minsnap, after its end", ms, ["x_ddddot"]),
+    ]
+    for name, traj, bad in cases:
+        t0, t1 = (end + 0.5, end + 3.0) if "after" in name else (0.5, 9.5)
+        assert sorted(wrong(qr.derivative_report(traj, t0, t1))) == sorted(bad), name
+        assert wrong(qr.derivative_report(qr.corrected(traj), t0, t1)) == {}, name
+    # Inside its duration MinSnap's derivatives are right (at the keyframes, where its piecewise
+    # polynomials join, the central difference straddles two pieces: stay 1e-3 s away).
+    inner = qr.derivative_report(ms, 0.05, end - 0.05, n=97)
+    assert wrong(inner, 1e-5) == {}, inner
+    fwd = ThreeDCircularTraj(radius=np.array([1.0, 1.0, 0.0]), yaw_traj="forward")
+    assert "yaw_ddot" in wrong(qr.derivative_report(fwd, 0.5, 9.5))
+    assert wrong(qr.derivative_report(qr.corrected(
+        ThreeDCircularTraj(radius=np.array([1.0, 1.0, 0.0]), yaw_traj="forward")), 0.5, 9.5)) == {}
+
+
+# ------------------------------------------------------------------------------------------
+# Flights
+# ------------------------------------------------------------------------------------------
+
+# RotorPy's default solve_ivp tolerances (rtol 1e-3) would dominate the exact case: tight ones.
+TIGHT = {"method": "DOP853", "rtol": 1e-11, "atol": 1e-12}
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_exact_model_flight_stays_on_the_reference(name):
+    """No aerodynamics, instant motors, a trajectory with right derivatives (the corrected circle,
+    1 m at 0.05 Hz), started on it: the plant is the law's model and the feedforward is exact,
+    so the only error is the zero-order hold of the 100 Hz command; the position error stays
+    <= 1e-4 m over 10 s (measured 8.8e-6 m on every vehicle; the hold's error grows about as the
+    cube of the frequency: 8.1e-5 m at 0.1 Hz, 6e-4 m at 0.2 Hz). No aerodynamics: no drag in
+    the law either (linear_drag=None)."""
+    qp = VEHICLES[name]
+    traj = qr.corrected(ThreeDCircularTraj(center=np.array([0.0, 0.0, 1.0]), radius=np.array([1.0, 1.0, 0.3]),
+                                           freq=np.array([0.05, 0.05, 0.025])))
+    c = qr.QuadtrackController(qp, 0.01, linear_drag=None)
+    run = qr.fly(qp, c, traj, 10.0, 0.01, aero=False, instant_motors=True, integrator_kwargs=TIGHT)
+    assert run["status"] == "complete"
+    print(f"{name}: largest error {run['error'].max():.2e} m")
+    assert run["error"].max() <= 1e-4
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+@pytest.mark.parametrize("tname", ["circle", "lissajous", "minsnap"])
+def test_flight_with_aerodynamics_and_motor_lag(name, tname):
+    """RotorPy's aerodynamics and motor lag on: the run completes; its RMS error over the second
+    half is printed (docs/ROTORPY.md has the table) and bounded by 5 cm, far below a failure."""
+    qp = VEHICLES[name]
+    traj = qr.corrected({"circle": circle, "lissajous": lissajous, "minsnap": minsnap}[tname]())
+    run = qr.fly(qp, qr.QuadtrackController(qp, 0.01), traj, 16.0, 0.01)
+    assert run["status"] == "complete"
+    r = qr.rms(run, 8.0)
+    print(f"{name} {tname}: RMS error over the second half {r:.2e} m")
+    assert r < 5e-2
+
+
+def test_se3control_flies_through_fly():
+    """The comparison's baseline runs through the same loop."""
+    qp = VEHICLES["hummingbird"]
+    run = qr.fly(qp, SE3Control(qp), qr.corrected(circle()), 5.0, 0.01)
+    assert run["status"] == "complete" and qr.rms(run, 2.5) < 0.2
