@@ -70,6 +70,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--period", type=float, default=0.01)
     ap.add_argument("--no-aero", action="store_true", help="RotorPy's aerodynamics off")
+    ap.add_argument("--observer-input", default="command", choices=["command", "rotor_speeds"],
+                    help="what the observers of the first two quadtrack rows are fed (QuadtrackController's observer_input)")
     ap.add_argument("--out", default=None, help="folder for table.md and rotorpy_compare.png")
     ap.add_argument("--quick", action="store_true", help="10 s (a smoke test)")
     a = ap.parse_args(argv)
@@ -81,7 +83,10 @@ def main(argv=None) -> int:
     start = a.start or ("paper" if a.trajectory == "helix" else "on")
     init = dict(qr.PAPER_START) if start == "paper" else None
     controllers = {
-        "quadtrack (defaults: observers (75), D of rotor drag)": lambda: qr.QuadtrackController(qp, a.period),
+        "quadtrack (defaults: observers (75), D of rotor drag)": lambda: qr.QuadtrackController(
+            qp, a.period, observer_input=a.observer_input),
+        "quadtrack, observers (75) on, D = 0": lambda: qr.QuadtrackController(
+            qp, a.period, linear_drag=None, observer_input=a.observer_input),
         "quadtrack, the paper's law alone (no observers, D = 0)": lambda: qr.QuadtrackController(
             qp, a.period, disturbance_observer=None, linear_drag=None),
         "SE3Control (RotorPy defaults)": lambda: SE3Control(qp),
@@ -94,7 +99,8 @@ def main(argv=None) -> int:
         rows.append((name, run["status"], run["error"][-1], qr.rms(run, half), float(np.max(run["error"])),
                      run["saturated"], run["update_time"] * 1e6))
     title = (f"{a.vehicle}, {a.trajectory}, start {start}, {duration:g} s at {1 / a.period:g} Hz, "
-             f"aerodynamics {'off' if a.no_aero else 'on'}, RotorPy motor lag on")
+             f"aerodynamics {'off' if a.no_aero else 'on'}, RotorPy motor lag on, observers fed the "
+             f"{'measured rotor speeds' if a.observer_input == 'rotor_speeds' else 'command'}")
     lines = [f"{title}", "",
              "| controller | run | final error (m) | RMS error, second half (m) | largest error (m) | saturated | update (us) |",
              "|---|---|---:|---:|---:|---:|---:|"]
@@ -110,10 +116,18 @@ def main(argv=None) -> int:
     return 0
 
 
+def _umask_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def write_atomic(path: str, data: bytes) -> None:
+    """Written to a temporary name in the same folder, then renamed: complete or absent."""
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", prefix=".tmp-")
     with os.fdopen(fd, "wb") as f:
         f.write(data)
+    os.chmod(tmp, _umask_mode())
     os.replace(tmp, path)
 
 
@@ -136,6 +150,7 @@ def plot(runs, title: str, path: str) -> None:
     os.close(fd)
     fig.savefig(tmp, dpi=120)
     plt.close(fig)
+    os.chmod(tmp, _umask_mode())
     os.replace(tmp, path)
 
 

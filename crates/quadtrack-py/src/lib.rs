@@ -9,7 +9,7 @@
 //! (a `ValueError`) naming its index and the field; a bad measurement of the flight controller is
 //! a fallback status, as in Rust. Non-contiguous arrays are read through their strides.
 
-use numpy::ndarray::{Array1, Array2, ArrayView2, Axis};
+use numpy::ndarray::{Array1, Array2};
 use numpy::{
     Element, IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
     PyUntypedArrayMethods,
@@ -320,12 +320,13 @@ impl<'py> Rows<'py> {
     }
 }
 
-fn row<const N: usize>(v: &ArrayView2<'_, f64>, i: usize) -> [f64; N] {
-    let r = v.index_axis(Axis(0), if v.shape()[0] == 1 { 0 } else { i });
+/// Row `i` of rows stored one after the other (`rows` of [`owned_rows`]; a single row stands for
+/// every row: broadcast).
+#[inline]
+fn row<const N: usize>(rows: &[f64], i: usize) -> [f64; N] {
+    let k = if rows.len() == N { 0 } else { i };
     let mut out = [0.0; N];
-    for (o, x) in out.iter_mut().zip(r.iter()) {
-        *o = *x;
-    }
+    out.copy_from_slice(&rows[k * N..(k + 1) * N]);
     out
 }
 
@@ -415,19 +416,15 @@ fn evaluate<'py>(
     }
     let batch = lens.first().map(|&(n, _)| n);
     let n = batch.unwrap_or(1);
-    let (xv, rv, fv) = (
-        owned_rows(&xs, x::SIZE)?,
-        owned_rows(&rs, r::SIZE)?,
-        owned_rows(&fds, f_d_hat::SIZE)?,
-    );
+    let (xv, rv, fv) = (owned_rows(&xs), owned_rows(&rs), owned_rows(&fds));
     let result = py.detach(|| -> Result<Vec<f64>, (usize, Error)> {
         let mut out = vec![0.0; n * N_OUTPUTS];
         for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
             let flat = ctrl
                 .step_flat(
-                    &row::<{ x::SIZE }>(&xv.view(), i),
-                    &row::<{ r::SIZE }>(&rv.view(), i),
-                    &row::<{ f_d_hat::SIZE }>(&fv.view(), i),
+                    &row::<{ x::SIZE }>(&xv, i),
+                    &row::<{ r::SIZE }>(&rv, i),
+                    &row::<{ f_d_hat::SIZE }>(&fv, i),
                 )
                 .map_err(|e| (i, e))?;
             o.copy_from_slice(&flat);
@@ -463,23 +460,23 @@ fn _baseline_loop(
     r: &Bound<'_, PyAny>,
     params: &Params,
 ) -> PyResult<(f64, f64)> {
-    let xs = owned_rows(&Rows::new(x, "x", x::SIZE)?, x::SIZE)?;
-    let rs = owned_rows(&Rows::new(r, "r", r::SIZE)?, r::SIZE)?;
-    if xs.nrows() != rs.nrows() {
+    let xs = owned_rows(&Rows::new(x, "x", x::SIZE)?);
+    let rs = owned_rows(&Rows::new(r, "r", r::SIZE)?);
+    if xs.len() / x::SIZE != rs.len() / r::SIZE {
         return Err(PyValueError::new_err(
             "x and r need the same number of rows",
         ));
     }
     let p = *params.inner.as_array();
     Ok(py.detach(|| {
-        let n = xs.nrows();
+        let n = xs.len() / x::SIZE;
         let fd = [0.0; f_d_hat::SIZE];
         let mut out = vec![0.0; n * N_OUTPUTS];
         let start = std::time::Instant::now();
         for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
             let step = quadtrack_generated::exact::step(
-                &row::<{ x::SIZE }>(&xs.view(), i),
-                &row::<{ r::SIZE }>(&rs.view(), i),
+                &row::<{ x::SIZE }>(&xs, i),
+                &row::<{ r::SIZE }>(&rs, i),
                 &p,
                 &fd,
             );
@@ -490,13 +487,14 @@ fn _baseline_loop(
     }))
 }
 
-/// The rows of a batch input in a standard-layout array of their own (a contiguous input is
+/// The rows of a batch input one after the other in a vector of their own (a contiguous input is
 /// copied once, a strided one read through its strides), so that the loop runs without the GIL.
-fn owned_rows(rows: &Rows<'_>, width: usize) -> PyResult<Array2<f64>> {
+fn owned_rows(rows: &Rows<'_>) -> Vec<f64> {
     let a = rows.array.as_array();
-    let n = if rows.batched { a.shape()[0] } else { 1 };
-    let v: Vec<f64> = a.iter().copied().collect();
-    Array2::from_shape_vec((n, width), v).map_err(|e| PyValueError::new_err(e.to_string()))
+    match a.as_slice() {
+        Some(s) => s.to_vec(),
+        None => a.iter().copied().collect(),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
