@@ -40,25 +40,50 @@ pub const V1_MAX: f64 = 20.0;
 /// A point of the search, `[eta1e (3), v1 (3), t]`.
 pub type SearchPoint = [f64; 7];
 
+/// The box of the search: eta1e in [-eta1e_max, eta1e_max]^3 m, |v1|_2 <= v1_max m/s.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SearchBox {
+    /// Half-width of the position-error box (m).
+    pub eta1e_max: f64,
+    /// Radius of the velocity ball (m/s).
+    pub v1_max: f64,
+}
+
+/// check-gains' box: eta1e in [-100, 100]^3 m, |v1| <= 20 m/s.
+pub const DEFAULT_BOX: SearchBox = SearchBox {
+    eta1e_max: ETA1E_MAX,
+    v1_max: V1_MAX,
+};
+
 /// Whether `z` lies in the search domain: eta1e in [-100, 100]^3 m, |v1|_2 <= 20 m/s,
 /// t in [0, horizon].
 pub fn in_domain(z: &SearchPoint, horizon: f64) -> bool {
+    in_box(z, horizon, &DEFAULT_BOX)
+}
+
+/// Whether `z` lies in `bx` with t in [0, horizon].
+pub fn in_box(z: &SearchPoint, horizon: f64, bx: &SearchBox) -> bool {
     let speed = (z[3] * z[3] + z[4] * z[4] + z[5] * z[5]).sqrt();
-    z[..3].iter().all(|e| e.abs() <= ETA1E_MAX)
-        && speed <= V1_MAX
+    z[..3].iter().all(|e| e.abs() <= bx.eta1e_max)
+        && speed <= bx.v1_max
         && (0.0..=horizon).contains(&z[6])
 }
 
 /// The nearest point of the search domain: eta1e and t clamped, v1 scaled back onto the ball.
 pub fn project(z: &SearchPoint, horizon: f64) -> SearchPoint {
+    project_box(z, horizon, &DEFAULT_BOX)
+}
+
+/// [`project`] onto `bx`.
+pub fn project_box(z: &SearchPoint, horizon: f64, bx: &SearchBox) -> SearchPoint {
     let mut y = *z;
     for e in &mut y[..3] {
-        *e = e.clamp(-ETA1E_MAX, ETA1E_MAX);
+        *e = e.clamp(-bx.eta1e_max, bx.eta1e_max);
     }
     let speed = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt();
-    if speed > V1_MAX {
+    if speed > bx.v1_max {
         // Slightly inside, so that rounding of the scaled components cannot leave the ball.
-        let s = V1_MAX / speed * (1.0 - f64::EPSILON);
+        let s = bx.v1_max / speed * (1.0 - f64::EPSILON);
         for v in &mut y[3..6] {
             *v *= s;
         }
@@ -89,6 +114,18 @@ pub fn search_min_omega3_traced(
     seed: u64,
     visit: &mut dyn FnMut(&SearchPoint),
 ) -> (f64, [f64; 3], [f64; 3], f64) {
+    search_min_omega3_box(ctrl, reference, horizon, seed, &DEFAULT_BOX, visit)
+}
+
+/// [`search_min_omega3_traced`] over the box `bx` (the same seeded method, scaled to the box).
+pub fn search_min_omega3_box(
+    ctrl: &Controller,
+    reference: RefFn,
+    horizon: f64,
+    seed: u64,
+    bx: &SearchBox,
+    visit: &mut dyn FnMut(&SearchPoint),
+) -> (f64, [f64; 3], [f64; 3], f64) {
     let p = *ctrl.param_array();
     let mut eval = |z: &SearchPoint| -> f64 {
         visit(z);
@@ -116,9 +153,9 @@ pub fn search_min_omega3_traced(
             let scale = 10f64.powf(-2.0 * rng.uniform());
             let mut z = [0.0; 7];
             for v in z.iter_mut().take(3) {
-                *v = scale * ETA1E_MAX * (2.0 * rng.uniform() - 1.0);
+                *v = scale * bx.eta1e_max * (2.0 * rng.uniform() - 1.0);
             }
-            let speed = V1_MAX * rng.uniform();
+            let speed = bx.v1_max * rng.uniform();
             let dir: [f64; 3] = core::array::from_fn(|_| rng.gauss());
             let n = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
             for (v, d) in z[3..6].iter_mut().zip(dir) {
@@ -126,7 +163,7 @@ pub fn search_min_omega3_traced(
             }
             z[6] = horizon * rng.uniform();
             // Rounding of the products may put a component a few ulp outside: project.
-            let z = project(&z, horizon);
+            let z = project_box(&z, horizon, bx);
             (eval(&z), z)
         })
         .collect();
@@ -140,7 +177,7 @@ pub fn search_min_omega3_traced(
                 for s in [1.0, -1.0] {
                     let mut y = z;
                     y[i] += s * step[i];
-                    let y = project(&y, horizon);
+                    let y = project_box(&y, horizon, bx);
                     let fy = eval(&y);
                     if fy < fz {
                         (fz, z, improved) = (fy, y, true);

@@ -3,3 +3,5 @@
 #![forbid(unsafe_code)]
 
 pub mod check_gains;
+pub mod shipped;
+pub mod tuning;

@@ -2,22 +2,22 @@
 //!
 //! * `eval`: evaluate the generated law at points given as JSON;
 //! * `simulate`: run a scenario (the paper's Section 6 by default) and write CSV, summary and plots;
-//! * `check-gains`: the paper's conditions (28), (6), (41) and the exact G1 condition, with margins.
+//! * `check-gains`: the paper's conditions (28), (6), (41) and the exact G1 condition, with margins;
+//! * `sweep`: Monte Carlo over initial conditions;
+//! * `tune`: gains for a vehicle with a certificate (docs/TUNING.md).
 
 mod eval;
 mod sweep;
+mod tune;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use quadtrack::Variant;
-use quadtrack_cli::check_gains;
+use quadtrack_cli::{check_gains, shipped};
 use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
 use quadtrack_sim::{ReferenceTrajectory, Scenario};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-/// The paper's scenario (Section 6), built in so that `--scenario paper` works from anywhere.
-const PAPER_SCENARIO: &str = include_str!("../../../scenarios/paper.toml");
 
 #[derive(Parser)]
 #[command(
@@ -62,7 +62,8 @@ enum Command {
     },
     /// Simulate a scenario; writes DIR/trajectory.csv, DIR/summary.json and Figures 1 and 2 (PNG, SVG).
     Simulate {
-        /// `paper` (Section 6, built in) or a scenario TOML file (schema: docs/SCENARIOS.md).
+        /// A shipped scenario by name (`paper`, Section 6; `drag`, `realism`, ...: the files of
+        /// scenarios/, built in) or a scenario TOML file (schema: docs/SCENARIOS.md).
         #[arg(long, default_value = "paper")]
         scenario: String,
         /// Output folder (created if missing).
@@ -124,7 +125,7 @@ enum Command {
         /// Simulated-time cap per run (s).
         #[arg(long, default_value_t = 1500.0)]
         cap: f64,
-        /// `paper` (built in) or a scenario TOML file: gains and reference.
+        /// A shipped scenario by name (built in) or a scenario TOML file: gains, reference, realism.
         #[arg(long, default_value = "paper")]
         scenario: String,
         /// Output folder.
@@ -140,9 +141,38 @@ enum Command {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
+    /// Gains for a vehicle (the scenario's [vehicle], reference, [realism] f_max and motor lag),
+    /// with a certificate: writes DIR/certificate.json, gains.toml, scenario.toml, sweep/
+    /// (method: docs/TUNING.md).
+    Tune {
+        /// A shipped scenario by name or a scenario TOML file (needs [realism] f_max).
+        #[arg(long)]
+        scenario: String,
+        /// Runs of the certificate sweep (seed + 1).
+        #[arg(long, default_value_t = 200)]
+        runs: u64,
+        /// Runs of each candidate's selection sweep (seed).
+        #[arg(long, default_value_t = 24)]
+        candidate_runs: u64,
+        /// Candidates swept (those with the shortest local time constants).
+        #[arg(long, default_value_t = 8)]
+        candidates: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Simulated-time cap per run (s).
+        #[arg(long, default_value_t = 600.0)]
+        cap: f64,
+        /// Largest admissible p99 over the runs of the fraction of time saturated.
+        #[arg(long, default_value_t = 0.05)]
+        max_saturated: f64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Evaluate the paper's conditions on gains and reference, each with its margin.
     CheckGains {
-        /// `paper` (built in) or a scenario TOML file.
+        /// A shipped scenario by name (built in) or a scenario TOML file.
         #[arg(long, default_value = "paper")]
         scenario: String,
     },
@@ -224,6 +254,25 @@ fn main() -> ExitCode {
             out,
         } => run_sweep(runs, seed, shard.unwrap_or((0, 1)), cap, &scenario, &out),
         Command::SweepMerge { out, shards } => run_sweep_merge(&out, &shards),
+        Command::Tune {
+            scenario,
+            runs,
+            candidate_runs,
+            candidates,
+            seed,
+            cap,
+            max_saturated,
+            out,
+        } => run_tune(&tune::TuneArgs {
+            scenario: &scenario,
+            runs,
+            candidate_runs,
+            candidates,
+            seed,
+            cap,
+            max_saturated,
+            out: &out,
+        }),
     };
     match res {
         Ok(true) => ExitCode::SUCCESS,
@@ -253,11 +302,7 @@ fn run_eval(input: &Path, output: Option<&Path>, variant: Variant) -> Result<boo
 }
 
 fn scenario_text(name: &str) -> Result<String, String> {
-    if name == "paper" {
-        Ok(PAPER_SCENARIO.to_string())
-    } else {
-        std::fs::read_to_string(name).map_err(|e| format!("{name}: {e}"))
-    }
+    shipped::text(name).map(|(t, _)| t)
 }
 
 fn run_sweep(
@@ -272,6 +317,7 @@ fn run_sweep(
         return Err(format!("--cap must be > 0, got {cap}"));
     }
     let sc = load_scenario(name)?;
+    sweep::check_base(&sc)?;
     let text = scenario_text(name)?;
     let started = std::time::Instant::now();
     let res = sweep::run_sweep(&sc, name, runs, seed, shard, cap);
@@ -303,12 +349,7 @@ fn run_sweep_merge(out: &Path, shards: &[PathBuf]) -> Result<bool, String> {
 }
 
 fn load_scenario(name: &str) -> Result<Scenario, String> {
-    let res = if name == "paper" {
-        Scenario::from_toml_str(PAPER_SCENARIO, "scenarios/paper.toml")
-    } else {
-        Scenario::load(name)
-    };
-    res.map_err(|e| e.to_string())
+    shipped::load(name)
 }
 
 struct Overrides {
@@ -497,5 +538,33 @@ fn run_check_gains(name: &str) -> Result<bool, String> {
     let (text, ok) =
         check_gains::report(&ctrl, &rf, horizon, &format!("{} ({})", sc.name, sc.file));
     print!("{text}");
+    Ok(ok)
+}
+
+fn run_tune(a: &tune::TuneArgs) -> Result<bool, String> {
+    if !(a.cap.is_finite() && a.cap > 0.0) {
+        return Err(format!("--cap must be > 0, got {}", a.cap));
+    }
+    if a.runs == 0 || a.candidate_runs == 0 || a.candidates == 0 {
+        return Err("--runs, --candidate-runs and --candidates must be >= 1".into());
+    }
+    if !(0.0..=1.0).contains(&a.max_saturated) {
+        return Err(format!(
+            "--max-saturated must be in [0, 1], got {}",
+            a.max_saturated
+        ));
+    }
+    let command = format!(
+        "quadtrack tune --scenario {} --runs {} --candidate-runs {} --candidates {} --seed {} --cap {} --max-saturated {}",
+        a.scenario, a.runs, a.candidate_runs, a.candidates, a.seed, a.cap, a.max_saturated
+    );
+    let started = std::time::Instant::now();
+    let (report, ok) = tune::run(a, command)?;
+    print!("{report}");
+    println!(
+        "  tuned in {:.1} s wall; wrote {}/certificate.json, gains.toml, scenario.toml, sweep/",
+        started.elapsed().as_secs_f64(),
+        a.out.display()
+    );
     Ok(ok)
 }

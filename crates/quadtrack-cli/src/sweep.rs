@@ -8,10 +8,17 @@
 //! axis. Each run is simulated in continuous control with the adaptive integrator (rtol 1e-8,
 //! atol 1e-10) until the convergence test holds at an output row (every 0.1 s):
 //! |eta1 - eta1d| < 1e-3 m, |psi - psid| < 1e-3 rad and |omega_e| < 1e-3 rad/s, or the cap is hit.
+//!
+//! The base scenario's `[realism]` rotor limit `f_max` (commands clamped to `[0, f_max]`) and motor
+//! time constant are kept in every run (they act in continuous control as well); measurement noise,
+//! drawn at zoh samples only, is refused. Per run, over the output rows: the largest excursion
+//! max |eta1 - eta1d|, the fraction of rows with a commanded rotor force outside the rotor limits
+//! `[0, f_max]` (`[0, inf)` without a limit: a negative command counts), and the peak commanded
+//! rotor force.
 
 use quadtrack::layout::x as lx;
 use quadtrack::{State, Vector3, Vector4};
-use quadtrack_sim::math::{norm, quat_norm, sub};
+use quadtrack_sim::math::{norm, quat_norm, sub, wrap_angle};
 use quadtrack_sim::rng::{splitmix, Rng};
 use quadtrack_sim::scenario::{ControlMode, IntegratorConfig};
 use quadtrack_sim::{generated, ReferenceTrajectory, Scenario};
@@ -57,6 +64,18 @@ pub struct RunRecord {
     pub t_end: f64,
     /// The law's error, if the run stopped on one.
     pub error: Option<String>,
+    /// Largest excursion max |eta1 - eta1d| over the output rows (m), against the user's reference.
+    pub max_position_error: f64,
+    /// Fraction of the output rows with a commanded rotor force outside `[0, f_max]`.
+    pub saturated_fraction: f64,
+    /// Peak commanded rotor force over the output rows (N).
+    pub peak_rotor_force: f64,
+    /// Largest speed |v1| over the output rows (m/s).
+    #[serde(default)]
+    pub max_speed: f64,
+    /// With `[rejoin]`: the plans made (replans included).
+    #[serde(default)]
+    pub rejoin_plans: Option<u32>,
 }
 
 /// Everything a sweep (or a merge of shards) knows.
@@ -70,6 +89,12 @@ pub struct SweepRuns {
     pub cap: f64,
     /// Scenario the gains and reference come from.
     pub scenario: String,
+    /// The scenario's rotor limit `f_max` (N), if on.
+    #[serde(default)]
+    pub rotor_limit: Option<f64>,
+    /// The scenario's motor time constant (s), if on.
+    #[serde(default)]
+    pub motor_time_constant: Option<f64>,
     /// The runs done, sorted by k.
     pub records: Vec<RunRecord>,
 }
@@ -93,6 +118,24 @@ pub fn initial_state(seed: u64, k: u64, eta1d0: &Vector3<f64>) -> State {
     }
 }
 
+/// Whether a scenario can be swept: its realism options must act in continuous control.
+pub fn check_base(base: &Scenario) -> Result<(), String> {
+    if base.realism.noise.is_some() {
+        return Err(format!(
+            "{}: realism.noise is drawn at zoh samples, and the sweep runs in continuous control: remove it to sweep this scenario",
+            base.file
+        ));
+    }
+    Ok(())
+}
+
+/// Whether a row's commanded rotor forces leave the rotor limits `[0, f_max]` (`[0, inf)` without
+/// a limit).
+pub fn saturated(rotors_cmd: &[f64; 4], f_max: Option<f64>) -> bool {
+    let hi = f_max.unwrap_or(f64::INFINITY);
+    rotors_cmd.iter().any(|&f| !(0.0..=hi).contains(&f))
+}
+
 /// Simulates run k of a sweep.
 pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
     let reference = base.reference.clone();
@@ -110,22 +153,37 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
     };
     sc.simulation.output_interval = OUTPUT_INTERVAL;
     let mut t_conv = None;
+    // Errors against the user's reference (with [rejoin] the rows' reference is the one in
+    // force, the plan while it runs).
+    let user_error = |row: &quadtrack_sim::Row| -> (f64, f64) {
+        let u = reference.sample(row.t);
+        let e = sub(&row.x.eta1.into(), &u.eta1d[0].into());
+        (norm(&e), wrap_angle(row.psi - u.psid[0]))
+    };
     let mut stop = |row: &quadtrack_sim::Row| {
-        let ok = norm(&row.e_pos) < TOL_POSITION
-            && row.e_psi.abs() < TOL_YAW
-            && norm(&row.diag.omega_e) < TOL_OMEGA_E;
+        let (e, e_psi) = user_error(row);
+        let ok = e < TOL_POSITION && e_psi.abs() < TOL_YAW && norm(&row.diag.omega_e) < TOL_OMEGA_E;
         if ok {
             t_conv = Some(row.t);
         }
         ok
     };
     let res = quadtrack_sim::run_until(&sc, &reference, &generated::factory, &mut stop);
-    let (rows, error) = match res {
-        Ok(p) => (p.result.rows, p.error.map(|e| e.to_string())),
-        Err(e) => (Vec::new(), Some(e.to_string())),
+    let (rows, error, plans) = match res {
+        Ok(p) => (
+            p.result.rows,
+            p.error.map(|e| e.to_string()),
+            p.result.summary.rejoin_plans,
+        ),
+        Err(e) => (Vec::new(), Some(e.to_string()), None),
     };
     let z0 = rows.first().map_or(f64::NAN, |r| r.diag.z0);
     let last = rows.last();
+    let f_max = base.realism.f_max;
+    let n_sat = rows
+        .iter()
+        .filter(|r| saturated(&r.rotors_cmd, f_max))
+        .count();
     RunRecord {
         k,
         x0: x0.to_array(),
@@ -133,9 +191,20 @@ pub fn run_one(base: &Scenario, seed: u64, k: u64, cap: f64) -> RunRecord {
         initial_position_error: norm(&sub(&x0.eta1.into(), &r0.eta1d[0].into())),
         converged: t_conv.is_some(),
         t_converge: t_conv,
-        final_position_error: last.map_or(f64::NAN, |r| norm(&r.e_pos)),
+        final_position_error: last.map_or(f64::NAN, |r| user_error(r).0),
         t_end: last.map_or(0.0, |r| r.t),
         error,
+        max_position_error: rows
+            .iter()
+            .map(|r| user_error(r).0)
+            .fold(f64::NAN, f64::max),
+        max_speed: rows.iter().map(|r| r.x.v1.norm()).fold(f64::NAN, f64::max),
+        rejoin_plans: plans,
+        saturated_fraction: n_sat as f64 / rows.len().max(1) as f64,
+        peak_rotor_force: rows
+            .iter()
+            .flat_map(|r| r.rotors_cmd)
+            .fold(f64::NAN, f64::max),
     }
 }
 
@@ -172,6 +241,8 @@ pub fn run_sweep(
         runs_total: runs,
         cap,
         scenario: name.to_string(),
+        rotor_limit: base.realism.f_max,
+        motor_time_constant: base.realism.motor_time_constant,
         records,
     }
 }
@@ -185,6 +256,8 @@ pub fn merge(parts: Vec<SweepRuns>) -> Result<SweepRuns, String> {
             || p.cap != all.cap
             || p.scenario != all.scenario
             || p.runs_total != all.runs_total
+            || p.rotor_limit != all.rotor_limit
+            || p.motor_time_constant != all.motor_time_constant
         {
             return Err(format!(
                 "shards differ: seed {} vs {}, cap {} vs {}, scenario {} vs {}, runs {} vs {}",
@@ -217,14 +290,90 @@ struct Worst {
     initial_position_error: f64,
 }
 
-#[derive(Serialize)]
-struct TimeStats {
-    min: f64,
-    median: f64,
-    p90: f64,
-    p99: f64,
-    max: f64,
-    mean: f64,
+/// Times to converge over the converged runs (s).
+#[derive(Clone, Debug, Serialize)]
+pub struct TimeStats {
+    /// Fastest.
+    pub min: f64,
+    /// Median.
+    pub median: f64,
+    /// 90th percentile.
+    pub p90: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Slowest.
+    pub max: f64,
+    /// Mean.
+    pub mean: f64,
+}
+
+/// What a sweep measured, over its runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct Figures {
+    /// Runs that converged.
+    pub converged: usize,
+    /// Their fraction of the runs.
+    pub converged_fraction: f64,
+    /// Times to converge (none converged: `None`).
+    pub time_to_converge: Option<TimeStats>,
+    /// Largest excursion max |eta1 - eta1d| per run (m).
+    pub max_position_error: Option<Spread>,
+    /// Fraction of time saturated per run.
+    pub saturated_fraction: Option<Spread>,
+    /// Peak commanded rotor force per run (N).
+    pub peak_rotor_force: Option<Spread>,
+    /// Largest speed |v1| per run (m/s).
+    pub max_speed: Option<Spread>,
+}
+
+/// The figures of a sweep's runs.
+pub fn figures(s: &SweepRuns) -> Figures {
+    let mut times: Vec<f64> = s.records.iter().filter_map(|r| r.t_converge).collect();
+    times.sort_by(f64::total_cmp);
+    let per_run = |f: fn(&RunRecord) -> f64| Spread::of(s.records.iter().map(f));
+    Figures {
+        converged: times.len(),
+        converged_fraction: times.len() as f64 / s.records.len().max(1) as f64,
+        time_to_converge: (!times.is_empty()).then(|| TimeStats {
+            min: times[0],
+            median: quantile(&times, 0.5),
+            p90: quantile(&times, 0.9),
+            p99: quantile(&times, 0.99),
+            max: times[times.len() - 1],
+            mean: times.iter().sum::<f64>() / times.len() as f64,
+        }),
+        max_position_error: per_run(|r| r.max_position_error),
+        saturated_fraction: per_run(|r| r.saturated_fraction),
+        peak_rotor_force: per_run(|r| r.peak_rotor_force),
+        max_speed: per_run(|r| r.max_speed),
+    }
+}
+
+/// Largest, median and p99 of a per-run figure over the runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct Spread {
+    /// Median over the runs.
+    pub median: f64,
+    /// 99th percentile over the runs.
+    pub p99: f64,
+    /// Largest over the runs.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `v` (finite entries only; `None` when there is none).
+    pub fn of(v: impl Iterator<Item = f64>) -> Option<Spread> {
+        let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        Some(Spread {
+            median: quantile(&v, 0.5),
+            p99: quantile(&v, 0.99),
+            max: v[v.len() - 1],
+        })
+    }
 }
 
 #[derive(Serialize)]
@@ -237,10 +386,11 @@ struct Summary<'a> {
     scenario: &'a str,
     convergence_test: String,
     initial_ranges: &'static str,
-    converged: usize,
-    converged_fraction: f64,
     failures: Vec<u64>,
-    time_to_converge: Option<TimeStats>,
+    rotor_limit: Option<f64>,
+    motor_time_constant: Option<f64>,
+    #[serde(flatten)]
+    figures: Figures,
     worst: Vec<Worst>,
 }
 
@@ -276,17 +426,10 @@ pub fn write(dir: &Path, s: &SweepRuns, base_toml: &str) -> Result<String, Strin
             "|eta1 - eta1d| < {TOL_POSITION} m, |psi - psid| < {TOL_YAW} rad, |omega_e| < {TOL_OMEGA_E} rad/s at an output row (every 0.1 s)"
         ),
         initial_ranges: "position error U[-20,20] m per axis; |v1| U[0,5] m/s, direction uniform; q uniform on S^3; omega U[-3,3] rad/s per axis",
-        converged: times.len(),
-        converged_fraction: times.len() as f64 / s.records.len().max(1) as f64,
         failures: failures.iter().map(|r| r.k).collect(),
-        time_to_converge: (!times.is_empty()).then(|| TimeStats {
-            min: times[0],
-            median: quantile(&times, 0.5),
-            p90: quantile(&times, 0.9),
-            p99: quantile(&times, 0.99),
-            max: times[times.len() - 1],
-            mean: times.iter().sum::<f64>() / times.len() as f64,
-        }),
+        rotor_limit: s.rotor_limit,
+        motor_time_constant: s.motor_time_constant,
+        figures: figures(s),
         worst: worst
             .iter()
             .take(10)
@@ -315,17 +458,51 @@ pub fn write(dir: &Path, s: &SweepRuns, base_toml: &str) -> Result<String, Strin
     }
     let mut out = format!(
         "sweep: {} of {} runs converged ({:.1} %), seed {}, cap {} s\n",
-        summary.converged,
+        summary.figures.converged,
         summary.runs,
-        100.0 * summary.converged_fraction,
+        100.0 * summary.figures.converged_fraction,
         s.seed,
         s.cap
     );
-    if let Some(tc) = &summary.time_to_converge {
+    if let Some(tc) = &summary.figures.time_to_converge {
         out += &format!(
             "  time to converge: min {:.1} s, median {:.1} s, p90 {:.1} s, p99 {:.1} s, max {:.1} s, mean {:.1} s\n",
             tc.min, tc.median, tc.p90, tc.p99, tc.max, tc.mean
         );
+    }
+    let limits = match (s.rotor_limit, s.motor_time_constant) {
+        (None, None) => "no rotor limit, no motor lag".to_string(),
+        (f, t) => format!(
+            "rotor forces {}, motor lag {}",
+            f.map_or("unlimited".into(), |f| format!("clamped to [0, {f}] N")),
+            t.map_or("off".into(), |t| format!("T_m = {t} s"))
+        ),
+    };
+    out += &format!("  {limits}\n");
+    for (what, sp, unit) in [
+        (
+            "largest excursion max|eta1 - eta1d|",
+            &summary.figures.max_position_error,
+            " m",
+        ),
+        (
+            "fraction of time saturated",
+            &summary.figures.saturated_fraction,
+            "",
+        ),
+        (
+            "peak commanded rotor force",
+            &summary.figures.peak_rotor_force,
+            " N",
+        ),
+        ("largest speed |v1|", &summary.figures.max_speed, " m/s"),
+    ] {
+        if let Some(sp) = sp {
+            out += &format!(
+                "  {what}: median {:.4}{unit}, p99 {:.4}{unit}, max {:.4}{unit}\n",
+                sp.median, sp.p99, sp.max
+            );
+        }
     }
     out += "  slowest runs (k, time to converge, initial z0):\n";
     for w in summary.worst.iter().take(5) {

@@ -102,3 +102,133 @@ fn bad_shard_is_rejected() {
     ]);
     assert!(!ok && out.contains("0 <= I < K"), "{out}");
 }
+
+/// The paper's scenario with a rotor limit and motor lag (`[realism]`), written next to the runs.
+fn limited_scenario(d: &Path, f_max: f64) -> PathBuf {
+    let paper = include_str!("../../../scenarios/paper.toml");
+    let text = format!("{paper}\n[realism]\nf_max = {f_max}\nmotor_time_constant = 0.02\n");
+    std::fs::create_dir_all(d).unwrap();
+    let p = d.join("limited.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Columns of a trajectory.csv by header name.
+fn csv_columns(p: &Path, names: &[&str]) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).unwrap())
+        .collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    idx.iter()
+        .map(|&i| rows.iter().map(|r| r[i]).collect())
+        .collect()
+}
+
+#[test]
+fn sweep_reports_excursion_saturation_and_peak_force_as_the_replayed_trajectory_shows() {
+    let d = dir("limits");
+    let f_max = 1.6;
+    let sc = limited_scenario(&d, f_max);
+    // 8 s: too short to converge, so every run is written as a replay, whose trajectory.csv has
+    // the same output rows (every 0.1 s, same integrator): the sweep's per-run figures are
+    // recomputed from that file's columns, independently of the sweep's code.
+    let out = d.join("sweep");
+    let (ok, text) = quadtrack(&[
+        "sweep",
+        "--runs",
+        "2",
+        "--seed",
+        "3",
+        "--cap",
+        "8",
+        "--scenario",
+        s(&sc),
+        "--out",
+        s(&out),
+    ]);
+    assert!(!ok, "{text}");
+    assert!(
+        text.contains("rotor forces clamped to [0, 1.6] N, motor lag T_m = 0.02 s"),
+        "{text}"
+    );
+    let runs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
+    assert_eq!(runs["rotor_limit"], 1.6);
+    assert_eq!(runs["motor_time_constant"], 0.02);
+    for k in 0..2 {
+        let rec = &runs["records"][k];
+        let r = d.join(format!("replay-{k}"));
+        let replay = out.join(format!("failures/run-{k}.toml"));
+        let (ok, text) = quadtrack(&["simulate", "--scenario", s(&replay), "--out", s(&r)]);
+        assert!(ok, "{text}");
+        let c = csv_columns(
+            &r.join("trajectory.csv"),
+            &[
+                "ex", "ey", "ez", "f1", "f2", "f3", "f4", "f1_cmd", "f2_cmd", "f3_cmd", "f4_cmd",
+            ],
+        );
+        let n = c[0].len();
+        let exc = (0..n)
+            .map(|i| (c[0][i].powi(2) + c[1][i].powi(2) + c[2][i].powi(2)).sqrt())
+            .fold(0.0, f64::max);
+        let cmd = |i: usize| [c[7][i], c[8][i], c[9][i], c[10][i]];
+        let sat = (0..n)
+            .filter(|&i| cmd(i).iter().any(|&f| !(0.0..=f_max).contains(&f)))
+            .count() as f64
+            / n as f64;
+        let peak = (0..n).flat_map(cmd).fold(f64::NEG_INFINITY, f64::max);
+        // The same rows from the same run: equal to the rounding of the norm (a few ulp).
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        assert!(
+            near(rec["max_position_error"].as_f64().unwrap(), exc),
+            "{rec} vs {exc}"
+        );
+        assert_eq!(rec["saturated_fraction"].as_f64().unwrap(), sat, "{rec}");
+        assert!(
+            near(rec["peak_rotor_force"].as_f64().unwrap(), peak),
+            "{rec} vs {peak}"
+        );
+        // Random starts (upside down, 3 rad/s) drive the commands past the 1.6 N limit, and the
+        // applied forces stay inside it (motor lag from a clamped target).
+        assert!(sat > 0.0 && peak > f_max, "{rec}");
+        let applied_max = (0..n)
+            .flat_map(|i| [c[3][i], c[4][i], c[5][i], c[6][i]])
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(applied_max <= f_max * (1.0 + 1e-9), "{applied_max}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let recs = runs["records"].as_array().unwrap();
+    let max_exc = recs
+        .iter()
+        .map(|r| r["max_position_error"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(
+        summary["max_position_error"]["max"].as_f64().unwrap(),
+        max_exc
+    );
+}
+
+#[test]
+fn a_scenario_with_noise_is_refused_by_the_sweep() {
+    let d = dir("noise");
+    let (ok, out) = quadtrack(&[
+        "sweep",
+        "--runs",
+        "1",
+        "--scenario",
+        "realism",
+        "--out",
+        s(&d),
+    ]);
+    assert!(
+        !ok && out.contains("realism.noise is drawn at zoh samples"),
+        "{out}"
+    );
+}

@@ -38,6 +38,7 @@ pub mod output;
 pub mod plant;
 pub mod plot;
 pub mod reference;
+pub mod rejoin;
 pub mod rng;
 pub mod scenario;
 pub mod sim;

@@ -125,6 +125,17 @@ struct RawScenario {
     disturbance: Option<RawDisturbance>,
     observers: Option<RawObservers>,
     realism: Option<RawRealism>,
+    rejoin: Option<RawRejoin>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRejoin {
+    engage: Option<f64>,
+    replan: Option<f64>,
+    hold: Option<f64>,
+    accel: Option<f64>,
+    min_duration: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -648,6 +659,8 @@ pub struct Scenario {
     pub observers: Option<ObserverConfig>,
     /// `[realism]`.
     pub realism: Realism,
+    /// `[rejoin]`: the rejoin reference ([`quadtrack::rejoin`]), if on.
+    pub rejoin: Option<quadtrack::rejoin::RejoinConfig>,
     /// What the loader did or noticed (e.g. that it normalised `q(0)`).
     pub notes: Vec<String>,
 }
@@ -1470,6 +1483,12 @@ fn validate(raw: RawScenario, src: &str, file: &str) -> Result<Scenario, SimErro
         }
     };
 
+    // [rejoin]
+    let rejoin = match raw.rejoin {
+        None => None,
+        Some(rj) => Some(rejoin_config(&c, &rj, &params, &trajectory, &realism)?),
+    };
+
     Ok(Scenario {
         name: raw.name.unwrap_or_default(),
         description: raw.description,
@@ -1483,8 +1502,85 @@ fn validate(raw: RawScenario, src: &str, file: &str) -> Result<Scenario, SimErro
         disturbance,
         observers,
         realism,
+        rejoin,
         notes,
     })
+}
+
+/// Defaults of `[rejoin]`: engage 1 m, replan 2 m, hold 1 s, shortest plan 2 s.
+pub const REJOIN_DEFAULTS: quadtrack::rejoin::RejoinConfig = quadtrack::rejoin::RejoinConfig {
+    engage: 1.0,
+    replan: 2.0,
+    hold: 1.0,
+    accel: f64::NAN,
+    min_duration: 2.0,
+};
+
+/// The share of the feasible offset acceleration ([`quadtrack::rejoin::accel_budget`]) that
+/// `[rejoin] accel` defaults to.
+pub const REJOIN_ACCEL_MARGIN: f64 = 0.8;
+
+fn rejoin_config(
+    c: &Check,
+    rj: &RawRejoin,
+    params: &Params,
+    trajectory: &Trajectory,
+    realism: &Realism,
+) -> Result<quadtrack::rejoin::RejoinConfig, ScenarioError> {
+    use quadtrack::rejoin::accel_budget;
+    let d = REJOIN_DEFAULTS;
+    let get = |name: &str, v: Option<f64>, dflt: f64| -> Result<f64, ScenarioError> {
+        c.positive(&format!("rejoin.{name}"), v.unwrap_or(dflt))
+    };
+    let sup: [f64; 3] = core::array::from_fn(|i| trajectory.axes[i].sup_abs_second_derivative());
+    let sup_acc = (sup[0] * sup[0] + sup[1] * sup[1] + sup[2] * sup[2]).sqrt();
+    let f_max = realism.f_max.unwrap_or(f64::INFINITY);
+    // margin 1: the largest feasible accel; the default takes REJOIN_ACCEL_MARGIN of it.
+    let budget = accel_budget(params, f_max, sup_acc, sup[2], 1.0);
+    let accel = match rj.accel {
+        Some(a) => {
+            let a = c.positive("rejoin.accel", a)?;
+            if a >= budget {
+                return Err(c.err(
+                    "rejoin.accel",
+                    format!(
+                        "{a} m/s^2 is not below the feasible bound {budget:.4} m/s^2 = min(g - sup|zd''| (condition (6)), 4 f_max / m - g - sup|eta1d''| (thrust))"
+                    ),
+                ));
+            }
+            a
+        }
+        None if realism.f_max.is_none() => {
+            return Err(c.err(
+                "rejoin.accel",
+                "required when realism.f_max is not given (the default is a share of the thrust-feasible bound)",
+            ))
+        }
+        None => REJOIN_ACCEL_MARGIN * budget,
+    };
+    if accel.is_nan() || accel <= 0.0 {
+        return Err(c.err(
+            "rejoin",
+            format!("no feasible plan: the bound min(g - sup|zd''|, 4 f_max / m - g - sup|eta1d''|) is {budget:.4} m/s^2"),
+        ));
+    }
+    let cfg = quadtrack::rejoin::RejoinConfig {
+        engage: get("engage", rj.engage, d.engage)?,
+        replan: get("replan", rj.replan, d.replan)?,
+        hold: get("hold", rj.hold, d.hold)?,
+        accel,
+        min_duration: get("min_duration", rj.min_duration, d.min_duration)?,
+    };
+    if cfg.replan < cfg.engage {
+        return Err(c.err(
+            "rejoin.replan",
+            format!(
+                "must be >= rejoin.engage = {}, got {}",
+                cfg.engage, cfg.replan
+            ),
+        ));
+    }
+    Ok(cfg)
 }
 
 #[cfg(test)]

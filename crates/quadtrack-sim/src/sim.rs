@@ -66,6 +66,7 @@ use crate::law::{geometry, ControlLaw, LawFactory, LawOutput};
 use crate::math::{self, allocate, norm, quat_normalised, rotors_from, wrap_angle, Geometry, Vec3};
 use crate::observer::{DisturbanceObserver, DriftModel, VelocityObserver};
 use crate::reference::{check_condition_6, ReferenceTrajectory};
+use crate::rejoin::RejoinReference;
 use crate::rng::Rng;
 use crate::scenario::{ControlMode, IntegratorConfig, NoiseConfig, ObserverConfig, Scenario};
 use quadtrack::flight::{Fallback, Options, Status};
@@ -275,6 +276,8 @@ pub struct Summary {
     pub law_evaluations: u64,
     /// Zoh with the deployable controller: its sample counters (`None` otherwise).
     pub deployed: Option<DeployedStats>,
+    /// With `[rejoin]`: the plans made (replans included); `None` otherwise.
+    pub rejoin_plans: Option<u32>,
     /// Loader and driver notes.
     pub notes: Vec<String>,
     /// The error that stopped the run, if any.
@@ -650,6 +653,19 @@ fn run_inner(
     mut stop: Option<&mut dyn FnMut(&Row) -> bool>,
 ) -> Result<PartialRun, SimError> {
     let sc = scenario;
+    // [rejoin]: the reference in force is the user's wrapped with the planner, updated at the
+    // output rows (and at t = 0) from the true state.
+    let rejoin = match sc.rejoin {
+        Some(cfg) => Some(RejoinReference::new(reference, cfg).map_err(SimError::LawInit)?),
+        None => None,
+    };
+    if let Some(rj) = &rejoin {
+        rj.update(0.0, &sc.initial);
+    }
+    let reference: &dyn ReferenceTrajectory = match &rejoin {
+        Some(rj) => rj,
+        None => reference,
+    };
     let rho5 = check_condition_6(reference, sc.params.g(), None)?;
     let ctrl = sc.controller().map_err(SimError::LawInit)?;
     let law = factory.make(&ctrl).map_err(SimError::LawInit)?;
@@ -796,6 +812,9 @@ fn run_inner(
                 }
             }
             k_out += 1;
+            if let Some(rj) = &rejoin {
+                rj.update(t, &State::from_array(&plant_state(&y)));
+            }
             if let Some(cb) = progress.as_mut() {
                 cb(Progress { t, duration });
             }
@@ -819,6 +838,7 @@ fn run_inner(
         error.as_ref(),
     );
     summary.deployed = deployed;
+    summary.rejoin_plans = rejoin.as_ref().map(|rj| rj.plans());
     Ok(PartialRun {
         result: SimResult { rows, summary },
         error,
@@ -1009,6 +1029,7 @@ fn summarise(
         integrator_stats: stats,
         law_evaluations: law_evals,
         deployed: None,
+        rejoin_plans: None,
         notes,
         error: error.map(|e| e.to_string()),
     }

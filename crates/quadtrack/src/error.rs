@@ -102,7 +102,7 @@ impl fmt::Display for Error {
                 if let Some(i) = index {
                     write!(f, "[{i}]")?;
                 }
-                write!(f, " = {value} is invalid (periods and observer gains must be finite and > 0, rotor limits finite low <= high)")
+                write!(f, " = {value} is invalid (periods, observer gains and rejoin settings must be finite and > 0, rotor limits finite low <= high, rejoin.replan >= rejoin.engage)")
             }
             Error::WrongSize {
                 name,

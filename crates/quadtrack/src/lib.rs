@@ -31,6 +31,7 @@ mod error;
 pub mod flight;
 pub mod params;
 pub mod plant;
+pub mod rejoin;
 
 pub use error::Error;
 pub use nalgebra::{Vector3, Vector4};

@@ -1,0 +1,387 @@
+//! The rejoin reference: when the vehicle is far from the user's reference, a smooth reference
+//! from the vehicle's current state back onto it, which the law then tracks.
+//!
+//! The law (17)-(66) bounds its own virtual controls: with v1 at alpha_v1 of (21) a far position
+//! error closes at about |K1| sup sigma / Delta(v1) per axis (docs/TUNING.md), whatever the rotor
+//! authority. A *reference* may move much faster: the law's tracking result holds for every
+//! reference that is four times differentiable with bounded derivatives and satisfies (6),
+//! |zd''| < g, and its feedforward eta1d'' enters Omega (39) directly. So instead of handing the law
+//! a far error, the planner hands it a reference that starts at the vehicle (zero position and
+//! velocity error) and joins the user's reference in finite time.
+//!
+//! # The plan
+//! At a decision instant t0, with the vehicle at eta1, v1, yaw psi and the user's reference
+//! sample r(t0), the plan is the user's reference plus an offset that dies out in T seconds:
+//!
+//! * position: eta1p(t) = eta1d(t) + e(t - t0), e(tau) = e0 h0(tau / T) + T e1 h1(tau / T) for
+//!   tau in [0, T], e = 0 after, with e0 = eta1 - eta1d(t0), e1 = v1 - eta1d'(t0);
+//! * yaw: psip(t) = psid(t) + y0 g0((t - t0) / T), y0 = wrap(psi - psid(t0)).
+//!
+//! h0, h1 are the degree-9 Hermite basis on [0, 1]: h0(0) = 1, h1'(0) = 1, every other derivative
+//! of order 0..4 zero at 0 and all of order 0..4 zero at 1; g0 is the quintic with g0(0) = 1, g0',
+//! g0'' zero at 0 and g0, g0', g0'' zero at 1. So at t0 the plan starts at the vehicle's position
+//! and velocity (its acceleration, jerk and snap are the user's), and at t0 + T the position and
+//! its four derivatives, and the yaw with yaw' and yaw'', are the user's: the join is C4 (C2 in
+//! yaw), the reference the law needs (5). Each derivative is the chain rule:
+//! e^(k)(tau) = (e0 h0^(k)(s) + T e1 h1^(k)(s)) / T^k, s = tau / T.
+//!
+//! # Feasibility
+//! |e''| <= |e0| H0_DD / T^2 + |e1| H1_DD / T (the sup of |h0''|, |h1''| on [0, 1]), so T is the
+//! smallest duration (not below `min_duration`) with that bound equal to `accel`:
+//! T = (H1_DD |e1| + sqrt(H1_DD^2 |e1|^2 + 4 accel H0_DD |e0|)) / (2 accel). Along the plan
+//! |eta1p''| <= sup |eta1d''| + accel and |zp''| <= sup |zd''| + accel: [`accel_budget`] gives the
+//! largest `accel` that keeps (6) with the user's margin and keeps the feedforward thrust
+//! m |eta1p'' + g e3| within the rotors' total force.
+//!
+//! # Switching (deterministic, with hysteresis)
+//! [`Rejoin::update`] is called at decision instants (the flight controller's samples, the
+//! simulator's output rows). With d the distance from the vehicle to the reference in force (the
+//! plan while one runs, else the user's):
+//! * no plan: plan when d > `engage` and at least `hold` seconds passed since the last plan;
+//! * a plan runs: replan from the current state when d > `replan` (>= `engage`) and at least `hold`
+//!   seconds passed since the last plan (an upset, or a plan the vehicle could not follow);
+//! * a plan ends at t0 + T: the reference in force is the user's again, continuously (C4).
+//!
+//! So there is at most one plan per `hold` seconds, and a new plan after a join needs the error to
+//! exceed `engage` again: no chattering between plans. Between plans the reference is smooth and
+//! satisfies (6), so the law's guarantee applies to it from each plan's start t0, as from an
+//! initial time.
+
+use crate::layout::r;
+use crate::{Error, Params};
+use nalgebra::ComplexField;
+
+/// h0 of the module docs, coefficients of s^0..s^9.
+const H0: [f64; 10] = [1.0, 0.0, 0.0, 0.0, 0.0, -126.0, 420.0, -540.0, 315.0, -70.0];
+/// h1 of the module docs, coefficients of s^0..s^9.
+const H1: [f64; 10] = [0.0, 1.0, 0.0, 0.0, 0.0, -70.0, 224.0, -280.0, 160.0, -35.0];
+/// g0 of the module docs (yaw), coefficients of s^0..s^5.
+const G0: [f64; 6] = [1.0, 0.0, 0.0, -10.0, 15.0, -6.0];
+/// sup over [0, 1] of |h0''| (9.37197621849..., at a root of h0''', rounded up).
+pub const H0_DD: f64 = 9.371_976_22;
+/// sup over [0, 1] of |h1''| (6.14540466392..., rounded up).
+pub const H1_DD: f64 = 6.145_404_67;
+
+/// Value and derivatives 1..4 (in s) of the polynomial with coefficients `c` (ascending) at `s`.
+fn derivs<const N: usize>(c: &[f64; N], s: f64) -> [f64; 5] {
+    let mut out = [0.0; 5];
+    for (k, o) in out.iter_mut().enumerate() {
+        // Horner on the k-th derivative's coefficients c_i i! / (i - k)!.
+        let mut acc = 0.0;
+        for i in (k..N).rev() {
+            let mut f = 1.0;
+            for j in 0..k {
+                f *= (i - j) as f64;
+            }
+            acc = acc * s + c[i] * f;
+        }
+        *o = acc;
+    }
+    out
+}
+
+fn norm3(v: &[f64; 3]) -> f64 {
+    ComplexField::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+}
+
+/// `x` wrapped to (-pi, pi].
+fn wrap(x: f64) -> f64 {
+    let tau = 2.0 * core::f64::consts::PI;
+    let y = x - tau * ComplexField::round(x / tau);
+    if y <= -core::f64::consts::PI {
+        y + tau
+    } else {
+        y
+    }
+}
+
+/// The rejoin planner's settings (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RejoinConfig {
+    /// Plan when the vehicle is further than this from the reference (m), > 0.
+    pub engage: f64,
+    /// While a plan runs, replan when the vehicle is further than this from the plan (m),
+    /// >= `engage`.
+    pub replan: f64,
+    /// Least time between two plans (s), > 0.
+    pub hold: f64,
+    /// Bound on the planned offset's acceleration |e''| (m/s^2), > 0 (see [`accel_budget`]).
+    pub accel: f64,
+    /// Shortest plan (s), > 0.
+    pub min_duration: f64,
+}
+
+impl RejoinConfig {
+    /// Checks every setting; the error names the first one out of range.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |name: &'static str, value: f64| Error::InvalidOption {
+            name,
+            index: None,
+            value,
+        };
+        for (name, v) in [
+            ("rejoin.engage", self.engage),
+            ("rejoin.hold", self.hold),
+            ("rejoin.accel", self.accel),
+            ("rejoin.min_duration", self.min_duration),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(name, v));
+            }
+        }
+        if !(self.replan.is_finite() && self.replan >= self.engage) {
+            return Err(bad("rejoin.replan", self.replan));
+        }
+        Ok(())
+    }
+}
+
+/// The largest offset acceleration `accel` that keeps the plan feasible, times `margin` in (0, 1]:
+/// min(g - sup |zd''|, 4 f_max / m - g - sup |eta1d''|) (condition (6) along the plan, and the
+/// feedforward thrust m |eta1p'' + g e3| <= m (g + |eta1p''|) within the four rotors' total
+/// 4 f_max). `sup_acc` is sup |eta1d''| (2-norm) and `sup_zdd` sup |zd''| of the user's reference.
+/// Not positive: no feasible plan (the user's reference itself uses the margin up).
+pub fn accel_budget(params: &Params, f_max: f64, sup_acc: f64, sup_zdd: f64, margin: f64) -> f64 {
+    let g = params.g();
+    let c6 = g - sup_zdd;
+    let thrust = 4.0 * f_max / params.m() - g - sup_acc;
+    margin * c6.min(thrust)
+}
+
+/// One plan: the offset from the user's reference that starts at the vehicle and dies out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan {
+    /// Start (s).
+    pub t0: f64,
+    /// Duration T (s): the plan joins the user's reference at t0 + T.
+    pub duration: f64,
+    /// Position offset at t0, eta1 - eta1d(t0) (m).
+    pub e0: [f64; 3],
+    /// Velocity offset at t0, v1 - eta1d'(t0) (m/s).
+    pub e1: [f64; 3],
+    /// Yaw offset at t0, wrap(psi - psid(t0)) (rad).
+    pub y0: f64,
+}
+
+impl Plan {
+    /// The plan from the vehicle's position `eta1`, velocity `v1` and yaw `psi` at `t0`, onto the
+    /// user's reference sample `user` at t0, with offset acceleration bound `accel` and duration at
+    /// least `min_duration` (module docs, "Feasibility").
+    pub fn new(
+        t0: f64,
+        eta1: &[f64; 3],
+        v1: &[f64; 3],
+        psi: f64,
+        user: &[f64; r::SIZE],
+        accel: f64,
+        min_duration: f64,
+    ) -> Plan {
+        let e0: [f64; 3] = core::array::from_fn(|i| eta1[i] - user[r::ETA1D][i]);
+        let e1: [f64; 3] = core::array::from_fn(|i| v1[i] - user[r::ETA1D_D1][i]);
+        let (p, v) = (norm3(&e0), norm3(&e1));
+        let t = (H1_DD * v + ComplexField::sqrt(H1_DD * H1_DD * v * v + 4.0 * accel * H0_DD * p))
+            / (2.0 * accel);
+        Plan {
+            t0,
+            duration: t.max(min_duration),
+            e0,
+            e1,
+            y0: wrap(psi - user[r::PSID]),
+        }
+    }
+
+    /// Whether the plan is still in force at `t` (t < t0 + T).
+    pub fn active(&self, t: f64) -> bool {
+        t < self.t0 + self.duration
+    }
+
+    /// The position offset and its derivatives 1..4 at `t`, and the yaw offset with yaw', yaw''
+    /// (zero from t0 + T on; at t < t0 the values at t0).
+    pub fn offset(&self, t: f64) -> ([[f64; 3]; 5], [f64; 3]) {
+        let big_t = self.duration;
+        if !self.active(t) {
+            return ([[0.0; 3]; 5], [0.0; 3]);
+        }
+        let s = ((t - self.t0) / big_t).max(0.0);
+        let (h0, h1, g0) = (derivs(&H0, s), derivs(&H1, s), derivs(&G0, s));
+        let mut e = [[0.0; 3]; 5];
+        let mut scale = 1.0;
+        for (k, ek) in e.iter_mut().enumerate() {
+            for (i, v) in ek.iter_mut().enumerate() {
+                *v = (self.e0[i] * h0[k] + big_t * self.e1[i] * h1[k]) * scale;
+            }
+            scale /= big_t;
+        }
+        let y = [
+            self.y0 * g0[0],
+            self.y0 * g0[1] / big_t,
+            self.y0 * g0[2] / (big_t * big_t),
+        ];
+        (e, y)
+    }
+
+    /// The planned reference sample at `t`: the user's sample `user` at t plus the offset.
+    pub fn apply(&self, t: f64, user: &[f64; r::SIZE]) -> [f64; r::SIZE] {
+        let (e, y) = self.offset(t);
+        let mut out = *user;
+        for (k, range) in [r::ETA1D, r::ETA1D_D1, r::ETA1D_D2, r::ETA1D_D3, r::ETA1D_D4]
+            .into_iter()
+            .enumerate()
+        {
+            for (o, de) in out[range].iter_mut().zip(e[k]) {
+                *o += de;
+            }
+        }
+        out[r::PSID] += y[0];
+        out[r::PSID_D1] += y[1];
+        out[r::PSID_D2] += y[2];
+        out
+    }
+}
+
+/// What [`Rejoin::update`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Decision {
+    /// Nothing changed: the user's reference, or the running plan, stays in force.
+    Keep,
+    /// A plan was made (none was running).
+    Planned,
+    /// The running plan was replaced by a new one from the current state.
+    Replanned,
+    /// The running plan ended: the user's reference is in force again.
+    Joined,
+}
+
+/// The rejoin supervisor: the switching rule of the module docs around [`Plan`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rejoin {
+    config: RejoinConfig,
+    plan: Option<Plan>,
+    last_plan: f64,
+    plans: u32,
+}
+
+impl Rejoin {
+    /// A supervisor with no plan yet.
+    ///
+    /// # Errors
+    /// [`Error::InvalidOption`] naming the setting out of range ([`RejoinConfig::validate`]).
+    pub fn new(config: RejoinConfig) -> Result<Self, Error> {
+        config.validate()?;
+        Ok(Rejoin {
+            config,
+            plan: None,
+            last_plan: f64::NEG_INFINITY,
+            plans: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &RejoinConfig {
+        &self.config
+    }
+
+    /// The plan in force, if any.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.plan.as_ref()
+    }
+
+    /// Plans made so far (replans included).
+    pub fn plans(&self) -> u32 {
+        self.plans
+    }
+
+    /// The reference the law is to track at `t`: the plan applied to the user's sample while it
+    /// runs, else the user's sample.
+    pub fn reference(&self, t: f64, user: &[f64; r::SIZE]) -> [f64; r::SIZE] {
+        match &self.plan {
+            Some(p) if p.active(t) => p.apply(t, user),
+            _ => *user,
+        }
+    }
+
+    /// The switching rule at a decision instant `t` (non-decreasing from call to call), with the
+    /// vehicle's position, velocity and yaw and the user's reference sample at `t`.
+    pub fn update(
+        &mut self,
+        t: f64,
+        eta1: &[f64; 3],
+        v1: &[f64; 3],
+        psi: f64,
+        user: &[f64; r::SIZE],
+    ) -> Decision {
+        let mut decision = Decision::Keep;
+        if self.plan.is_some_and(|p| !p.active(t)) {
+            self.plan = None;
+            decision = Decision::Joined;
+        }
+        let target = self.reference(t, user);
+        let d: [f64; 3] = core::array::from_fn(|i| eta1[i] - target[r::ETA1D][i]);
+        let d = norm3(&d);
+        let threshold = if self.plan.is_some() {
+            self.config.replan
+        } else {
+            self.config.engage
+        };
+        if d > threshold && t - self.last_plan >= self.config.hold {
+            decision = if self.plan.is_some() {
+                Decision::Replanned
+            } else {
+                Decision::Planned
+            };
+            self.plan = Some(Plan::new(
+                t,
+                eta1,
+                v1,
+                psi,
+                user,
+                self.config.accel,
+                self.config.min_duration,
+            ));
+            self.last_plan = t;
+            self.plans += 1;
+        }
+        decision
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_basis_meets_its_end_conditions_exactly() {
+        // Integer coefficients: the end values are exact in f64.
+        let (a0, a1) = (derivs(&H0, 0.0), derivs(&H0, 1.0));
+        assert_eq!(a0, [1.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(a1, [0.0; 5]);
+        let (b0, b1) = (derivs(&H1, 0.0), derivs(&H1, 1.0));
+        assert_eq!(b0, [0.0, 1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(b1, [0.0; 5]);
+        let (c0, c1) = (derivs(&G0, 0.0), derivs(&G0, 1.0));
+        assert_eq!(&c0[..3], &[1.0, 0.0, 0.0]);
+        assert_eq!(&c1[..3], &[0.0; 3]);
+    }
+
+    #[test]
+    fn the_second_derivative_bounds_hold_on_a_fine_grid() {
+        // 1e5 points; the sup is attained inside, so the sampled max comes within 1e-8 of it.
+        let mut m = [0.0f64; 2];
+        for k in 0..=100_000 {
+            let s = k as f64 / 1e5;
+            m[0] = m[0].max(derivs(&H0, s)[2].abs());
+            m[1] = m[1].max(derivs(&H1, s)[2].abs());
+        }
+        assert!(m[0] <= H0_DD && H0_DD - m[0] < 1e-6, "{}", m[0]);
+        assert!(m[1] <= H1_DD && H1_DD - m[1] < 1e-6, "{}", m[1]);
+    }
+
+    #[test]
+    fn wrap_maps_into_the_half_open_interval() {
+        use core::f64::consts::PI;
+        assert_eq!(wrap(PI), PI);
+        assert_eq!(wrap(-PI), PI);
+        assert!((wrap(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
+        assert!((wrap(0.25 - 4.0 * PI) - 0.25).abs() < 1e-14);
+    }
+}
