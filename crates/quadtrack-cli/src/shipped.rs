@@ -26,6 +26,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "paper-literal",
         include_str!("../../../scenarios/paper-literal.toml"),
     ),
+    (
+        "paper-tuned",
+        include_str!("../../../scenarios/paper-tuned.toml"),
+    ),
     ("realism", include_str!("../../../scenarios/realism.toml")),
     ("sines", include_str!("../../../scenarios/sines.toml")),
     ("zoh", include_str!("../../../scenarios/zoh.toml")),

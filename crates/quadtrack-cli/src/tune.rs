@@ -210,14 +210,20 @@ pub struct Certificate {
     pub gains: Gains,
     /// The law's domain conditions, over a box covering the certificate sweep's envelope.
     pub domain: Domain,
-    /// The largest excursion and speed of the certificate sweep, and whether the box covers them.
+    /// The largest excursion and speed of the certificate sweeps, and whether the box covers them.
     pub envelope_covered: (f64, f64, bool),
     /// Local closed-loop time constants at the origin of (65).
     pub time_constants: TimeConstants,
     /// Structural caps of the law for these gains.
     pub caps: Caps,
-    /// The certificate sweep: runs, seed, cap, envelope of the initial conditions, figures.
+    /// The certificate sweep: runs, seed, cap, envelope of the initial conditions, figures (with
+    /// the scenario's `[rejoin]` when it has one).
     pub sweep: serde_json::Value,
+    /// With `[rejoin]` in the scenario: the same runs with the rejoin reference off (the law
+    /// alone), its figures beside the structural caps.
+    pub sweep_without_rejoin: Option<sweep::Figures>,
+    /// The rejoin settings, when on.
+    pub rejoin: Option<serde_json::Value>,
     /// What the sweep is evidence of.
     pub evidence: &'static str,
     /// Every candidate considered.
@@ -254,8 +260,8 @@ fn with_gains(base: &Scenario, g: &Gains) -> Result<Scenario, String> {
     Ok(sc)
 }
 
-/// Runs the tune; returns the report text and whether a certificate was written with every
-/// domain condition holding.
+/// Runs the tune; returns the report text and whether the certificate has every domain
+/// condition holding over a box covering its sweeps, and every certificate run converged.
 pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     let base = shipped::load(a.scenario)?;
     sweep::check_base(&base)?;
@@ -372,14 +378,6 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     let cert_seed = a.seed.wrapping_add(1);
     let runs = sweep::run_sweep(&sc, a.scenario, a.runs, cert_seed, (0, 1), a.cap);
     let fig = sweep::figures(&runs);
-    let exc = fig.max_position_error.as_ref().map_or(0.0, |s| s.max);
-    let vmax = fig.max_speed.as_ref().map_or(0.0, |s| s.max);
-    let bx = SearchBox {
-        eta1e_max: DEFAULT_BOX.eta1e_max.max(exc.ceil()),
-        v1_max: DEFAULT_BOX.v1_max.max(vmax.ceil()),
-    };
-    let dom = domain(&base, &gains.params(&base.params)?, &bx)?;
-    let covered = exc <= bx.eta1e_max && vmax <= bx.v1_max;
     let tc = gains.time_constants(ref_speed);
     let s1 = tuning::closing_speed(gains.k1, gains.k2, gains.gamma, 1);
     let r0 = base.reference.sample(0.0).eta1d[0];
@@ -403,6 +401,34 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     let sweep_dir = dir.join("sweep");
     let sweep_text = tuned_scenario(&base_text, &gains)?;
     let sweep_report = sweep::write(&sweep_dir, &runs, &sweep_text)?;
+    let without = match sc.rejoin {
+        None => None,
+        Some(_) => {
+            let mut alone = sc.clone();
+            alone.rejoin = None;
+            let r = sweep::run_sweep(&alone, a.scenario, a.runs, cert_seed, (0, 1), a.cap);
+            let text = sweep::write(&dir.join("sweep-without-rejoin"), &r, &sweep_text)?;
+            Some((sweep::figures(&r), text))
+        }
+    };
+    // The box covers the envelope of every certificate sweep (with and without rejoin).
+    let largest = |f: &sweep::Figures| {
+        (
+            f.max_position_error.as_ref().map_or(0.0, |s| s.max),
+            f.max_speed.as_ref().map_or(0.0, |s| s.max),
+        )
+    };
+    let (mut exc, mut vmax) = largest(&fig);
+    if let Some((f, _)) = &without {
+        let (e, v) = largest(f);
+        (exc, vmax) = (exc.max(e), vmax.max(v));
+    }
+    let bx = SearchBox {
+        eta1e_max: DEFAULT_BOX.eta1e_max.max(exc.ceil()),
+        v1_max: DEFAULT_BOX.v1_max.max(vmax.ceil()),
+    };
+    let dom = domain(&base, &gains.params(&base.params)?, &bx)?;
+    let covered = exc <= bx.eta1e_max && vmax <= bx.v1_max;
     let p = &base.params;
     let cert = Certificate {
         command,
@@ -427,7 +453,11 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
             "convergence_test": format!("|eta1 - eta1d| < {} m, |psi - psid| < {} rad, |omega_e| < {} rad/s at an output row (every 0.1 s)", sweep::TOL_POSITION, sweep::TOL_YAW, sweep::TOL_OMEGA_E),
             "figures": fig,
         }),
-        evidence: "With rotor limits and motor lag the plant is not the one of the paper's proof: the sweep is empirical evidence over seeded starts of its envelope, not a proof. The domain conditions are exact (det G1) or sampled/searched (condition (6), Omega_3 over the stated box), numerical estimates, not bounds.",
+        sweep_without_rejoin: without.as_ref().map(|w| w.0.clone()),
+        rejoin: sc.rejoin.map(|c| serde_json::json!({
+            "engage": c.engage, "replan": c.replan, "hold": c.hold, "accel": c.accel, "min_duration": c.min_duration
+        })),
+        evidence: "With rotor limits and motor lag the plant is not the one of the paper's proof: the sweep is empirical evidence, not a proof (seeded starts of its envelope). The domain conditions are exact (det G1) or sampled/searched (condition (6), Omega_3 over the stated box), numerical estimates, not bounds.",
         candidates,
     };
     let json = serde_json::to_string_pretty(&cert).map_err(|e| e.to_string())?;
@@ -457,7 +487,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     );
     let _ = writeln!(
         report,
-        "  the sweep's envelope: largest excursion {exc:.2} m, speed {vmax:.2} m/s: {}",
+        "  the certificate sweeps' envelope: largest excursion {exc:.2} m, speed {vmax:.2} m/s: {}",
         if covered {
             "inside the box"
         } else {
@@ -478,11 +508,29 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
         t_flip,
         caps.flip_drop_175_roll
     );
-    let _ = writeln!(report, "  certificate sweep (seed {cert_seed}, rotor limits and motor lag on; empirical evidence, not a proof):");
-    for l in sweep_report.lines().take(7) {
+    let rejoin_note = if sc.rejoin.is_some() {
+        ", rejoin reference on"
+    } else {
+        ""
+    };
+    let _ = writeln!(report, "  certificate sweep (seed {cert_seed}, rotor limits and motor lag on{rejoin_note}; empirical evidence, not a proof):");
+    for l in sweep_report.lines().take(8) {
         let _ = writeln!(report, "  {l}");
     }
-    Ok((report, dom.holds && covered))
+    if let Some((_, text)) = &without {
+        let _ = writeln!(
+            report,
+            "  the same runs with the rejoin reference off (the law alone):"
+        );
+        for l in text.lines().take(8) {
+            let _ = writeln!(report, "  {l}");
+        }
+    }
+    let all_converged = fig.converged_fraction == 1.0
+        && without
+            .as_ref()
+            .is_none_or(|w| w.0.converged_fraction == 1.0);
+    Ok((report, dom.holds && covered && all_converged))
 }
 
 /// The base scenario's text with its `[gains]` table replaced (comments are not kept).
