@@ -84,8 +84,9 @@ pub fn time_constants(
 /// "Closing speed"), isotropic gains, hover reference: far away sigma(eta1e) = -+1, so (47) drives
 /// v1e to its equilibrium sigma(v1e) = -+gamma / k2, |v1e| = atanh(gamma / k2) (gamma < k2), and (24)
 /// gives |eta1e'| = k1 / Delta(v1) + atanh(gamma / k2) with |v1|^2 = n s^2 (22): the root s of
-/// s = k1 / (1 + n s^2 / 2) + atanh(gamma / k2). `INFINITY` when gamma >= k2 (v1e has no far
-/// equilibrium: it grows until the error closes, and the cap is the domain's and the rotors').
+/// s = k1 / (1 + n s^2 / 2) + atanh(gamma / k2). `INFINITY` when gamma >= k2: v1e has no far
+/// equilibrium and grows until the error closes (at gamma = k2 only like ln t), so there is no
+/// constant far-field speed.
 pub fn closing_speed(k1: f64, k2: f64, gamma: f64, n: usize) -> f64 {
     if gamma >= k2 {
         return f64::INFINITY;
