@@ -46,10 +46,17 @@
 //! exceed `engage` again: no chattering between plans. Between plans the reference is smooth and
 //! satisfies (6), so the law's guarantee applies to it from each plan's start t0, as from an
 //! initial time.
+//!
+//! # In a flight loop
+//! [`RejoinFlight`] is the flight controller with the planner in front: at each sample k (time
+//! k h) it decides from the measurement and hands the controller the reference in force. The
+//! planner works in f64 whatever the controller's precision; with the velocity observer on, the
+//! decision uses the velocity the law used at the previous sample (v1_hat of (68)).
 
-use crate::layout::r;
+use crate::flight::{FlightController, Measurement, Options, Real, Step};
+use crate::layout::{r, x};
 use crate::{Error, Params};
-use nalgebra::ComplexField;
+use nalgebra::{ComplexField, RealField};
 
 /// h0 of the module docs, coefficients of s^0..s^9.
 const H0: [f64; 10] = [1.0, 0.0, 0.0, 0.0, 0.0, -126.0, 420.0, -540.0, 315.0, -70.0];
@@ -342,6 +349,85 @@ impl Rejoin {
             self.plans += 1;
         }
         decision
+    }
+}
+
+/// Yaw psi of q (ZYX Euler angles, (4)): atan2(2 (q0 q3 + q1 q2), 1 - 2 (q2^2 + q3^2)).
+pub fn yaw_of(q: &[f64; 4]) -> f64 {
+    RealField::atan2(
+        2.0 * (q[0] * q[3] + q[1] * q[2]),
+        1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]),
+    )
+}
+
+/// [`FlightController`] with the rejoin reference in front (module docs, "In a flight loop").
+#[derive(Clone, Debug)]
+pub struct RejoinFlight<S: Real> {
+    controller: FlightController<S>,
+    planner: Rejoin,
+    period: f64,
+    samples: u64,
+    observed: bool,
+    last_v1: Option<[f64; 3]>,
+}
+
+impl<S: Real> RejoinFlight<S> {
+    /// The controller of `params` and `options` with a planner of `config`.
+    ///
+    /// # Errors
+    /// As [`FlightController::new`], and [`Error::InvalidOption`] naming a rejoin setting.
+    pub fn new(params: &Params, options: &Options, config: RejoinConfig) -> Result<Self, Error> {
+        Ok(RejoinFlight {
+            controller: FlightController::new(params, options)?,
+            planner: Rejoin::new(config)?,
+            period: options.period,
+            samples: 0,
+            observed: options.velocity_observer.is_some(),
+            last_v1: None,
+        })
+    }
+
+    /// One control period at t_k = k h: the planner's decision from the measurement, then
+    /// [`FlightController::step`] with the reference in force (the user's sample `user` while no
+    /// plan runs). A measurement or sample that is not finite is passed on unplanned: the
+    /// controller reports it and falls back.
+    pub fn step(&mut self, meas: &Measurement<S>, user: &[S; r::SIZE]) -> Step<S> {
+        let t = self.samples as f64 * self.period;
+        self.samples += 1;
+        let u: [f64; r::SIZE] = user.map(|v| v.to_f64());
+        let xm: [f64; x::SIZE] = meas.x.map(|v| v.to_f64());
+        let eta1: [f64; 3] = core::array::from_fn(|i| xm[x::ETA1.start + i]);
+        let v1 = match (self.observed, self.last_v1) {
+            (false, _) => core::array::from_fn(|i| xm[x::V1.start + i]),
+            (true, Some(v)) => v,
+            (true, None) => [0.0; 3],
+        };
+        let q: [f64; 4] = core::array::from_fn(|i| xm[x::Q.start + i]);
+        let finite = u
+            .iter()
+            .chain(&eta1)
+            .chain(&v1)
+            .chain(&q)
+            .all(|v| v.is_finite());
+        let out = if finite {
+            self.planner.update(t, &eta1, &v1, yaw_of(&q), &u);
+            let planned = self.planner.reference(t, &u);
+            self.controller.step(meas, &planned.map(S::cst))
+        } else {
+            self.controller.step(meas, user)
+        };
+        self.last_v1 = Some(out.v1.map(|v| v.to_f64()));
+        out
+    }
+
+    /// The planner (its plan, the plans made).
+    pub fn planner(&self) -> &Rejoin {
+        &self.planner
+    }
+
+    /// The flight controller.
+    pub fn controller(&self) -> &FlightController<S> {
+        &self.controller
     }
 }
 

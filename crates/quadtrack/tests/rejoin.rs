@@ -316,3 +316,83 @@ fn settings_out_of_range_are_named() {
         .to_string()
         .contains("rejoin.accel"));
 }
+
+/// The paper's vehicle with the tuned gains of `scenarios/paper-tuned.toml`.
+fn tuned() -> quadtrack::Params {
+    use quadtrack::params::slot;
+    let mut p = quadtrack::Params::paper();
+    for (n, v) in [
+        ("K1", 0.8),
+        ("K2", 2.0),
+        ("k3", 10.0),
+        ("K4", 20.0),
+        ("gamma", 1.0),
+    ] {
+        let s = slot(n).unwrap();
+        p = p.with(s, &vec![v; s.size]).unwrap();
+    }
+    p
+}
+
+/// A controller's step: the command from the measured state and the reference sample.
+type ControlStep<'a> =
+    dyn FnMut(&[f64; 13], &[f64; r::SIZE]) -> quadtrack::flight::Command<f64> + 'a;
+
+/// Flies `step` (a controller step from the measured state and the user's hover sample) on the
+/// plant (1) by RK4 (1 ms, two steps per 2 ms control period, command held); returns
+/// |eta1 - eta1d| at 15 s.
+fn fly(step: &mut ControlStep<'_>) -> f64 {
+    use quadtrack::layout::x;
+    let p = tuned();
+    let mut hover = [0.0; r::SIZE];
+    hover[r::ETA1D.start + 2] = 2.0;
+    let mut s = [0.0; x::SIZE];
+    s[x::ETA1].copy_from_slice(&[20.0, -20.0, 12.0]);
+    s[x::Q.start] = 1.0;
+    let h = 1e-3;
+    let z = [0.0; 3];
+    for _ in 0..7500 {
+        let c = step(&s, &hover);
+        for _ in 0..2 {
+            let f = |y: &[f64; x::SIZE]| quadtrack::plant::rhs(y, c.f, &c.tau, &p, &z, &z);
+            let add = |a: &[f64; x::SIZE], b: &[f64; x::SIZE], k: f64| -> [f64; x::SIZE] {
+                std::array::from_fn(|i| a[i] + k * b[i])
+            };
+            let k1 = f(&s);
+            let k2 = f(&add(&s, &k1, h / 2.0));
+            let k3 = f(&add(&s, &k2, h / 2.0));
+            let k4 = f(&add(&s, &k3, h));
+            s = std::array::from_fn(|i| {
+                s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            });
+            let n = (s[x::Q].iter().map(|v| v * v).sum::<f64>()).sqrt();
+            s[x::Q].iter_mut().for_each(|v| *v /= n);
+        }
+    }
+    let e: [f64; 3] = std::array::from_fn(|i| s[x::ETA1.start + i] - hover[r::ETA1D.start + i]);
+    norm(&e)
+}
+
+#[test]
+fn rejoin_flight_brings_a_30_m_error_back_where_the_controller_alone_cannot_yet() {
+    use quadtrack::flight::{FlightController, Measurement, Options};
+    use quadtrack::rejoin::RejoinFlight;
+    let mut opts = Options::new(2e-3);
+    opts.rotor_limits = (0.0, 3.0);
+    let cfg = RejoinConfig {
+        engage: 1.0,
+        replan: 2.0,
+        hold: 1.0,
+        accel: 7.0,
+        min_duration: 2.0,
+    };
+    let mut with = RejoinFlight::<f64>::new(&tuned(), &opts, cfg).unwrap();
+    let e_with = fly(&mut |s, u| with.step(&Measurement { x: *s }, u).command);
+    let mut alone = FlightController::<f64>::new(&tuned(), &opts).unwrap();
+    let e_alone = fly(&mut |s, u| alone.step(&Measurement { x: *s }, u).command);
+    // 30 m from rest: one plan of T = sqrt(9.372 30 / 7) = 6.3 s, then the law's 0.72 s slowest
+    // time constant; alone the far error closes at about 1 m/s (docs/TUNING.md).
+    assert_eq!(with.planner().plans(), 1);
+    assert!(e_with < 1e-3, "with rejoin: {e_with} m at 15 s");
+    assert!(e_alone > 5.0, "alone: {e_alone} m at 15 s");
+}
