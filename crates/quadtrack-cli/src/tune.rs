@@ -36,7 +36,7 @@ pub const K2_GRID: [f64; 4] = [0.5, 1.0, 2.0, 3.0];
 /// gamma of the grid.
 pub const GAMMA_GRID: [f64; 3] = [0.25, 0.5, 1.0];
 /// (k3, k4) of the grid.
-pub const ATTITUDE_GRID: [(f64, f64); 3] = [(5.0, 10.0), (10.0, 20.0), (20.0, 40.0)];
+pub const ATTITUDE_GRID: [(f64, f64); 4] = [(2.5, 5.0), (5.0, 10.0), (10.0, 20.0), (20.0, 40.0)];
 /// Seed of the domain search (as check-gains).
 const SEARCH_SEED: u64 = 1;
 
