@@ -26,9 +26,12 @@
 //! e^(k)(tau) = (e0 h0^(k)(s) + T e1 h1^(k)(s)) / T^k, s = tau / T.
 //!
 //! # Feasibility
-//! |e''| <= |e0| H0_DD / T^2 + |e1| H1_DD / T (the sup of |h0''|, |h1''| on [0, 1]), so T is the
-//! smallest duration (not below `min_duration`) with that bound equal to `accel`:
-//! T = (H1_DD |e1| + sqrt(H1_DD^2 |e1|^2 + 4 accel H0_DD |e0|)) / (2 accel). Along the plan
+//! |e''| <= |e0| H0_DD / T^2 + |e1| H1_DD / T (the sup of |h0''|, |h1''| on [0, 1]), so the
+//! duration T_b = (H1_DD |e1| + sqrt(H1_DD^2 |e1|^2 + 4 accel H0_DD |e0|)) / (2 accel) (not below
+//! `min_duration`) keeps |e''| <= accel. That bound adds two peaks at different s, so T is then
+//! shortened by bisection on [min_duration, T_b] to the least duration for which |e''| <= accel is
+//! certified on a 257-point grid of s with the growth between points bounded by the sup of
+//! |h0'''|, |h1'''| (`accel_within`); T_b itself when no shorter one is. Along the plan
 //! |eta1p''| <= sup |eta1d''| + accel and |zp''| <= sup |zd''| + accel: [`accel_budget`] gives the
 //! largest `accel` that keeps (6) with the user's margin and keeps the feedforward thrust
 //! m |eta1p'' + g e3| within the rotors' total force.
@@ -155,6 +158,26 @@ pub fn accel_budget(params: &Params, f_max: f64, sup_acc: f64, sup_zdd: f64, mar
     margin * c6.min(thrust)
 }
 
+/// Points of the grid on which [`accel_within`] samples |e''|.
+const GRID: usize = 256;
+/// sup over [0, 1] of |h0'''| and |h1'''| (78.75 at s = 0, 39.859... inside; rounded up).
+const H0_DDD: f64 = 78.75;
+const H1_DDD: f64 = 39.86;
+
+/// Whether |e''(tau)| <= accel on the whole plan of duration `t` with offsets `e0`, `e1`: the
+/// largest |e0 h0''(s) + t e1 h1''(s)| / t^2 on GRID + 1 points s = k / GRID, plus what it can
+/// grow between them, half a spacing times the bound (|e0| H0_DDD + t |e1| H1_DDD) / t^2 of its
+/// derivative in s. A certificate, not an estimate.
+fn accel_within(e0: &[f64; 3], e1: &[f64; 3], t: f64, accel: f64) -> bool {
+    let slack = (norm3(e0) * H0_DDD + t * norm3(e1) * H1_DDD) / (t * t) * 0.5 / GRID as f64;
+    (0..=GRID).all(|k| {
+        let s = k as f64 / GRID as f64;
+        let (a, b) = (derivs(&H0, s)[2], derivs(&H1, s)[2]);
+        let e: [f64; 3] = core::array::from_fn(|i| (e0[i] * a + t * e1[i] * b) / (t * t));
+        norm3(&e) + slack <= accel
+    })
+}
+
 /// One plan: the offset from the user's reference that starts at the vehicle and dies out.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plan {
@@ -188,9 +211,28 @@ impl Plan {
         let (p, v) = (norm3(&e0), norm3(&e1));
         let t = (H1_DD * v + ComplexField::sqrt(H1_DD * H1_DD * v * v + 4.0 * accel * H0_DD * p))
             / (2.0 * accel);
+        let t = t.max(min_duration);
+        // The bound above adds the two terms' peaks, which lie at different s and may point
+        // apart: a shorter T often keeps |e''| <= accel too. Bisection for the least T in
+        // [min_duration, t] that `accel_within` certifies; T = t when none is shorter.
+        let (mut lo, mut hi) = (min_duration, t);
+        if lo < hi && accel_within(&e0, &e1, lo, accel) {
+            hi = lo;
+        }
+        for _ in 0..40 {
+            if hi - lo <= 1e-6 * hi {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            if accel_within(&e0, &e1, mid, accel) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
         Plan {
             t0,
-            duration: t.max(min_duration),
+            duration: hi,
             e0,
             e1,
             y0: wrap(psi - user[r::PSID]),
@@ -452,14 +494,19 @@ mod tests {
     #[test]
     fn the_second_derivative_bounds_hold_on_a_fine_grid() {
         // 1e5 points; the sup is attained inside, so the sampled max comes within 1e-8 of it.
-        let mut m = [0.0f64; 2];
+        let mut m = [0.0f64; 4];
         for k in 0..=100_000 {
             let s = k as f64 / 1e5;
             m[0] = m[0].max(derivs(&H0, s)[2].abs());
             m[1] = m[1].max(derivs(&H1, s)[2].abs());
+            m[2] = m[2].max(derivs(&H0, s)[3].abs());
+            m[3] = m[3].max(derivs(&H1, s)[3].abs());
         }
         assert!(m[0] <= H0_DD && H0_DD - m[0] < 1e-6, "{}", m[0]);
         assert!(m[1] <= H1_DD && H1_DD - m[1] < 1e-6, "{}", m[1]);
+        // h0''' peaks at s = 0 (78.75 exactly); h1''' inside (39.8596 from the sample).
+        assert!(m[2] <= H0_DDD && H0_DDD - m[2] < 1e-9, "{}", m[2]);
+        assert!(m[3] <= H1_DDD && H1_DDD - m[3] < 1e-3, "{}", m[3]);
     }
 
     #[test]

@@ -69,6 +69,16 @@ fn plan() -> Plan {
     Plan::new(t0, &eta1, &v1, u[r::PSID] + 2.5, &u, 5.0, 2.0)
 }
 
+/// max |e''| over 20,001 points of the plan.
+fn peak_accel(plan: &Plan) -> f64 {
+    (0..=20_000)
+        .map(|n| {
+            let t = plan.t0 + plan.duration * n as f64 / 20_000.0;
+            norm(&plan.offset(t).0[2])
+        })
+        .fold(0.0, f64::max)
+}
+
 fn norm(v: &[f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
@@ -90,13 +100,37 @@ fn the_plan_starts_at_the_vehicle_and_lasts_what_its_acceleration_bound_needs() 
         }
     }
     assert!(rel(yaw(&s, 0), u[r::PSID] + 2.5));
-    // T solves |e0| H0_DD / T^2 + |e1| H1_DD / T = accel (5 m/s^2), T >= 2 s.
+    // T is at most T_b, where |e0| H0_DD / T^2 + |e1| H1_DD / T = accel (5 m/s^2), and at
+    // least 2 s, and |e''| <= accel at 20,001 points of the plan.
     let (e0, e1) = (norm(&p.e0), norm(&p.e1));
-    let t = p.duration;
+    let tb = (H1_DD * e1 + (H1_DD * H1_DD * e1 * e1 + 20.0 * H0_DD * e0).sqrt()) / 10.0;
     assert!(
-        (e0 * H0_DD / (t * t) + e1 * H1_DD / t - 5.0).abs() < 1e-12,
-        "T = {t}"
+        p.duration <= tb && p.duration >= 2.0,
+        "T = {}, T_b = {tb}",
+        p.duration
     );
+    assert!(peak_accel(&p) <= 5.0, "{}", peak_accel(&p));
+    // Moving towards the reference at 6 m/s from 30 m: the two peaks of T_b's bound partly
+    // cancel, the bisection shortens the plan, and T is close to the least feasible duration
+    // (0.95 T exceeds accel somewhere).
+    let u = user(0.0);
+    let q = Plan::new(
+        0.0,
+        &[u[0] + 30.0, u[1], u[2]],
+        &[u[3] - 6.0, u[4], u[5]],
+        0.0,
+        &u,
+        5.0,
+        2.0,
+    );
+    let tb = (H1_DD * 6.0 + (H1_DD * H1_DD * 36.0 + 20.0 * H0_DD * 30.0).sqrt()) / 10.0;
+    assert!(q.duration < 0.9 * tb, "T = {}, T_b = {tb}", q.duration);
+    assert!(peak_accel(&q) <= 5.0, "{}", peak_accel(&q));
+    let shorter = Plan {
+        duration: 0.95 * q.duration,
+        ..q
+    };
+    assert!(peak_accel(&shorter) > 5.0, "{}", peak_accel(&shorter));
 }
 
 #[test]
@@ -317,7 +351,7 @@ fn settings_out_of_range_are_named() {
         .contains("rejoin.accel"));
 }
 
-/// The paper's vehicle with the tuned gains of `scenarios/paper-tuned.toml`.
+/// The paper's vehicle with gains of the tune's grid (K1 = 0.8, K2 = 2, k3 = 10, K4 = 20, gamma = 1).
 fn tuned() -> quadtrack::Params {
     use quadtrack::params::slot;
     let mut p = quadtrack::Params::paper();
