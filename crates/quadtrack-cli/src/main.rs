@@ -152,7 +152,7 @@ enum Command {
         #[arg(long, default_value_t = 200)]
         runs: u64,
         /// Runs of each candidate's selection sweep (seed).
-        #[arg(long, default_value_t = 24)]
+        #[arg(long, default_value_t = 48)]
         candidate_runs: u64,
         /// Candidates swept (those with the shortest local time constants).
         #[arg(long, default_value_t = 8)]

@@ -7,6 +7,10 @@ use quadtrack_sim::Scenario;
 /// folder is missing here or differs from its embedded copy.
 pub const SHIPPED: &[(&str, &str)] = &[
     (
+        "crazyflie-tuned",
+        include_str!("../../../scenarios/crazyflie-tuned.toml"),
+    ),
+    (
         "disturbance",
         include_str!("../../../scenarios/disturbance.toml"),
     ),
@@ -17,6 +21,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
         include_str!("../../../scenarios/figure-eight.toml"),
     ),
     ("hover", include_str!("../../../scenarios/hover.toml")),
+    (
+        "hummingbird-tuned",
+        include_str!("../../../scenarios/hummingbird-tuned.toml"),
+    ),
     (
         "output-feedback",
         include_str!("../../../scenarios/output-feedback.toml"),
@@ -29,6 +37,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
     (
         "paper-tuned",
         include_str!("../../../scenarios/paper-tuned.toml"),
+    ),
+    (
+        "px4-quadx-tuned",
+        include_str!("../../../scenarios/px4-quadx-tuned.toml"),
     ),
     ("realism", include_str!("../../../scenarios/realism.toml")),
     ("sines", include_str!("../../../scenarios/sines.toml")),

@@ -1,7 +1,7 @@
 //! `quadtrack tune`: gains for a vehicle, with a certificate (method: docs/TUNING.md).
 //!
 //! 1. Candidates: a fixed grid of isotropic gains (K1 = k1 I, K2 = k2 I, gamma; (k3, K4 = k4 I)
-//!    with k4 T_m <= 1/2 when the motors lag by T_m).
+//!    with k4 T_m <= 2 when the motors lag by T_m).
 //! 2. Domain: for each (k1, k2, gamma), the law's conditions on gains and reference: G1
 //!    invertible with margin (ERRATA 9), (6), and Omega_3 > 0 by check-gains' numerical search
 //!    over its box, with margin. Failing candidates are dropped, with the reason.
@@ -37,6 +37,9 @@ pub const K2_GRID: [f64; 4] = [0.5, 1.0, 2.0, 3.0];
 pub const GAMMA_GRID: [f64; 3] = [0.25, 0.5, 1.0];
 /// (k3, k4) of the grid.
 pub const ATTITUDE_GRID: [(f64, f64); 4] = [(2.5, 5.0), (5.0, 10.0), (10.0, 20.0), (20.0, 40.0)];
+/// Largest k4 T_m: the rate loop (64) behind a first-order motor lag, T_m s^2 + s + k4 = 0, has
+/// damping 1 / (2 sqrt(k4 T_m)) >= 0.35 (docs/TUNING.md).
+pub const MAX_K4_TM: f64 = 2.0;
 /// Seed of the domain search (as check-gains).
 const SEARCH_SEED: u64 = 1;
 
@@ -236,7 +239,7 @@ fn grid(motor: Option<f64>) -> Vec<Gains> {
         for &k2 in &K2_GRID {
             for &gamma in &GAMMA_GRID {
                 for &(k3, k4) in &ATTITUDE_GRID {
-                    if motor.is_some_and(|tm| k4 * tm > 0.5) {
+                    if motor.is_some_and(|tm| k4 * tm > MAX_K4_TM) {
                         continue;
                     }
                     v.push(Gains {

@@ -83,6 +83,9 @@ fn simulate_finds_drag_by_name_from_another_folder() {
         .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(err.contains("shipped: disturbance, drag"), "{err}");
+    assert!(
+        err.contains("(shipped: crazyflie-tuned, disturbance, drag,"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&cwd);
 }
