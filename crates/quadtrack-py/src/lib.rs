@@ -19,6 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quadtrack::flight::{self, Fallback, Measurement, Status};
 use quadtrack::layout::{self, f_d_hat, r, x, Bound as SlotBound, Slot};
+use quadtrack::rejoin;
 use quadtrack::{Controller, Error, Precision, Variant, N_OUTPUTS, OUTPUT_NAMES, OUTPUT_SIZES};
 
 pyo3::create_exception!(
@@ -585,13 +586,16 @@ impl RotorGeometry {
 // The flight controller
 // ---------------------------------------------------------------------------------------------
 
-/// The controller in its precision. The pyclass lives on Python's heap already, so the f32
-/// variant's unused half is not worth a second allocation and indirection per step.
-#[derive(Clone, Copy)]
+/// The controller in its precision, alone or with the rejoin planner in front. The pyclass lives
+/// on Python's heap already, so a variant's unused space is not worth a second allocation and
+/// indirection per step.
+#[derive(Clone)]
 #[allow(clippy::large_enum_variant)]
 enum Inner {
     F64(flight::FlightController<f64>),
     F32(flight::FlightController<f32>),
+    Rejoin64(rejoin::RejoinFlight<f64>),
+    Rejoin32(rejoin::RejoinFlight<f32>),
 }
 
 /// A diagonal gain or a 3-vector: one number for every axis, or three.
@@ -619,6 +623,43 @@ fn gain_pair(
         PyTypeError::new_err(format!("expected a pair ({}, {}) of gains", what.0, what.1))
     })?;
     Ok(Some((three(&a, what.0)?, three(&b, what.1)?)))
+}
+
+/// The rejoin planner's settings of a dict: `engage` (m, default 1), `replan` (m, default 2),
+/// `hold` (s, default 1), `accel` (m/s^2, required: see quadtrack::rejoin::accel_budget),
+/// `min_duration` (s, default 2), the defaults of a scenario's `[rejoin]` table.
+fn rejoin_config(d: &Bound<'_, PyDict>) -> PyResult<rejoin::RejoinConfig> {
+    const KEYS: [&str; 5] = ["engage", "replan", "hold", "accel", "min_duration"];
+    for k in d.keys() {
+        let k: String = k.extract()?;
+        if !KEYS.contains(&k.as_str()) {
+            return Err(PyValueError::new_err(format!(
+                "rejoin: unknown setting {k:?} (settings: {})",
+                KEYS.join(", ")
+            )));
+        }
+    }
+    let get = |name: &str, default: Option<f64>| -> PyResult<f64> {
+        match d.get_item(name)? {
+            Some(v) => v.extract::<f64>().map_err(|_| {
+                PyTypeError::new_err(format!("rejoin.{name}: expected a number"))
+            }),
+            None => default.ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "rejoin.{name} is required (the bound on the planned offset's acceleration, m/s^2)"
+                ))
+            }),
+        }
+    };
+    let c = rejoin::RejoinConfig {
+        engage: get("engage", Some(1.0))?,
+        replan: get("replan", Some(2.0))?,
+        hold: get("hold", Some(1.0))?,
+        accel: get("accel", None)?,
+        min_duration: get("min_duration", Some(2.0))?,
+    };
+    c.validate().map_err(|e| option_error(&e))?;
+    Ok(c)
 }
 
 fn option_error(e: &Error) -> PyErr {
@@ -752,7 +793,7 @@ impl FlightController {
     #[pyo3(signature = (params, period, *, variant="exact", precision="f64", velocity_observer=None,
         disturbance_observer=None, compensate_force=false, compensate_moment=false,
         initial_velocity_estimate=None, rotor_limits=(0.0, f64::INFINITY), geometry=None,
-        fallback="hold_last"))]
+        fallback="hold_last", rejoin=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Params,
@@ -767,6 +808,7 @@ impl FlightController {
         rotor_limits: (f64, f64),
         geometry: Option<RotorGeometry>,
         fallback: &str,
+        rejoin: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let mut o = flight::Options::new(period);
         o.variant = parse_variant(variant)?;
@@ -789,13 +831,23 @@ impl FlightController {
                 )))
             }
         };
-        let inner = match parse_precision(precision)? {
-            Precision::F64 => Inner::F64(
-                flight::FlightController::new(&params.inner, &o).map_err(|e| option_error(&e))?,
-            ),
-            Precision::F32 => Inner::F32(
-                flight::FlightController::new(&params.inner, &o).map_err(|e| option_error(&e))?,
-            ),
+        let p = &params.inner;
+        let inner = match (
+            parse_precision(precision)?,
+            rejoin.map(rejoin_config).transpose()?,
+        ) {
+            (Precision::F64, None) => {
+                Inner::F64(flight::FlightController::new(p, &o).map_err(|e| option_error(&e))?)
+            }
+            (Precision::F32, None) => {
+                Inner::F32(flight::FlightController::new(p, &o).map_err(|e| option_error(&e))?)
+            }
+            (Precision::F64, Some(c)) => {
+                Inner::Rejoin64(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
+            }
+            (Precision::F32, Some(c)) => {
+                Inner::Rejoin32(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
+            }
         };
         Ok(FlightController { inner, period })
     }
@@ -804,20 +856,43 @@ impl FlightController {
     /// (shape (13,), layout.x) and the reference sample `r` (shape (18,), layout.r), both of the
     /// controller's dtype. A bad measurement is a "fallback" status, not an exception.
     fn step(&mut self, x: &Bound<'_, PyAny>, r: &Bound<'_, PyAny>) -> PyResult<Step> {
+        fn inputs<S: numpy::Element + Copy + Default>(
+            x: &Bound<'_, PyAny>,
+            r: &Bound<'_, PyAny>,
+        ) -> PyResult<(Measurement<S>, [S; r::SIZE])> {
+            let m = Measurement {
+                x: vector::<S, { x::SIZE }>(x, "x")?,
+            };
+            Ok((m, vector::<S, { r::SIZE }>(r, "r")?))
+        }
         Ok(match &mut self.inner {
             Inner::F64(c) => {
-                let m = Measurement {
-                    x: vector::<f64, { x::SIZE }>(x, "x")?,
-                };
-                to_step(c.step(&m, &vector::<f64, { r::SIZE }>(r, "r")?))
+                let (m, r) = inputs::<f64>(x, r)?;
+                to_step(c.step(&m, &r))
             }
             Inner::F32(c) => {
-                let m = Measurement {
-                    x: vector::<f32, { x::SIZE }>(x, "x")?,
-                };
-                to_step(c.step(&m, &vector::<f32, { r::SIZE }>(r, "r")?))
+                let (m, r) = inputs::<f32>(x, r)?;
+                to_step(c.step(&m, &r))
+            }
+            Inner::Rejoin64(c) => {
+                let (m, r) = inputs::<f64>(x, r)?;
+                to_step(c.step(&m, &r))
+            }
+            Inner::Rejoin32(c) => {
+                let (m, r) = inputs::<f32>(x, r)?;
+                to_step(c.step(&m, &r))
             }
         })
+    }
+
+    /// Rejoin plans made so far (0 without the rejoin reference).
+    #[getter]
+    fn rejoin_plans(&self) -> u32 {
+        match &self.inner {
+            Inner::Rejoin64(c) => c.planner().plans(),
+            Inner::Rejoin32(c) => c.planner().plans(),
+            _ => 0,
+        }
     }
 
     /// Refines the observers' propagation over the last period once the next measurement is
@@ -841,28 +916,36 @@ impl FlightController {
                 ))
             }
         };
+        fn pair<S: numpy::Element + Copy + Default>(
+            a: &Bound<'_, PyAny>,
+            b: &Bound<'_, PyAny>,
+        ) -> PyResult<(Measurement<S>, Measurement<S>)> {
+            Ok((
+                Measurement {
+                    x: vector::<S, { x::SIZE }>(a, "x_prev")?,
+                },
+                Measurement {
+                    x: vector::<S, { x::SIZE }>(b, "x_next")?,
+                },
+            ))
+        }
+        let applied32 = applied.map(|(f, t)| (f as f32, t.map(|v| v as f32)));
         match &mut self.inner {
             Inner::F64(c) => {
-                let p = Measurement {
-                    x: vector::<f64, { x::SIZE }>(x_prev, "x_prev")?,
-                };
-                let n = Measurement {
-                    x: vector::<f64, { x::SIZE }>(x_next, "x_next")?,
-                };
+                let (p, n) = pair::<f64>(x_prev, x_next)?;
                 c.refine_last_period(&p, &n, applied);
             }
             Inner::F32(c) => {
-                let p = Measurement {
-                    x: vector::<f32, { x::SIZE }>(x_prev, "x_prev")?,
-                };
-                let n = Measurement {
-                    x: vector::<f32, { x::SIZE }>(x_next, "x_next")?,
-                };
-                c.refine_last_period(
-                    &p,
-                    &n,
-                    applied.map(|(f, t)| (f as f32, t.map(|v| v as f32))),
-                );
+                let (p, n) = pair::<f32>(x_prev, x_next)?;
+                c.refine_last_period(&p, &n, applied32);
+            }
+            Inner::Rejoin64(c) => {
+                let (p, n) = pair::<f64>(x_prev, x_next)?;
+                c.controller_mut().refine_last_period(&p, &n, applied);
+            }
+            Inner::Rejoin32(c) => {
+                let (p, n) = pair::<f32>(x_prev, x_next)?;
+                c.controller_mut().refine_last_period(&p, &n, applied32);
             }
         }
         Ok(())
@@ -873,6 +956,8 @@ impl FlightController {
         match &mut self.inner {
             Inner::F64(c) => c.reset(),
             Inner::F32(c) => c.reset(),
+            Inner::Rejoin64(c) => c.reset(),
+            Inner::Rejoin32(c) => c.reset(),
         }
     }
 
@@ -881,6 +966,8 @@ impl FlightController {
         match &self.inner {
             Inner::F64(c) => arr(py, &c.eta1_hat()),
             Inner::F32(c) => arr(py, &widen(c.eta1_hat())),
+            Inner::Rejoin64(c) => arr(py, &c.controller().eta1_hat()),
+            Inner::Rejoin32(c) => arr(py, &widen(c.controller().eta1_hat())),
         }
     }
 
@@ -894,8 +981,8 @@ impl FlightController {
     #[getter]
     fn precision(&self) -> &'static str {
         match self.inner {
-            Inner::F64(_) => "f64",
-            Inner::F32(_) => "f32",
+            Inner::F64(_) | Inner::Rejoin64(_) => "f64",
+            Inner::F32(_) | Inner::Rejoin32(_) => "f32",
         }
     }
 }

@@ -402,3 +402,33 @@ def test_observers_estimate_a_constant_force_and_reset():
     fc.reset()
     s = fc.step(x, r)  # the observers start again at this measurement: (75) starts at zero
     assert np.array_equal(s.f_d_hat, np.zeros(3)) and np.array_equal(s.tau_d_hat, np.zeros(3))
+
+
+def test_rejoin_reference_starts_at_the_vehicle():
+    """With the rejoin reference, a vehicle 20 m off is handed a plan that starts at its own
+    position, velocity and yaw (the plan's acceleration, jerk, snap and yaw rates are the user's
+    at t0: h0'' = h1'' = 0 at 0, docs/TUNING.md), so the first command is the law's at that
+    reference (1e-12: the plan adds and subtracts the offset)."""
+    params = quadtrack.Params.paper()
+    x, r = hover_point()
+    x[0:3] = [20.0, -5.0, 3.0]
+    x[3:6] = [0.5, 0.0, -0.2]
+    fc = quadtrack.FlightController(params, 0.01, rejoin={"accel": 2.0})
+    s = fc.step(x, r)
+    assert fc.rejoin_plans == 1 and s.status == "ok"
+    rp = r.copy()
+    rp[layout.r["eta1d"].slice] = x[0:3]
+    rp[layout.r["eta1d_d1"].slice] = x[3:6]
+    want = quadtrack.evaluate(x, rp, params)
+    assert s.f == pytest.approx(want["f"], rel=1e-12)
+    assert np.allclose(s.tau, want["tau"], rtol=1e-10, atol=1e-14)
+    plain = quadtrack.FlightController(params, 0.01).step(x, r)
+    assert plain.f != pytest.approx(s.f, rel=1e-3)  # without the plan the law sees the 20 m error
+    fc.reset()
+    assert fc.rejoin_plans == 0
+    for bad, words in (({}, ["accel", "required"]), ({"accel": -1.0}, ["rejoin.accel"]),
+                       ({"accel": 1.0, "engage": 3.0, "replan": 2.0}, ["replan"]),
+                       ({"accel": 1.0, "speed": 2.0}, ["speed"])):
+        with pytest.raises(ValueError) as e:
+            quadtrack.FlightController(params, 0.01, rejoin=bad)
+        assert all(w in str(e.value) for w in words), str(e.value)

@@ -471,6 +471,25 @@ impl<S: Real> RejoinFlight<S> {
     pub fn controller(&self) -> &FlightController<S> {
         &self.controller
     }
+
+    /// The flight controller, e.g. for [`FlightController::refine_last_period`] between steps.
+    pub fn controller_mut(&mut self) -> &mut FlightController<S> {
+        &mut self.controller
+    }
+
+    /// Forgets the observers' state ([`FlightController::reset`]) and the plan, and starts the
+    /// clock again at t = 0: the next step is sample 0 of a new run.
+    pub fn reset(&mut self) {
+        self.controller.reset();
+        self.planner = Rejoin {
+            config: self.planner.config,
+            plan: None,
+            last_plan: f64::NEG_INFINITY,
+            plans: 0,
+        };
+        self.samples = 0;
+        self.last_v1 = None;
+    }
 }
 
 #[cfg(test)]

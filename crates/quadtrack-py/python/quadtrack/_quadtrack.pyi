@@ -121,6 +121,8 @@ class FlightController:
     """The control period (s)."""
     precision: str
     """``"f64"`` or ``"f32"``."""
+    rejoin_plans: int
+    """Rejoin plans made so far (0 without the rejoin reference)."""
 
     def __init__(
         self,
@@ -137,13 +139,19 @@ class FlightController:
         rotor_limits: Tuple[float, float] = (0.0, float("inf")),
         geometry: Optional[RotorGeometry] = None,
         fallback: str = "hold_last",
+        rejoin: Optional[Mapping[str, float]] = None,
     ) -> None:
         """Options as the Rust ``flight::Options``: ``velocity_observer=(K01, K02)`` of (68)
         (output feedback), ``disturbance_observer=(Kd1, Kd2)`` of (75) (each a number for every
         axis or three), ``compensate_force`` (F_d_hat in (39)), ``compensate_moment`` (tau_d_hat
         subtracted from (63)), ``rotor_limits`` (N), ``geometry`` (None: the paper's '+' of L and
-        Ca), ``fallback`` (``"hold_last"`` or ``"level_hover"``). A bad option raises
-        ``ValueError`` naming it."""
+        Ca), ``fallback`` (``"hold_last"`` or ``"level_hover"``), ``rejoin`` (the rejoin
+        reference in front of the controller, ``quadtrack::rejoin::RejoinFlight``: a dict of
+        ``engage`` (m, default 1), ``replan`` (m, default 2), ``hold`` (s, default 1), ``accel``
+        (m/s^2, required: the bound on the planned offset's acceleration, below
+        min(g - sup|zd''|, 4 f_max / m - g - sup|eta1d''|)) and ``min_duration`` (s, default 2);
+        its clock is the step count times the period). A bad option raises ``ValueError`` naming
+        it."""
     def step(self, x: npt.NDArray[Any], r: npt.NDArray[Any]) -> Step:
         """One control period from the measured state ``x`` (shape (13,), ``layout.x``) and the
         reference sample ``r`` (shape (18,), ``layout.r``), both of the controller's dtype
