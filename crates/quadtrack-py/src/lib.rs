@@ -417,34 +417,38 @@ fn evaluate<'py>(
     }
     let batch = lens.first().map(|&(n, _)| n);
     let n = batch.unwrap_or(1);
-    let (xv, rv, fv) = (owned_rows(&xs), owned_rows(&rs), owned_rows(&fds));
-    let result = py.detach(|| -> Result<Vec<f64>, (usize, Error)> {
-        let mut out = vec![0.0; n * N_OUTPUTS];
-        for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
+    let (xv, rv, fv) = (rows_of(&xs), rows_of(&rs), rows_of(&fds));
+    let (xv, rv, fv) = (&*xv, &*rv, &*fv);
+    // Each output in an array of its own, filled point by point without the GIL.
+    let result = py.detach(|| -> Result<Vec<Vec<f64>>, (usize, Error)> {
+        let mut outs: Vec<Vec<f64>> = OUTPUT_SIZES.iter().map(|s| vec![0.0; n * s]).collect();
+        for i in 0..n {
             let flat = ctrl
                 .step_flat(
-                    &row::<{ x::SIZE }>(&xv, i),
-                    &row::<{ r::SIZE }>(&rv, i),
-                    &row::<{ f_d_hat::SIZE }>(&fv, i),
+                    &row::<{ x::SIZE }>(xv, i),
+                    &row::<{ r::SIZE }>(rv, i),
+                    &row::<{ f_d_hat::SIZE }>(fv, i),
                 )
                 .map_err(|e| (i, e))?;
-            o.copy_from_slice(&flat);
+            let mut start = 0;
+            for (out, &size) in outs.iter_mut().zip(&OUTPUT_SIZES) {
+                out[i * size..(i + 1) * size].copy_from_slice(&flat[start..start + size]);
+                start += size;
+            }
         }
-        Ok(out)
+        Ok(outs)
     });
-    let flat = result.map_err(|(i, e)| point_error(py, batch.map(|_| i), &e))?;
-    let flat = Array2::from_shape_vec((n, N_OUTPUTS), flat)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let outs = result.map_err(|(i, e)| point_error(py, batch.map(|_| i), &e))?;
     let d = PyDict::new(py);
-    let mut start = 0;
-    for (name, size) in OUTPUT_NAMES.iter().zip(OUTPUT_SIZES) {
-        let part = flat.slice(numpy::ndarray::s![.., start..start + size]);
-        start += size;
+    for ((name, size), v) in OUTPUT_NAMES.iter().zip(OUTPUT_SIZES).zip(outs) {
         match (batch, size) {
-            (None, 1) => d.set_item(*name, part[[0, 0]])?,
-            (None, _) => d.set_item(*name, part.row(0).to_owned().into_pyarray(py))?,
-            (Some(_), 1) => d.set_item(*name, part.column(0).to_owned().into_pyarray(py))?,
-            (Some(_), _) => d.set_item(*name, part.to_owned().into_pyarray(py))?,
+            (None, 1) => d.set_item(*name, v[0])?,
+            (None, _) | (Some(_), 1) => d.set_item(*name, Array1::from(v).into_pyarray(py))?,
+            (Some(_), _) => {
+                let a = Array2::from_shape_vec((n, size), v)
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                d.set_item(*name, a.into_pyarray(py))?
+            }
         }
     }
     Ok(d)
@@ -461,8 +465,9 @@ fn _baseline_loop(
     r: &Bound<'_, PyAny>,
     params: &Params,
 ) -> PyResult<(f64, f64)> {
-    let xs = owned_rows(&Rows::new(x, "x", x::SIZE)?);
-    let rs = owned_rows(&Rows::new(r, "r", r::SIZE)?);
+    let (xr, rr) = (Rows::new(x, "x", x::SIZE)?, Rows::new(r, "r", r::SIZE)?);
+    let (xs, rs) = (rows_of(&xr), rows_of(&rr));
+    let (xs, rs) = (&*xs, &*rs);
     if xs.len() / x::SIZE != rs.len() / r::SIZE {
         return Err(PyValueError::new_err(
             "x and r need the same number of rows",
@@ -476,8 +481,8 @@ fn _baseline_loop(
         let start = std::time::Instant::now();
         for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
             let step = quadtrack_generated::exact::step(
-                &row::<{ x::SIZE }>(&xs, i),
-                &row::<{ r::SIZE }>(&rs, i),
+                &row::<{ x::SIZE }>(xs, i),
+                &row::<{ r::SIZE }>(rs, i),
                 &p,
                 &fd,
             );
@@ -488,13 +493,14 @@ fn _baseline_loop(
     }))
 }
 
-/// The rows of a batch input one after the other in a vector of their own (a contiguous input is
-/// copied once, a strided one read through its strides), so that the loop runs without the GIL.
-fn owned_rows(rows: &Rows<'_>) -> Vec<f64> {
-    let a = rows.array.as_array();
-    match a.as_slice() {
-        Some(s) => s.to_vec(),
-        None => a.iter().copied().collect(),
+/// The rows of a batch input one after the other: the array's own memory when it is
+/// C-contiguous, else a copy read through its strides (so that the loop can run without the GIL
+/// on plain memory).
+fn rows_of<'a>(rows: &'a Rows<'_>) -> std::borrow::Cow<'a, [f64]> {
+    // `as_slice` also accepts Fortran order, whose memory is column by column: C order only.
+    match rows.array.as_slice() {
+        Ok(s) if rows.array.is_c_contiguous() => std::borrow::Cow::Borrowed(s),
+        _ => std::borrow::Cow::Owned(rows.array.as_array().iter().copied().collect()),
     }
 }
 
