@@ -57,9 +57,9 @@ fn with_saturation_and_motor_lag_the_rotors_are_the_geometrys() {
     let x = run(&format!("{src}{X_ROTORS}"));
     let c = 0.024416517055655;
     for row in &x.rows {
-        let r = row.rotors;
-        let f: f64 = r.iter().sum();
-        let t3 = c * (r[0] - r[1] + r[2] - r[3]);
+        let fi = row.rotors;
+        let f: f64 = fi.iter().sum();
+        let t3 = c * (fi[0] - fi[1] + fi[2] - fi[3]);
         assert!(
             (row.f - f).abs() <= 1e-12 * f.abs().max(1.0),
             "t = {}",

@@ -118,8 +118,8 @@ impl RotorGeometry {
         }
         let forward = [
             [1.0; 4],
-            positions.map(|p| p[1]),
-            positions.map(|p| -p[0]),
+            positions.map(|xy| xy[1]),
+            positions.map(|xy| -xy[0]),
             spins.map(|s| s * ratio),
         ];
         let a = nalgebra::Matrix4::from_fn(|i, j| forward[i][j]);

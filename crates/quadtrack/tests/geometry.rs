@@ -223,10 +223,10 @@ fn bad_geometries_are_refused_with_the_problem_named() {
         Err(Error::InvalidGeometry { problem }) => problem,
         other => panic!("not refused: {other:?}"),
     };
-    let mut p = plus;
-    p[2][1] = f64::NAN;
+    let mut bad = plus;
+    bad[2][1] = f64::NAN;
     assert!(matches!(
-        problem(RotorGeometry::new(p, spins, 0.05)),
+        problem(RotorGeometry::new(bad, spins, 0.05)),
         GeometryProblem::NonFinitePosition {
             rotor: 2,
             axis: 1,
@@ -381,11 +381,11 @@ fn an_x_vehicle_allocates_the_laws_wrench_and_saturates_through_its_forward_map(
     assert_eq!(out.command.tau, tau);
     assert_eq!(out.law_rotors, g.inverse(want.f, &tau));
     let (a, c) = (0.17 / 2f64.sqrt(), g.ratio());
-    for (i, p) in g.positions().iter().enumerate() {
+    for (i, xy) in g.positions().iter().enumerate() {
         let terms = [
             want.f / 4.0,
-            p[1] * tau[0] / (4.0 * a * a),
-            -p[0] * tau[1] / (4.0 * a * a),
+            xy[1] * tau[0] / (4.0 * a * a),
+            -xy[0] * tau[1] / (4.0 * a * a),
             g.spins()[i] * tau[2] / (4.0 * c),
         ];
         let hand: f64 = terms.iter().sum();
@@ -395,9 +395,9 @@ fn an_x_vehicle_allocates_the_laws_wrench_and_saturates_through_its_forward_map(
 
     // Clamped: the applied f and tau are the forward map of the clamped forces.
     let lo_hi = {
-        let mut r = out.law_rotors;
-        r.sort_by(f64::total_cmp);
-        (r[1], r[2])
+        let mut sorted = out.law_rotors;
+        sorted.sort_by(f64::total_cmp);
+        (sorted[1], sorted[2])
     };
     opts.rotor_limits = lo_hi;
     let mut fc = FlightController::<f64>::new(&params, &opts).unwrap();

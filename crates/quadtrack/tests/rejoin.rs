@@ -2,7 +2,7 @@
 //! differences, the C4 join, condition (6) and the acceleration bound along a plan, and the
 //! switching rule's hysteresis (no chattering).
 
-use quadtrack::layout::r;
+use quadtrack::layout::{r, x};
 use quadtrack::rejoin::{Decision, Plan, Rejoin, RejoinConfig, H0_DD, H1_DD};
 
 /// sup over [0, 1] of |h0^(j)|, |h1^(j)|, |g0^(j)|, j = 0..7 (sampled at 4001 points and rounded
@@ -370,13 +370,12 @@ fn tuned() -> quadtrack::Params {
 
 /// A controller's step: the command from the measured state and the reference sample.
 type ControlStep<'a> =
-    dyn FnMut(&[f64; 13], &[f64; r::SIZE]) -> quadtrack::flight::Command<f64> + 'a;
+    dyn FnMut(&[f64; x::SIZE], &[f64; r::SIZE]) -> quadtrack::flight::Command<f64> + 'a;
 
 /// Flies `step` (a controller step from the measured state and the user's hover sample) on the
 /// plant (1) by RK4 (1 ms, two steps per 2 ms control period, command held); returns
 /// |eta1 - eta1d| at 15 s.
 fn fly(step: &mut ControlStep<'_>) -> f64 {
-    use quadtrack::layout::x;
     let p = tuned();
     let mut hover = [0.0; r::SIZE];
     hover[r::ETA1D.start + 2] = 2.0;
