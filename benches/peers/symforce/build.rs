@@ -1,0 +1,59 @@
+//! Build script of the SymForce peer: compiles SymForce's generated C++ of the law
+//! (`generated/cpp/*.cc`, templates on Scalar instantiated for double and float) and the C entry
+//! points of `cpp/wrap.cc` into `libquadtrack_sf.a`, at `-O3` with the target flags that match
+//! rustc's (`benches/common/cflags.rs`: `-march=native` in the native build).
+//!
+//! Eigen: the generated code uses only fixed-size matrices and element access, which the shim in
+//! `eigen_shim/` provides, so the crate builds without Eigen installed; set
+//! `QUADTRACK_EIGEN_INCLUDE` to a folder holding Eigen (e.g. `/usr/include/eigen3`) to build against
+//! the real Eigen instead.
+use std::env;
+use std::path::PathBuf;
+
+include!("../../common/cflags.rs");
+
+fn main() {
+    let here = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
+    let generated = here.join("generated/cpp");
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=../../common/cflags.rs");
+    println!("cargo:rerun-if-changed=cpp/wrap.cc");
+    println!("cargo:rerun-if-changed=eigen_shim/Eigen/Core");
+    println!("cargo:rerun-if-changed=generated/cpp");
+    println!("cargo:rerun-if-env-changed=QUADTRACK_EIGEN_INCLUDE");
+    let eigen = match env::var("QUADTRACK_EIGEN_INCLUDE") {
+        Ok(dir) if !dir.is_empty() => {
+            let dir = PathBuf::from(dir);
+            assert!(
+                dir.join("Eigen/Core").is_file(),
+                "QUADTRACK_EIGEN_INCLUDE={}: no Eigen/Core there",
+                dir.display()
+            );
+            dir
+        }
+        _ => here.join("eigen_shim"),
+    };
+    let mut b = cc::Build::new();
+    b.cpp(true)
+        .std("c++14")
+        .opt_level(3)
+        .debug(false)
+        .warnings(false)
+        .include(&generated)
+        .include(&eigen)
+        .include(here.join("../../../generated/include"))
+        .file(here.join("cpp/wrap.cc"));
+    for name in ["step", "chi", "alpha_omega_dot", "tau"] {
+        b.file(generated.join(format!("{name}.cc")));
+    }
+    let flags = arch_flags();
+    for f in &flags {
+        b.flag(f);
+    }
+    b.compile("quadtrack_sf");
+    println!(
+        "cargo:rustc-env=QUADTRACK_SF_CXXFLAGS=-O3 {} (Eigen: {})",
+        flags.join(" "),
+        eigen.display()
+    );
+}
