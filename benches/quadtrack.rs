@@ -31,6 +31,13 @@
 //! * `sim_step`: one RK4 step of the paper's closed loop with continuous control (the controller
 //!   in the right-hand side, 4 evaluations, helix reference, quaternion renormalised), advancing one
 //!   trajectory of the paper scenario; `paper_scenario`: the whole 100 s at 1 kHz.
+//! * `peer_step`, `peer_chi`, `peer_alpha_omega_dot`, `peer_tau`: the same law from SymForce
+//!   (`benches/peers/symforce`, crate `quadtrack-peer-symforce`): our generated code against
+//!   SymForce's C++ (`symforce_cpp_*`, g++ -O3 with the same target flags as CasADi's C) and its
+//!   Rust from the patched printer (`symforce_rust_patched_*`; as emitted it is wrong), f64 and
+//!   f32; the step also against CasADi's C and SymForce's C++ with the derivatives as Jacobian
+//!   times the flow (`symforce_cpp_jacobian_*`). With `QUADTRACK_INTERLEAVED`, in interleaved
+//!   rounds too.
 //! * `batch_1024`: 1024 states, `Throughput::Elements`: scalar `generated_f64` against the same
 //!   generic emission on `wide::f64x4` and `wide::f64x8` lanes.
 //!
@@ -1073,23 +1080,32 @@ macro_rules! peer {
 }
 
 /// The alternatives of each peer group: our generated code, SymForce's C++ (`-O3`, the native
-/// build's `-march`), SymForce's Rust as emitted (right for this law, tests/symforce.rs), in f64
-/// and f32; CasADi's C (f64 only) in the whole step.
+/// build's `-march`), SymForce's Rust from the patched printer (as emitted it is wrong,
+/// tests/symforce.rs), in f64 and f32; in the whole step also CasADi's C (f64 only) and SymForce's C++ with the derivatives as
+/// Jacobian times the flow (`symforce_cpp_jacobian_*`).
 fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
-    use quadtrack_peer_symforce::{cpp, rust as rsp};
+    use quadtrack_peer_symforce::{cpp, rust_patched as rsp};
     let mut step = vec![
         (
             "generated_f64",
             peer!(|x, r, p, fd| exact::step(x, r, p, fd), f64),
         ),
         ("symforce_cpp_f64", peer!(cpp::step_f64, f64)),
-        ("symforce_rust_f64", peer!(rsp::step_f64, f64)),
+        ("symforce_rust_patched_f64", peer!(rsp::step_f64, f64)),
+        (
+            "symforce_cpp_jacobian_f64",
+            peer!(cpp::step_jacobian_f64, f64),
+        ),
         (
             "generated_f32",
             peer!(|x, r, p, fd| exact::step(x, r, p, fd), f32),
         ),
         ("symforce_cpp_f32", peer!(cpp::step_f32, f32)),
-        ("symforce_rust_f32", peer!(rsp::step_f32, f32)),
+        ("symforce_rust_patched_f32", peer!(rsp::step_f32, f32)),
+        (
+            "symforce_cpp_jacobian_f32",
+            peer!(cpp::step_jacobian_f32, f32),
+        ),
     ];
     step.insert(1, ("casadi_c", |pt: &Point, _: &P32| {
         thread_local!(static C: std::cell::RefCell<Casadi> = std::cell::RefCell::new(casadi_c()));
@@ -1107,13 +1123,13 @@ fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
                         peer!(|x, r, p, fd| $ours(x, r, p, fd), f64),
                     ),
                     ("symforce_cpp_f64", peer!($cpp64, f64)),
-                    ("symforce_rust_f64", peer!($rs64, f64)),
+                    ("symforce_rust_patched_f64", peer!($rs64, f64)),
                     (
                         "generated_f32",
                         peer!(|x, r, p, fd| $ours(x, r, p, fd), f32),
                     ),
                     ("symforce_cpp_f32", peer!($cpp32, f32)),
-                    ("symforce_rust_f32", peer!($rs32, f32)),
+                    ("symforce_rust_patched_f32", peer!($rs32, f32)),
                 ],
             )
         };
@@ -1150,43 +1166,53 @@ fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
 /// Before timing: the peer's C++ and Rust compute the generated step (f64: within 1e-12,
 /// tests/symforce.rs's tolerance; f32: within tests/f32.rs's 5e-5 of the f64 step).
 fn check_peers(pts: &[Point]) {
-    use quadtrack_peer_symforce::{cpp, rust as rsp};
-    let mut worst = [0.0_f64; 4];
+    use quadtrack_peer_symforce::{cpp, rust_patched as rsp};
+    type F64 = fn(&X, &R, &P, &Fd) -> [f64; exact::step::N_FLAT_OUTPUTS];
+    type F32 =
+        fn(&[f32; 13], &[f32; 18], &[f32; 21], &[f32; 3]) -> [f32; exact::step::N_FLAT_OUTPUTS];
+    let f64s: [(&str, F64); 3] = [
+        ("cpp_f64", cpp::step_f64),
+        ("rust_patched_f64", rsp::step_f64),
+        ("cpp_jacobian_f64", cpp::step_jacobian_f64),
+    ];
+    let f32s: [(&str, F32); 3] = [
+        ("cpp_f32", cpp::step_f32),
+        ("rust_patched_f32", rsp::step_f32),
+        ("cpp_jacobian_f32", cpp::step_jacobian_f32),
+    ];
+    let mut worst = [0.0_f64; 6];
     for pt in pts {
         let g = exact::step(&pt.x, &pt.r, &pt.p, &pt.fd).to_flat();
-        let q = (
+        let (x, r, p, fd) = (
             pt.x.map(|v| v as f32),
             pt.r.map(|v| v as f32),
             pt.p.map(|v| v as f32),
             pt.fd.map(|v| v as f32),
         );
-        worst[0] = worst[0].max(rel_inf(&cpp::step_f64(&pt.x, &pt.r, &pt.p, &pt.fd), &g));
-        worst[1] = worst[1].max(rel_inf(&rsp::step_f64(&pt.x, &pt.r, &pt.p, &pt.fd), &g));
-        worst[2] = worst[2].max(rel_inf(
-            &cpp::step_f32(&q.0, &q.1, &q.2, &q.3).map(f64::from),
-            &g,
-        ));
-        worst[3] = worst[3].max(rel_inf(
-            &rsp::step_f32(&q.0, &q.1, &q.2, &q.3).map(f64::from),
-            &g,
-        ));
+        for (k, (_, f)) in f64s.iter().enumerate() {
+            worst[k] = worst[k].max(rel_inf(&f(&pt.x, &pt.r, &pt.p, &pt.fd), &g));
+        }
+        for (k, (_, f)) in f32s.iter().enumerate() {
+            worst[3 + k] = worst[3 + k].max(rel_inf(&f(&x, &r, &p, &fd).map(f64::from), &g));
+        }
     }
+    let names = f64s.iter().map(|a| a.0).chain(f32s.iter().map(|a| a.0));
+    let figures: Vec<String> = names
+        .zip(worst)
+        .map(|(n, w)| format!("{n} {w:.1e}"))
+        .collect();
     eprintln!(
-        "setup: SymForce against generated_f64 over {} points: cpp_f64 {:.1e}, rust_f64 {:.1e}, \
-         cpp_f32 {:.1e}, rust_f32 {:.1e}; C++ built with `{}`",
+        "setup: SymForce against generated_f64 over {} points: {}; C++ built with `{}`",
         pts.len(),
-        worst[0],
-        worst[1],
-        worst[2],
-        worst[3],
+        figures.join(", "),
         quadtrack_peer_symforce::CXXFLAGS
     );
     assert!(
-        worst[0] <= 1e-12 && worst[1] <= 1e-12,
+        worst[..3].iter().all(|w| *w <= 1e-12),
         "SymForce f64 disagrees: {worst:?}"
     );
     assert!(
-        worst[2] <= 5e-5 && worst[3] <= 5e-5,
+        worst[3..].iter().all(|w| *w <= 5e-5),
         "SymForce f32 disagrees: {worst:?}"
     );
 }
@@ -1251,7 +1277,7 @@ fn peers_interleaved(rounds: usize, calls: usize) {
         };
         for ((name, _), (min, med)) in alts.iter().zip(&fastest) {
             eprintln!(
-                "interleaved {group}: {name:<26} fastest round {min:8.1} ns  median round {med:8.1} ns  \
+                "interleaved {group}: {name:<28} fastest round {min:8.1} ns  median round {med:8.1} ns  \
                  generated (same precision) / this {:.3}",
                 ours(name) / min
             );

@@ -4,21 +4,22 @@
 //! metric |a - b|_inf / max(|b|_inf, 1).
 //!
 //! Why 1e-12 (the independent implementation's tolerance, tests/independent.rs): the two engines
-//! expand the derivatives differently (SymForce's Jacobian times the flow, CasADi's forward mode),
+//! expand the derivatives differently (SymForce: one derivative in a scalar along the flow, or its
+//! Jacobian times the flow; CasADi: forward mode),
 //! so the same values come out of different sequences of ~10^4 and ~10^3 rounded operations; with
 //! the law's condition numbers (divisions by Delta^2, det G1, Omega_3, f) that is a few 1e-14 at
 //! most (the figure reached is printed), far below 1e-12 and far above a bit-for-bit match.
 //!
-//! SymForce's Rust is tested exactly as SymForce emits it. Its printer drops the parentheses around
-//! the base of a power (`k*(x0 + x1)**3` becomes `k*x0 + x1.powf(3)`, docs/VERIFICATION.md,
-//! "SymForce"); in this law SymForce's common subexpression elimination gives every compound base a
-//! temporary of its own, so every printed base is one name and the emitted Rust agrees like the
-//! C++. A law that reached the bug would fail here.
+//! SymForce's Rust as SymForce emits it is wrong: its printer drops the parentheses around the base
+//! of a power (`k*(x0 + x1)**3` becomes `k*x0 + x1.powf(3)`) and around a sum in a product with a
+//! rational coefficient (`-k*(x0 + x1)/2` becomes `-(1/2)*k*x0 + x1`; docs/VERIFICATION.md,
+//! "SymForce's Rust printer"). `symforce_rust_as_emitted_parts_from_the_law` shows where; the Rust
+//! of the patched printer (both parentheses put back) agrees like the C++.
 
 mod common;
 use common::*;
 use quadtrack_generated::exact::step;
-use quadtrack_peer_symforce::{cpp, rust};
+use quadtrack_peer_symforce::{cpp, rust, rust_patched};
 
 const TOL: f64 = 1e-12;
 
@@ -77,8 +78,19 @@ fn symforce_cpp_step_agrees_with_casadi_at_every_golden_point() {
 }
 
 #[test]
-fn symforce_rust_step_agrees_with_casadi_at_every_golden_point() {
-    assert_agrees("SymForce Rust f64 step", rust::step_f64);
+fn symforce_cpp_step_with_jacobian_derivatives_agrees_with_casadi_at_every_golden_point() {
+    assert_agrees(
+        "SymForce C++ f64 step (Jacobian form)",
+        cpp::step_jacobian_f64,
+    );
+}
+
+#[test]
+fn symforce_rust_patched_step_agrees_with_casadi_at_every_golden_point() {
+    assert_agrees(
+        "SymForce Rust (patched printer) f64 step",
+        rust_patched::step_f64,
+    );
 }
 
 /// The single functions (chi, alpha_omega', tau), against CasADi's golden `common/chi`,
@@ -86,31 +98,47 @@ fn symforce_rust_step_agrees_with_casadi_at_every_golden_point() {
 #[test]
 fn symforce_functions_agree_with_casadi_at_every_golden_point() {
     type OneFn = fn(&X, &R, &P, &Fd) -> [f64; 3];
-    let cases: [(&str, &str, OneFn); 6] = [
-        ("common/chi", "chi", cpp::chi_f64),
+    let cases: [(&str, &str, &str, OneFn); 6] = [
+        ("C++", "common/chi", "chi", cpp::chi_f64),
         (
+            "C++",
             "exact/alpha_omega_dot",
             "alpha_omega_dot",
             cpp::alpha_omega_dot_f64,
         ),
-        ("exact/tau", "tau", cpp::tau_f64),
-        ("common/chi", "chi", rust::chi_f64),
+        ("C++", "exact/tau", "tau", cpp::tau_f64),
         (
+            "Rust (patched printer)",
+            "common/chi",
+            "chi",
+            rust_patched::chi_f64,
+        ),
+        (
+            "Rust (patched printer)",
             "exact/alpha_omega_dot",
             "alpha_omega_dot",
-            rust::alpha_omega_dot_f64,
+            rust_patched::alpha_omega_dot_f64,
         ),
-        ("exact/tau", "tau", rust::tau_f64),
+        (
+            "Rust (patched printer)",
+            "exact/tau",
+            "tau",
+            rust_patched::tau_f64,
+        ),
     ];
-    for (k, (func, name, f)) in cases.iter().enumerate() {
+    for (build, func, name, f) in cases {
         let mut worst = 0.0_f64;
         for pt in golden()["points"].as_array().unwrap() {
             let (x, r, p, fd) = inputs(pt);
-            let e = rel_inf(&f(&x, &r, &p, &fd), &floats(&pt["outputs"][*func][*name]));
-            assert!(e <= TOL, "case {k} {func}: {e:e} at point {}", pt["id"]);
+            let e = rel_inf(&f(&x, &r, &p, &fd), &floats(&pt["outputs"][func][name]));
+            assert!(
+                e <= TOL,
+                "SymForce {build} {func}: {e:e} at point {}",
+                pt["id"]
+            );
             worst = worst.max(e);
         }
-        println!("case {k} ({func}): worst {worst:e}");
+        println!("SymForce {build} {func}: worst {worst:e}");
     }
 }
 
@@ -122,7 +150,8 @@ fn symforce_f32_builds_agree_with_casadi_to_f32_accuracy() {
     type Step32 = fn(&[f32; 13], &[f32; 18], &[f32; 21], &[f32; 3]) -> [f32; step::N_FLAT_OUTPUTS];
     for (what, f) in [
         ("C++ f32", cpp::step_f32 as Step32),
-        ("Rust f32", rust::step_f32),
+        ("C++ f32 (Jacobian form)", cpp::step_jacobian_f32),
+        ("Rust (patched printer) f32", rust_patched::step_f32),
     ] {
         let mut worst = 0.0_f64;
         for pt in golden()["points"].as_array().unwrap() {
@@ -144,5 +173,47 @@ fn symforce_f32_builds_agree_with_casadi_to_f32_accuracy() {
         }
         println!("SymForce {what}: worst {worst:e}");
         assert!(worst > 1e-8, "{what} is no f32 computation ({worst:e})");
+    }
+}
+
+/// SymForce 0.12.0's Rust printer writes `(a + b)**k` as `a + b.powf(k)` and `-(a + b)/2` as
+/// `-(1/2)*a + b`. Its code as emitted parts from the law wherever either is reached; this prints the worst error of every
+/// output of the step and of the single functions, checks that the outputs computed before any
+/// power agree, and fails the day the emitted code agrees everywhere (then SymForce's printer is
+/// fixed and docs/VERIFICATION.md must say so).
+#[test]
+fn symforce_rust_as_emitted_parts_from_the_law() {
+    let worst = step_errors(rust::step_f64);
+    for (name, e, at) in &worst {
+        println!("SymForce Rust as emitted, step: {name:<16} worst {e:9.2e} (point {at})");
+    }
+    type OneFn = fn(&X, &R, &P, &Fd) -> [f64; 3];
+    let single: [(&str, &str, OneFn); 3] = [
+        ("common/chi", "chi", rust::chi_f64),
+        (
+            "exact/alpha_omega_dot",
+            "alpha_omega_dot",
+            rust::alpha_omega_dot_f64,
+        ),
+        ("exact/tau", "tau", rust::tau_f64),
+    ];
+    let mut parted = worst.iter().filter(|w| !(w.1 <= TOL)).count();
+    for (func, name, f) in single {
+        let mut w = 0.0_f64;
+        for pt in golden()["points"].as_array().unwrap() {
+            let (x, r, p, fd) = inputs(pt);
+            let e = rel_inf(&f(&x, &r, &p, &fd), &floats(&pt["outputs"][func][name]));
+            w = if e.is_nan() { f64::INFINITY } else { w.max(e) };
+        }
+        println!("SymForce Rust as emitted, {func}: worst {w:9.2e}");
+        parted += usize::from(!(w <= TOL));
+    }
+    assert!(
+        parted > 0,
+        "SymForce's Rust as emitted now agrees: its printer is fixed; update docs/VERIFICATION.md"
+    );
+    for name in ["eta1e", "Delta"] {
+        let e = worst.iter().find(|w| w.0 == name).expect("output").1;
+        assert!(e <= TOL, "{name}: {e:e}");
     }
 }

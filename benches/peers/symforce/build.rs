@@ -1,5 +1,6 @@
 //! Build script of the SymForce peer: compiles SymForce's generated C++ of the law
-//! (`generated/cpp/*.cc`, templates on Scalar instantiated for double and float) and the C entry
+//! (`generated/cpp/*.cc` and `generated/cpp_jacobian/step_jacobian.cc`, templates on Scalar
+//! instantiated for double and float) and the C entry
 //! points of `cpp/wrap.cc` into `libquadtrack_sf.a`, at `-O3` with the target flags that match
 //! rustc's (`benches/common/cflags.rs`: `-march=native` in the native build).
 //!
@@ -15,11 +16,13 @@ include!("../../common/cflags.rs");
 fn main() {
     let here = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let generated = here.join("generated/cpp");
+    let jacobian = here.join("generated/cpp_jacobian");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=../../common/cflags.rs");
     println!("cargo:rerun-if-changed=cpp/wrap.cc");
     println!("cargo:rerun-if-changed=eigen_shim/Eigen/Core");
     println!("cargo:rerun-if-changed=generated/cpp");
+    println!("cargo:rerun-if-changed=generated/cpp_jacobian");
     println!("cargo:rerun-if-env-changed=QUADTRACK_EIGEN_INCLUDE");
     let eigen = match env::var("QUADTRACK_EIGEN_INCLUDE") {
         Ok(dir) if !dir.is_empty() => {
@@ -40,12 +43,14 @@ fn main() {
         .debug(false)
         .warnings(false)
         .include(&generated)
+        .include(&jacobian)
         .include(&eigen)
         .include(here.join("../../../generated/include"))
         .file(here.join("cpp/wrap.cc"));
     for name in ["step", "chi", "alpha_omega_dot", "tau"] {
         b.file(generated.join(format!("{name}.cc")));
     }
+    b.file(jacobian.join("step_jacobian.cc"));
     let flags = arch_flags();
     for f in &flags {
         b.flag(f);

@@ -2,7 +2,11 @@
 
     cpp/*.h, *.cc                  C++ (Eigen), one template on Scalar per function, instantiated
                                    for double and float
+    cpp_jacobian/step_jacobian.*   the C++ step with the derivatives as Jacobian times w'
     rust_f64/, rust_f32/           SymForce's Rust (nalgebra), f64 and f32, exactly as emitted
+    rust_patched_f64/, rust_patched_f32/
+                                   the same from PatchedRustPrinter (the base of every power and
+                                   every sum in parentheses)
 
 The derivation and generation times are printed to stderr (as JSON).
 
@@ -16,6 +20,7 @@ import shutil
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -24,7 +29,7 @@ sys.path.insert(0, str(HERE))
 import law  # noqa: E402
 from symforce import codegen  # noqa: E402
 from symforce.codegen import CppConfig  # noqa: E402
-from symforce.codegen.backends.rust.rust_code_printer import ScalarType  # noqa: E402
+from symforce.codegen.backends.rust.rust_code_printer import RustCodePrinter, ScalarType  # noqa: E402
 from symforce.codegen.backends.rust.rust_config import RustConfig  # noqa: E402
 from symforce.codegen.codegen_config import ZeroEpsilonBehavior  # noqa: E402
 from symforce.values import Values  # noqa: E402
@@ -39,28 +44,74 @@ FUNCTIONS = {
 }
 
 
+class PatchedRustPrinter(RustCodePrinter):
+    """SymForce 0.12.0's Rust printer with two fixes, both parentheses it drops (wrong code that
+    compiles; docs/VERIFICATION.md, "SymForce's Rust printer"):
+
+    * the base of a power: the stock printer writes `(x0 + x1)**3` as `x0 + x1.powf(3)`;
+    * a sum in a product with a rational coefficient: `-(x0 + x1)/2` as `-(1/2)*x0 + x1`.
+
+    This prints the base of every power and every sum in parentheses.
+    """
+
+    def _print_Pow(self, expr, rational=None):
+        base = f"({self._print(expr.base)})"
+        if expr.exp.is_rational:
+            return f"{base}.powf({self._print_Rational(expr.exp)})"
+        return f"{base}.powf({self._print(expr.exp)})"
+
+    def _print_Add(self, expr, order=None):
+        return f"({super()._print_Add(expr, order)})"
+
+
+@dataclass
+class PatchedRustConfig(RustConfig):
+    """RustConfig with PatchedRustPrinter."""
+
+    def printer(self):
+        return PatchedRustPrinter(scalar_type=self.scalar_type)
+
+
 def backends():
-    """Backend folder -> config: C++ (one template on Scalar, instantiated for double and float) and
-    SymForce's Rust as emitted, f64 and f32."""
+    """Backend folder -> (config, derivative, functions): C++ (one template on Scalar, instantiated
+    for double and float), SymForce's Rust as emitted and from the patched printer, f64 and f32,
+    with the derivatives along
+    the flow as d/ds e(w + s w') (law.Law.d_dt); and the C++ step with them as Jacobian times w'
+    (`step_jacobian`), to show what that form costs."""
     allow = ZeroEpsilonBehavior.ALLOW
+    every = list(FUNCTIONS)
+    cpp = CppConfig(zero_epsilon_behavior=allow, explicit_template_instantiation_types=["double", "float"])
     return {
-        "cpp": CppConfig(zero_epsilon_behavior=allow, explicit_template_instantiation_types=["double", "float"]),
-        "rust_f64": RustConfig(zero_epsilon_behavior=allow, scalar_type=ScalarType.DOUBLE),
-        "rust_f32": RustConfig(zero_epsilon_behavior=allow, scalar_type=ScalarType.FLOAT),
+        "cpp": (cpp, "flow", every),
+        "cpp_jacobian": (cpp, "jacobian", ["step"]),
+        "rust_f64": (RustConfig(zero_epsilon_behavior=allow, scalar_type=ScalarType.DOUBLE), "flow", every),
+        "rust_f32": (RustConfig(zero_epsilon_behavior=allow, scalar_type=ScalarType.FLOAT), "flow", every),
+        "rust_patched_f64": (PatchedRustConfig(zero_epsilon_behavior=allow, scalar_type=ScalarType.DOUBLE),
+                             "flow", every),
+        "rust_patched_f32": (PatchedRustConfig(zero_epsilon_behavior=allow, scalar_type=ScalarType.FLOAT),
+                             "flow", every),
     }
 
 
 def main(root: Path, out: Path) -> None:
     """Derive the law and write every backend's files under `out`; timings go to stderr."""
+    timing = {}
+    laws = {}
     t0 = time.perf_counter()
-    L = law.Law(law.load_layout(root))
-    timing = {"derive_s": round(time.perf_counter() - t0, 2)}
-    allout = L.outputs()
-    inputs = Values(**L.u.vectors)
+    for derivative in ("flow", "jacobian"):
+        t = time.perf_counter()
+        laws[derivative] = law.Law(law.load_layout(root), derivative=derivative)
+        timing[f"derive_{derivative}_s"] = round(time.perf_counter() - t, 2)
     tmp = Path(tempfile.mkdtemp())
     try:
-        for backend, config in backends().items():
-            for name, (keys, doc) in FUNCTIONS.items():
+        for backend, (config, derivative, names) in backends().items():
+            L = laws[derivative]
+            allout = L.outputs()
+            inputs = Values(**L.u.vectors)
+            for name in names:
+                keys, doc = FUNCTIONS[name]
+                if derivative != "flow":
+                    name, doc = f"{name}_{derivative}", f"{doc} Derivatives along the flow as Jacobian times w'."
                 outputs = Values(**{k: allout[k] for k in (keys or allout)})
                 t = time.perf_counter()
                 cg = codegen.Codegen(inputs=inputs, outputs=outputs, config=config, name=name, docstring=doc)

@@ -13,10 +13,11 @@ zero default epsilon.
 The inputs are quadtrack's: the four vectors x, r, p, F_d_hat, slot by slot as the export's layout
 (generated/export/law.json) declares them, so that a slot added to the model reaches this peer too.
 
-The long partials (chi of (50), alpha_omega' of (63)) are directional derivatives along the flow:
-J_w(e) w', with J_w SymForce's `jacobian` over every time-varying input alpha_omega may depend on
-(ERRATA 8) and w' its time derivative along (1): v1, v1' of (1), q' = 1/2 q (x) [0, omega], and the
-reference's next derivatives.
+The long partials (chi of (50), alpha_omega' of (63)) are directional derivatives along the flow,
+J_w(e) w', over every time-varying input w alpha_omega may depend on (ERRATA 8), with w' its time
+derivative along (1): v1, v1' of (1), q' = 1/2 q (x) [0, omega], and the reference's next
+derivatives. SymForce computes them either as d/ds e(w + s w') at s = 0 (`derivative="flow"`) or
+as its Jacobian times w' (`"jacobian"`); `Law.d_dt`.
 """
 
 from __future__ import annotations
@@ -94,7 +95,10 @@ def skew(v):
 class Law:
     """Every output of the law, as SymForce expressions of the four inputs."""
 
-    def __init__(self, layout: list[dict]):
+    def __init__(self, layout: list[dict], derivative: str = "flow"):
+        if derivative not in ("flow", "jacobian"):
+            raise ValueError(f"derivative must be 'flow' or 'jacobian', not {derivative!r}")
+        self.derivative = derivative
         u = self.u = Inputs(layout)
         eta1, v1, q, omega = u.get("eta1"), u.get("v1"), u.get("q"), u.get("omega")
         m, g, k3, gamma = u.get("m"), u.get("g"), u.get("k3"), u.get("gamma")
@@ -174,8 +178,18 @@ class Law:
         self.rotors = alloc.inv() * sf.V4(self.f, *self.tau)
 
     def d_dt(self, e):
-        """Total time derivative of e(w) along the flow: SymForce's Jacobian over w times w'."""
-        return e.jacobian(self.w) * self.wdot
+        """Total time derivative of e(w) along the flow, by SymForce's differentiation, one of two ways
+        (`derivative`):
+
+        * "flow": the directional derivative as one derivative in a scalar: d/ds e(w + s w') at
+          s = 0 (the default: about a quarter of the operations of the other after CSE);
+        * "jacobian": SymForce's Jacobian over w times w', the textbook form of (50) and (63).
+        """
+        if self.derivative == "jacobian":
+            return e.jacobian(self.w) * self.wdot
+        s = sf.Symbol("s_flow")
+        moved = e.subs({self.w[i]: self.w[i] + s * self.wdot[i] for i in range(self.w.shape[0])})
+        return moved.diff(s).subs(s, 0)
 
     def outputs(self) -> dict:
         """The step's outputs under the golden vectors' names (generated/golden/golden.json)."""

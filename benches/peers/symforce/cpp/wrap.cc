@@ -6,6 +6,7 @@
 #include "alpha_omega_dot.h"
 #include "chi.h"
 #include "step.h"
+#include "step_jacobian.h"
 #include "tau.h"
 
 namespace {
@@ -40,16 +41,17 @@ struct In {
         fd(load<S, QT_F_D_HAT_SIZE>(fd_)) {}
 };
 
-template <typename S>
-void step(const S* x, const S* r, const S* p, const S* fd, S* out) {
+/// One of SymForce's step functions with every output, flattened in quadtrack's order.
+template <typename S, typename Step>
+void step_with(Step generated, const S* x, const S* r, const S* p, const S* fd, S* out) {
   In<S> in(x, r, p, fd);
   Eigen::Matrix<S, 3, 1> Omega, chi, zbar, alpha_omega, alpha_omega_dot, omega_e, tau, eta1e, v1e,
       alpha_v1;
   Eigen::Matrix<S, 4, 1> alpha_q, rotors;
   S f, alpha_phi, alpha_theta, z0, Delta, det_G1;
-  quadtrack_sf::Step<S>(in.x, in.r, in.p, in.fd, &Omega, &f, &alpha_phi, &alpha_theta, &alpha_q,
-                        &chi, &z0, &zbar, &alpha_omega, &alpha_omega_dot, &omega_e, &tau, &rotors,
-                        &eta1e, &v1e, &alpha_v1, &Delta, &det_G1);
+  generated(in.x, in.r, in.p, in.fd, &Omega, &f, &alpha_phi, &alpha_theta, &alpha_q,
+            &chi, &z0, &zbar, &alpha_omega, &alpha_omega_dot, &omega_e, &tau, &rotors, &eta1e, &v1e,
+            &alpha_v1, &Delta, &det_G1);
   out = store(Omega, out);
   out = store(f, out);
   out = store(alpha_phi, out);
@@ -68,6 +70,16 @@ void step(const S* x, const S* r, const S* p, const S* fd, S* out) {
   out = store(alpha_v1, out);
   out = store(Delta, out);
   store(det_G1, out);
+}
+
+template <typename S>
+void step(const S* x, const S* r, const S* p, const S* fd, S* out) {
+  step_with<S>(quadtrack_sf::Step<S>, x, r, p, fd, out);
+}
+
+template <typename S>
+void step_jacobian(const S* x, const S* r, const S* p, const S* fd, S* out) {
+  step_with<S>(quadtrack_sf::StepJacobian<S>, x, r, p, fd, out);
 }
 
 #define ONE_OUTPUT(name, Fn)                                                  \
@@ -91,6 +103,8 @@ ONE_OUTPUT(tau, Tau)
   }
 EXPORT(step, double, f64)
 EXPORT(step, float, f32)
+EXPORT(step_jacobian, double, f64)
+EXPORT(step_jacobian, float, f32)
 EXPORT(chi, double, f64)
 EXPORT(chi, float, f32)
 EXPORT(alpha_omega_dot, double, f64)

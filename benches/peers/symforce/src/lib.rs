@@ -3,12 +3,17 @@
 //!
 //! `law.py` writes the law from the paper (K. D. Do, "Global tracking control of quadrotor VTOL
 //! aircraft in three-dimensional space"; the exact variant of docs/ERRATA.md) in SymForce's
-//! symbols; `regen` generates `generated/`. Two builds of it, each with the same flat interface
+//! symbols; `regen` generates `generated/`. Three builds of it, each with the same flat interface
 //! as quadtrack's generated step (inputs in quadtrack's layout, outputs in the order of
 //! [`quadtrack_generated::exact::step::OUTPUT_NAMES`]):
 //!
-//! * [`cpp`]: SymForce's C++ (build.rs compiles it with `cc`, `-O3`);
-//! * [`rust`]: SymForce's Rust (nalgebra types), exactly as emitted.
+//! * [`cpp`]: SymForce's C++ (build.rs compiles it with `cc`, `-O3`), with the derivatives along
+//!   the flow as one derivative in a scalar (`step_*`, the single functions) or as SymForce's
+//!   Jacobian times the flow (`step_jacobian_*`; `law.py`, `Law.d_dt`);
+//! * [`rust`]: SymForce's Rust (nalgebra types), exactly as emitted (wrong: its printer drops
+//!   parentheses);
+//! * [`rust_patched`]: the same from a printer that puts them back (`generate.py`,
+//!   `PatchedRustPrinter`).
 use quadtrack_generated::exact::step::N_FLAT_OUTPUTS;
 use quadtrack_generated::layout::{f_d_hat, p, r, x};
 
@@ -45,6 +50,8 @@ pub mod cpp {
     ffi! {
         qt_sf_step_f64, step_f64, f64, N_FLAT_OUTPUTS;
         qt_sf_step_f32, step_f32, f32, N_FLAT_OUTPUTS;
+        qt_sf_step_jacobian_f64, step_jacobian_f64, f64, N_FLAT_OUTPUTS;
+        qt_sf_step_jacobian_f32, step_jacobian_f32, f32, N_FLAT_OUTPUTS;
         qt_sf_chi_f64, chi_f64, f64, 3;
         qt_sf_chi_f32, chi_f32, f32, 3;
         qt_sf_alpha_omega_dot_f64, alpha_omega_dot_f64, f64, 3;
@@ -56,7 +63,7 @@ pub mod cpp {
 
 /// The generated Rust files, each in its own module (SymForce names them `mod quadtrack_sf`).
 macro_rules! emitted {
-    ($($m:ident = $file:literal;)*) => {
+    ($($m:ident = $file:expr;)*) => {
         $(
             #[allow(clippy::all, clippy::pedantic, non_snake_case, unused_parens, unused_variables, dead_code)]
             mod $m {
@@ -168,36 +175,48 @@ macro_rules! rust_one {
     };
 }
 
-/// SymForce's Rust exactly as SymForce 0.12.0 emits it. Its printer drops the parentheses around
-/// the base of a power (docs/VERIFICATION.md, "SymForce"), but in this law every such base is a
-/// common subexpression of its own, so every printed base is one name and the code is right
-/// (tests/symforce.rs).
-pub mod rust {
-    use super::*;
-    emitted! {
-        step_f64_mod = "../generated/rust_f64/step.rs";
-        step_f32_mod = "../generated/rust_f32/step.rs";
-        chi_f64_mod = "../generated/rust_f64/chi.rs";
-        chi_f32_mod = "../generated/rust_f32/chi.rs";
-        aod_f64_mod = "../generated/rust_f64/alpha_omega_dot.rs";
-        aod_f32_mod = "../generated/rust_f32/alpha_omega_dot.rs";
-        tau_f64_mod = "../generated/rust_f64/tau.rs";
-        tau_f32_mod = "../generated/rust_f32/tau.rs";
-    }
-    rust_step!(step_f64, step_f64_mod::quadtrack_sf, f64);
-    rust_step!(step_f32, step_f32_mod::quadtrack_sf, f32);
-    rust_one!(chi_f64, chi_f64_mod::quadtrack_sf::chi, f64);
-    rust_one!(chi_f32, chi_f32_mod::quadtrack_sf::chi, f32);
-    rust_one!(
-        alpha_omega_dot_f64,
-        aod_f64_mod::quadtrack_sf::alpha_omega_dot,
-        f64
-    );
-    rust_one!(
-        alpha_omega_dot_f32,
-        aod_f32_mod::quadtrack_sf::alpha_omega_dot,
-        f32
-    );
-    rust_one!(tau_f64, tau_f64_mod::quadtrack_sf::tau, f64);
-    rust_one!(tau_f32, tau_f32_mod::quadtrack_sf::tau, f32);
+/// One module of SymForce's Rust builds: the four functions in f64 and f32 from the folders
+/// `generated/<dir>_f64` and `generated/<dir>_f32`.
+macro_rules! rust_build {
+    ($(#[$doc:meta])* $m:ident, $dir:literal) => {
+        $(#[$doc])*
+        pub mod $m {
+            use super::*;
+            emitted! {
+                step_f64_mod = concat!("../generated/", $dir, "_f64/step.rs");
+                step_f32_mod = concat!("../generated/", $dir, "_f32/step.rs");
+                chi_f64_mod = concat!("../generated/", $dir, "_f64/chi.rs");
+                chi_f32_mod = concat!("../generated/", $dir, "_f32/chi.rs");
+                aod_f64_mod = concat!("../generated/", $dir, "_f64/alpha_omega_dot.rs");
+                aod_f32_mod = concat!("../generated/", $dir, "_f32/alpha_omega_dot.rs");
+                tau_f64_mod = concat!("../generated/", $dir, "_f64/tau.rs");
+                tau_f32_mod = concat!("../generated/", $dir, "_f32/tau.rs");
+            }
+            rust_step!(step_f64, step_f64_mod::quadtrack_sf, f64);
+            rust_step!(step_f32, step_f32_mod::quadtrack_sf, f32);
+            rust_one!(chi_f64, chi_f64_mod::quadtrack_sf::chi, f64);
+            rust_one!(chi_f32, chi_f32_mod::quadtrack_sf::chi, f32);
+            rust_one!(alpha_omega_dot_f64, aod_f64_mod::quadtrack_sf::alpha_omega_dot, f64);
+            rust_one!(alpha_omega_dot_f32, aod_f32_mod::quadtrack_sf::alpha_omega_dot, f32);
+            rust_one!(tau_f64, tau_f64_mod::quadtrack_sf::tau, f64);
+            rust_one!(tau_f32, tau_f32_mod::quadtrack_sf::tau, f32);
+        }
+    };
 }
+
+rust_build!(
+    /// SymForce's Rust exactly as SymForce 0.12.0 emits it: wrong, since its printer drops the
+    /// parentheses around the base of a power and around a sum in a product with a rational
+    /// coefficient (docs/VERIFICATION.md, "SymForce's Rust printer"; tests/symforce.rs shows where
+    /// it parts from the law).
+    rust,
+    "rust"
+);
+
+rust_build!(
+    /// SymForce's Rust from `generate.py`'s `PatchedRustPrinter`: the stock printer with the base
+    /// of every power and every sum in parentheses, the fixes that make it agree with the law
+    /// (tests/symforce.rs). Every benchmark figure of it is labelled "patched".
+    rust_patched,
+    "rust_patched"
+);

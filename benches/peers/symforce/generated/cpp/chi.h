@@ -17,325 +17,153 @@ template <typename Scalar>
 void Chi(const Eigen::Matrix<Scalar, 13, 1>& x, const Eigen::Matrix<Scalar, 18, 1>& r,
          const Eigen::Matrix<Scalar, 21, 1>& p, const Eigen::Matrix<Scalar, 3, 1>& F_d_hat,
          Eigen::Matrix<Scalar, 3, 1>* const chi = nullptr) {
-  // Total ops: 843
+  // Total ops: 360
 
   // Input arrays
 
-  // Intermediate terms (226)
-  const Scalar _tmp0 = std::cos(r(15, 0));
-  const Scalar _tmp1 = std::tanh(r(2, 0) - x(2, 0));
-  const Scalar _tmp2 = std::pow(x(5, 0), Scalar(2));
-  const Scalar _tmp3 = std::pow(x(3, 0), Scalar(2));
-  const Scalar _tmp4 = std::pow(x(4, 0), Scalar(2));
-  const Scalar _tmp5 = (Scalar(1) / Scalar(2)) * _tmp2 + (Scalar(1) / Scalar(2)) * _tmp3 +
-                       (Scalar(1) / Scalar(2)) * _tmp4 + 1;
-  const Scalar _tmp6 = Scalar(1.0) / (_tmp5);
-  const Scalar _tmp7 = _tmp6 * p(9, 0);
-  const Scalar _tmp8 = _tmp1 * _tmp7;
-  const Scalar _tmp9 = -_tmp8 - r(5, 0) + x(5, 0);
-  const Scalar _tmp10 = _tmp8 + _tmp9;
-  const Scalar _tmp11 = 1 - std::pow(_tmp1, Scalar(2));
-  const Scalar _tmp12 = _tmp11 * _tmp7;
-  const Scalar _tmp13 = _tmp10 * _tmp12;
-  const Scalar _tmp14 = std::tanh(_tmp9);
-  const Scalar _tmp15 = _tmp1 * p(17, 0) - _tmp13 - _tmp14 * p(12, 0) + r(8, 0);
-  const Scalar _tmp16 = std::tanh(r(1, 0) - x(1, 0));
-  const Scalar _tmp17 = _tmp16 * p(8, 0);
-  const Scalar _tmp18 = _tmp17 * _tmp6;
-  const Scalar _tmp19 = -_tmp18 - r(4, 0) + x(4, 0);
-  const Scalar _tmp20 = std::tanh(_tmp19);
-  const Scalar _tmp21 = _tmp18 + _tmp19;
-  const Scalar _tmp22 = 1 - std::pow(_tmp16, Scalar(2));
-  const Scalar _tmp23 = _tmp22 * p(8, 0);
-  const Scalar _tmp24 = _tmp23 * _tmp6;
-  const Scalar _tmp25 = _tmp16 * p(17, 0) - _tmp20 * p(11, 0) - _tmp21 * _tmp24 + r(7, 0);
-  const Scalar _tmp26 = std::tanh(r(0, 0) - x(0, 0));
-  const Scalar _tmp27 = _tmp26 * p(7, 0);
-  const Scalar _tmp28 = _tmp27 * _tmp6;
-  const Scalar _tmp29 = -_tmp28 - r(3, 0) + x(3, 0);
-  const Scalar _tmp30 = _tmp28 + _tmp29;
-  const Scalar _tmp31 = 1 - std::pow(_tmp26, Scalar(2));
-  const Scalar _tmp32 = _tmp31 * p(7, 0);
-  const Scalar _tmp33 = _tmp32 * _tmp6;
-  const Scalar _tmp34 = std::tanh(_tmp29);
-  const Scalar _tmp35 = _tmp26 * p(17, 0) - _tmp30 * _tmp33 - _tmp34 * p(10, 0) + r(6, 0);
-  const Scalar _tmp36 = _tmp15 * x(5, 0) + _tmp25 * x(4, 0) + _tmp35 * x(3, 0);
-  const Scalar _tmp37 = std::pow(_tmp5, Scalar(-2));
-  const Scalar _tmp38 = _tmp17 * _tmp37;
-  const Scalar _tmp39 = _tmp38 * x(4, 0);
-  const Scalar _tmp40 = _tmp27 * _tmp37;
-  const Scalar _tmp41 = _tmp40 * x(3, 0);
-  const Scalar _tmp42 = _tmp37 * p(9, 0);
-  const Scalar _tmp43 = _tmp1 * _tmp42;
-  const Scalar _tmp44 = _tmp43 * x(5, 0);
-  const Scalar _tmp45 = _tmp39 + _tmp41 + _tmp44 + 1;
-  const Scalar _tmp46 = Scalar(1.0) / (_tmp45);
-  const Scalar _tmp47 = _tmp38 * _tmp46;
-  const Scalar _tmp48 = p(19, 0) * x(4, 0);
-  const Scalar _tmp49 = -F_d_hat(1, 0) + _tmp48 + p(0, 0) * (_tmp25 - _tmp36 * _tmp47);
-  const Scalar _tmp50 = _tmp0 * _tmp49;
-  const Scalar _tmp51 = std::sin(r(15, 0));
-  const Scalar _tmp52 = p(18, 0) * x(3, 0);
-  const Scalar _tmp53 = _tmp36 * _tmp46;
-  const Scalar _tmp54 = -F_d_hat(0, 0) + _tmp52 + p(0, 0) * (_tmp35 - _tmp40 * _tmp53);
-  const Scalar _tmp55 = _tmp51 * _tmp54;
-  const Scalar _tmp56 = -_tmp50 + _tmp55;
-  const Scalar _tmp57 = p(20, 0) * x(5, 0);
-  const Scalar _tmp58 = _tmp43 * _tmp46;
-  const Scalar _tmp59 =
-      -F_d_hat(2, 0) + _tmp57 + p(0, 0) * p(1, 0) + p(0, 0) * (_tmp15 - _tmp36 * _tmp58);
-  const Scalar _tmp60 = std::pow(_tmp59, Scalar(2));
-  const Scalar _tmp61 = std::pow(_tmp49, Scalar(2)) + std::pow(_tmp54, Scalar(2)) + _tmp60;
-  const Scalar _tmp62 =
-      std::pow(Scalar(-std::pow(_tmp56, Scalar(2)) / _tmp61 + 1), Scalar(Scalar(-1) / Scalar(2)));
-  const Scalar _tmp63 = _tmp36 / std::pow(_tmp45, Scalar(2));
-  const Scalar _tmp64 = _tmp63 / std::pow(_tmp5, Scalar(4));
-  const Scalar _tmp65 = _tmp11 * _tmp64 * x(5, 0);
-  const Scalar _tmp66 = _tmp1 * _tmp65 * std::pow(p(9, 0), Scalar(2));
-  const Scalar _tmp67 = _tmp11 * _tmp42;
-  const Scalar _tmp68 = _tmp53 * _tmp67;
-  const Scalar _tmp69 = p(12, 0) * (1 - std::pow(_tmp14, Scalar(2)));
-  const Scalar _tmp70 = _tmp12 * _tmp69;
-  const Scalar _tmp71 = _tmp11 * p(17, 0);
-  const Scalar _tmp72 = 2 * _tmp1 * _tmp13;
-  const Scalar _tmp73 = -_tmp70 - _tmp71 - _tmp72;
-  const Scalar _tmp74 = _tmp44 * _tmp46;
-  const Scalar _tmp75 = -_tmp66 + _tmp68 - _tmp73 * _tmp74 + _tmp73;
-  const Scalar _tmp76 = 2 * _tmp59;
-  const Scalar _tmp77 = _tmp76 * p(0, 0);
-  const Scalar _tmp78 = _tmp65 * p(9, 0);
-  const Scalar _tmp79 = _tmp27 * _tmp78;
-  const Scalar _tmp80 = _tmp40 * _tmp46;
-  const Scalar _tmp81 = _tmp80 * x(5, 0);
-  const Scalar _tmp82 = -_tmp73 * _tmp81 - _tmp79;
-  const Scalar _tmp83 = 2 * _tmp54;
-  const Scalar _tmp84 = _tmp83 * p(0, 0);
-  const Scalar _tmp85 = _tmp47 * x(5, 0);
-  const Scalar _tmp86 = _tmp17 * _tmp78;
-  const Scalar _tmp87 = -_tmp73 * _tmp85 - _tmp86;
-  const Scalar _tmp88 = 2 * _tmp49;
-  const Scalar _tmp89 = _tmp88 * p(0, 0);
-  const Scalar _tmp90 = (Scalar(1) / Scalar(2)) * _tmp56 / (_tmp61 * std::sqrt(_tmp61));
-  const Scalar _tmp91 = _tmp0 * p(0, 0);
-  const Scalar _tmp92 = _tmp51 * p(0, 0);
-  const Scalar _tmp93 = std::sqrt(_tmp61);
-  const Scalar _tmp94 = Scalar(1.0) / (_tmp93);
-  const Scalar _tmp95 = _tmp41 * _tmp46;
-  const Scalar _tmp96 = 1 - _tmp95;
-  const Scalar _tmp97 = _tmp47 * x(3, 0);
-  const Scalar _tmp98 = _tmp89 * _tmp97;
-  const Scalar _tmp99 = _tmp58 * x(3, 0);
-  const Scalar _tmp100 = _tmp77 * _tmp99;
-  const Scalar _tmp101 = _tmp91 * _tmp97;
-  const Scalar _tmp102 = _tmp12 + _tmp69;
-  const Scalar _tmp103 = -_tmp102 * _tmp74 + _tmp102;
-  const Scalar _tmp104 = _tmp81 * _tmp84;
-  const Scalar _tmp105 = _tmp85 * _tmp89;
-  const Scalar _tmp106 = _tmp81 * _tmp92;
-  const Scalar _tmp107 = _tmp85 * _tmp91;
-  const Scalar _tmp108 = _tmp0 * _tmp54 + _tmp49 * _tmp51;
-  const Scalar _tmp109 = _tmp70 + _tmp71 + _tmp72;
-  const Scalar _tmp110 = -_tmp109 * _tmp74 + _tmp109 + _tmp66 - _tmp68;
-  const Scalar _tmp111 = p(0, 0) * (-_tmp109 * _tmp81 + _tmp79);
-  const Scalar _tmp112 = -_tmp109 * _tmp85 + _tmp86;
-  const Scalar _tmp113 = Scalar(1.0) / (_tmp59);
-  const Scalar _tmp114 = std::atan(_tmp108 * _tmp113);
-  const Scalar _tmp115 = _tmp32 * _tmp37;
-  const Scalar _tmp116 = _tmp115 * _tmp53;
-  const Scalar _tmp117 = p(10, 0) * (1 - std::pow(_tmp34, Scalar(2)));
-  const Scalar _tmp118 = _tmp117 * _tmp33;
-  const Scalar _tmp119 = _tmp31 * p(17, 0);
-  const Scalar _tmp120 = 2 * _tmp28 * _tmp30 * _tmp31;
-  const Scalar _tmp121 = -_tmp118 - _tmp119 - _tmp120;
-  const Scalar _tmp122 = _tmp64 * x(3, 0);
-  const Scalar _tmp123 = _tmp122 * _tmp26 * _tmp31 * std::pow(p(7, 0), Scalar(2));
-  const Scalar _tmp124 = _tmp116 - _tmp121 * _tmp95 + _tmp121 - _tmp123;
-  const Scalar _tmp125 = _tmp122 * _tmp32;
-  const Scalar _tmp126 = _tmp125 * _tmp17;
-  const Scalar _tmp127 = -_tmp121 * _tmp97 - _tmp126;
-  const Scalar _tmp128 = _tmp1 * p(9, 0);
-  const Scalar _tmp129 = _tmp125 * _tmp128;
-  const Scalar _tmp130 = -_tmp121 * _tmp99 - _tmp129;
-  const Scalar _tmp131 = 2 * _tmp18 * _tmp21 * _tmp22;
-  const Scalar _tmp132 = p(11, 0) * (1 - std::pow(_tmp20, Scalar(2)));
-  const Scalar _tmp133 = _tmp132 * _tmp24;
-  const Scalar _tmp134 = _tmp22 * p(17, 0);
-  const Scalar _tmp135 = _tmp131 + _tmp133 + _tmp134;
-  const Scalar _tmp136 = _tmp80 * x(4, 0);
-  const Scalar _tmp137 = _tmp64 * x(4, 0);
-  const Scalar _tmp138 = _tmp137 * _tmp23;
-  const Scalar _tmp139 = _tmp138 * _tmp27;
-  const Scalar _tmp140 = -_tmp135 * _tmp136 + _tmp139;
-  const Scalar _tmp141 = _tmp137 * _tmp16 * _tmp22 * std::pow(p(8, 0), Scalar(2));
-  const Scalar _tmp142 = _tmp23 * _tmp37;
-  const Scalar _tmp143 = _tmp142 * _tmp53;
-  const Scalar _tmp144 = _tmp39 * _tmp46;
-  const Scalar _tmp145 = -_tmp135 * _tmp144 + _tmp135 + _tmp141 - _tmp143;
-  const Scalar _tmp146 = _tmp128 * _tmp138;
-  const Scalar _tmp147 = _tmp58 * x(4, 0);
-  const Scalar _tmp148 = -_tmp135 * _tmp147 + _tmp146;
-  const Scalar _tmp149 = Scalar(1.0) / (p(0, 0));
-  const Scalar _tmp150 = _tmp149 * _tmp93;
-  const Scalar _tmp151 =
-      _tmp149 * (F_d_hat(2, 0) - _tmp57) +
-      _tmp150 * (-2 * std::pow(x(7, 0), Scalar(2)) - 2 * std::pow(x(8, 0), Scalar(2)) + 1) -
-      p(1, 0);
-  const Scalar _tmp152 = _tmp10 * _tmp67;
-  const Scalar _tmp153 = -_tmp12 + _tmp152 * x(5, 0) - _tmp69 * (_tmp44 + 1);
-  const Scalar _tmp154 = _tmp142 * _tmp21;
-  const Scalar _tmp155 = _tmp132 * _tmp38;
-  const Scalar _tmp156 = _tmp154 * x(5, 0) - _tmp155 * x(5, 0);
-  const Scalar _tmp157 = _tmp115 * _tmp30;
-  const Scalar _tmp158 = _tmp117 * _tmp40;
-  const Scalar _tmp159 = _tmp157 * x(5, 0) - _tmp158 * x(5, 0);
-  const Scalar _tmp160 = _tmp15 + _tmp153 * x(5, 0) + _tmp156 * x(4, 0) + _tmp159 * x(3, 0);
-  const Scalar _tmp161 = 2 / [&]() {
-    const Scalar base = _tmp5;
+  // Intermediate terms (95)
+  const Scalar _tmp0 = std::sin(r(15, 0));
+  const Scalar _tmp1 = (Scalar(1) / Scalar(2)) * std::pow(x(3, 0), Scalar(2)) +
+                       (Scalar(1) / Scalar(2)) * std::pow(x(4, 0), Scalar(2)) +
+                       (Scalar(1) / Scalar(2)) * std::pow(x(5, 0), Scalar(2)) + 1;
+  const Scalar _tmp2 = std::pow(_tmp1, Scalar(-2));
+  const Scalar _tmp3 = std::tanh(r(1, 0) - x(1, 0));
+  const Scalar _tmp4 = _tmp3 * p(8, 0);
+  const Scalar _tmp5 = _tmp2 * _tmp4;
+  const Scalar _tmp6 = std::tanh(r(0, 0) - x(0, 0));
+  const Scalar _tmp7 = _tmp6 * p(7, 0);
+  const Scalar _tmp8 = _tmp2 * _tmp7;
+  const Scalar _tmp9 = std::tanh(r(2, 0) - x(2, 0));
+  const Scalar _tmp10 = _tmp9 * p(9, 0);
+  const Scalar _tmp11 = _tmp10 * _tmp2;
+  const Scalar _tmp12 = _tmp11 * x(5, 0) + _tmp5 * x(4, 0) + _tmp8 * x(3, 0) + 1;
+  const Scalar _tmp13 = Scalar(1.0) / (_tmp12);
+  const Scalar _tmp14 = Scalar(1.0) / (_tmp1);
+  const Scalar _tmp15 = _tmp14 * p(9, 0);
+  const Scalar _tmp16 = _tmp15 * _tmp9;
+  const Scalar _tmp17 = -_tmp16 - r(5, 0) + x(5, 0);
+  const Scalar _tmp18 = _tmp16 + _tmp17;
+  const Scalar _tmp19 = 1 - std::pow(_tmp9, Scalar(2));
+  const Scalar _tmp20 = _tmp15 * _tmp19;
+  const Scalar _tmp21 = std::tanh(_tmp17);
+  const Scalar _tmp22 = -_tmp18 * _tmp20 - _tmp21 * p(12, 0) + _tmp9 * p(17, 0) + r(8, 0);
+  const Scalar _tmp23 = _tmp14 * _tmp4;
+  const Scalar _tmp24 = -_tmp23 - r(4, 0) + x(4, 0);
+  const Scalar _tmp25 = std::tanh(_tmp24);
+  const Scalar _tmp26 = _tmp23 + _tmp24;
+  const Scalar _tmp27 = 1 - std::pow(_tmp3, Scalar(2));
+  const Scalar _tmp28 = _tmp14 * p(8, 0);
+  const Scalar _tmp29 = _tmp27 * _tmp28;
+  const Scalar _tmp30 = -_tmp25 * p(11, 0) - _tmp26 * _tmp29 + _tmp3 * p(17, 0) + r(7, 0);
+  const Scalar _tmp31 = _tmp14 * p(7, 0);
+  const Scalar _tmp32 = _tmp31 * _tmp6;
+  const Scalar _tmp33 = -_tmp32 - r(3, 0) + x(3, 0);
+  const Scalar _tmp34 = _tmp32 + _tmp33;
+  const Scalar _tmp35 = 1 - std::pow(_tmp6, Scalar(2));
+  const Scalar _tmp36 = _tmp31 * _tmp35;
+  const Scalar _tmp37 = std::tanh(_tmp33);
+  const Scalar _tmp38 = -_tmp34 * _tmp36 - _tmp37 * p(10, 0) + _tmp6 * p(17, 0) + r(6, 0);
+  const Scalar _tmp39 = _tmp22 * x(5, 0) + _tmp30 * x(4, 0) + _tmp38 * x(3, 0);
+  const Scalar _tmp40 = _tmp13 * _tmp39;
+  const Scalar _tmp41 = p(19, 0) * x(4, 0);
+  const Scalar _tmp42 = -F_d_hat(1, 0) + _tmp41 + p(0, 0) * (_tmp30 - _tmp40 * _tmp5);
+  const Scalar _tmp43 = _tmp0 * _tmp42;
+  const Scalar _tmp44 = std::cos(r(15, 0));
+  const Scalar _tmp45 = p(18, 0) * x(3, 0);
+  const Scalar _tmp46 = -F_d_hat(0, 0) + _tmp45 + p(0, 0) * (_tmp38 - _tmp40 * _tmp8);
+  const Scalar _tmp47 = _tmp44 * _tmp46;
+  const Scalar _tmp48 = _tmp43 + _tmp47;
+  const Scalar _tmp49 = p(20, 0) * x(5, 0);
+  const Scalar _tmp50 =
+      -F_d_hat(2, 0) + _tmp49 + p(0, 0) * p(1, 0) + p(0, 0) * (-_tmp11 * _tmp40 + _tmp22);
+  const Scalar _tmp51 = Scalar(1.0) / (_tmp50);
+  const Scalar _tmp52 = std::atan(_tmp48 * _tmp51);
+  const Scalar _tmp53 = _tmp42 * _tmp44;
+  const Scalar _tmp54 = _tmp0 * _tmp46;
+  const Scalar _tmp55 = -_tmp53 + _tmp54;
+  const Scalar _tmp56 = std::pow(_tmp50, Scalar(2));
+  const Scalar _tmp57 = std::pow(_tmp42, Scalar(2)) + std::pow(_tmp46, Scalar(2)) + _tmp56;
+  const Scalar _tmp58 = 2 * x(7, 0);
+  const Scalar _tmp59 = 2 * x(8, 0);
+  const Scalar _tmp60 = Scalar(1.0) / (p(0, 0));
+  const Scalar _tmp61 = std::sqrt(_tmp57);
+  const Scalar _tmp62 = _tmp60 * _tmp61;
+  const Scalar _tmp63 =
+      _tmp60 * (F_d_hat(1, 0) - _tmp41) + _tmp62 * (-_tmp58 * x(6, 0) + _tmp59 * x(9, 0));
+  const Scalar _tmp64 = _tmp63 - r(7, 0);
+  const Scalar _tmp65 = _tmp27 * (r(4, 0) - x(4, 0));
+  const Scalar _tmp66 =
+      _tmp60 * (F_d_hat(0, 0) - _tmp45) + _tmp62 * (_tmp58 * x(9, 0) + _tmp59 * x(6, 0));
+  const Scalar _tmp67 =
+      _tmp60 * (F_d_hat(2, 0) - _tmp49) +
+      _tmp62 * (-2 * std::pow(x(7, 0), Scalar(2)) - 2 * std::pow(x(8, 0), Scalar(2)) + 1) - p(1, 0);
+  const Scalar _tmp68 = _tmp63 * x(4, 0) + _tmp66 * x(3, 0) + _tmp67 * x(5, 0);
+  const Scalar _tmp69 = _tmp2 * _tmp68;
+  const Scalar _tmp70 =
+      2 * _tmp23 * _tmp26 * _tmp65 + _tmp26 * _tmp27 * _tmp69 * p(8, 0) - _tmp29 * _tmp64 +
+      _tmp65 * p(17, 0) -
+      p(11, 0) * (1 - std::pow(_tmp25, Scalar(2))) * (-_tmp28 * _tmp65 + _tmp5 * _tmp68 + _tmp64) +
+      r(10, 0);
+  const Scalar _tmp71 = _tmp19 * (r(5, 0) - x(5, 0));
+  const Scalar _tmp72 = _tmp67 - r(8, 0);
+  const Scalar _tmp73 =
+      2 * _tmp16 * _tmp18 * _tmp71 + _tmp18 * _tmp19 * _tmp69 * p(9, 0) - _tmp20 * _tmp72 +
+      _tmp71 * p(17, 0) -
+      p(12, 0) * (1 - std::pow(_tmp21, Scalar(2))) * (_tmp10 * _tmp69 - _tmp15 * _tmp71 + _tmp72) +
+      r(11, 0);
+  const Scalar _tmp74 = _tmp35 * (r(3, 0) - x(3, 0));
+  const Scalar _tmp75 = _tmp66 - r(6, 0);
+  const Scalar _tmp76 =
+      2 * _tmp32 * _tmp34 * _tmp74 + _tmp34 * _tmp35 * _tmp69 * p(7, 0) - _tmp36 * _tmp75 +
+      _tmp74 * p(17, 0) -
+      p(10, 0) * (1 - std::pow(_tmp37, Scalar(2))) * (-_tmp31 * _tmp74 + _tmp69 * _tmp7 + _tmp75) +
+      r(9, 0);
+  const Scalar _tmp77 = _tmp13 * (_tmp22 * _tmp67 + _tmp30 * _tmp63 + _tmp38 * _tmp66 +
+                                  _tmp70 * x(4, 0) + _tmp73 * x(5, 0) + _tmp76 * x(3, 0));
+  const Scalar _tmp78 = _tmp2 * _tmp74 * p(7, 0);
+  const Scalar _tmp79 = 2 * _tmp68 / [&]() {
+    const Scalar base = _tmp1;
     return base * base * base;
   }();
-  const Scalar _tmp162 = _tmp128 * _tmp161;
-  const Scalar _tmp163 = _tmp161 * _tmp27;
-  const Scalar _tmp164 = _tmp163 * x(3, 0);
-  const Scalar _tmp165 = _tmp161 * _tmp17;
-  const Scalar _tmp166 = _tmp165 * x(4, 0);
-  const Scalar _tmp167 =
-      _tmp63 * (-_tmp162 * _tmp2 - _tmp164 * x(5, 0) - _tmp166 * x(5, 0) + _tmp43);
-  const Scalar _tmp168 = _tmp162 * x(5, 0);
-  const Scalar _tmp169 =
-      p(0, 0) * (_tmp153 - _tmp160 * _tmp58 + _tmp167 * _tmp43 + _tmp168 * _tmp53) + p(20, 0);
-  const Scalar _tmp170 = _tmp53 * x(5, 0);
-  const Scalar _tmp171 = _tmp159 - _tmp160 * _tmp80 + _tmp163 * _tmp170 + _tmp167 * _tmp40;
-  const Scalar _tmp172 = _tmp156 - _tmp160 * _tmp47 + _tmp165 * _tmp170 + _tmp167 * _tmp38;
-  const Scalar _tmp173 = 1 - _tmp74;
-  const Scalar _tmp174 = _tmp132 + _tmp24;
-  const Scalar _tmp175 = _tmp136 * _tmp92;
-  const Scalar _tmp176 = -_tmp144 * _tmp174 + _tmp174;
-  const Scalar _tmp177 = _tmp147 * _tmp77;
-  const Scalar _tmp178 = _tmp136 * _tmp84;
-  const Scalar _tmp179 = _tmp117 + _tmp33;
-  const Scalar _tmp180 = -_tmp179 * _tmp95 + _tmp179;
-  const Scalar _tmp181 = _tmp118 + _tmp119 + _tmp120;
-  const Scalar _tmp182 = -_tmp116 + _tmp123 - _tmp181 * _tmp95 + _tmp181;
-  const Scalar _tmp183 = _tmp126 - _tmp181 * _tmp97;
-  const Scalar _tmp184 = _tmp129 - _tmp181 * _tmp99;
-  const Scalar _tmp185 = _tmp157 * x(4, 0) - _tmp158 * x(4, 0);
-  const Scalar _tmp186 = -_tmp132 * (_tmp39 + 1) + _tmp154 * x(4, 0) - _tmp24;
-  const Scalar _tmp187 = _tmp43 * _tmp69;
-  const Scalar _tmp188 = _tmp152 * x(4, 0) - _tmp187 * x(4, 0);
-  const Scalar _tmp189 = _tmp185 * x(3, 0) + _tmp186 * x(4, 0) + _tmp188 * x(5, 0) + _tmp25;
-  const Scalar _tmp190 =
-      _tmp63 * (-_tmp164 * x(4, 0) - _tmp165 * _tmp4 - _tmp168 * x(4, 0) + _tmp38);
-  const Scalar _tmp191 = _tmp163 * _tmp53 * x(4, 0) + _tmp185 - _tmp189 * _tmp80 + _tmp190 * _tmp40;
-  const Scalar _tmp192 =
-      p(0, 0) * (_tmp166 * _tmp53 + _tmp186 - _tmp189 * _tmp47 + _tmp190 * _tmp38) + p(19, 0);
-  const Scalar _tmp193 = _tmp162 * _tmp53;
-  const Scalar _tmp194 = _tmp188 - _tmp189 * _tmp58 + _tmp190 * _tmp43 + _tmp193 * x(4, 0);
-  const Scalar _tmp195 = 2 * x(7, 0);
-  const Scalar _tmp196 = 2 * x(8, 0);
-  const Scalar _tmp197 =
-      _tmp149 * (F_d_hat(1, 0) - _tmp48) + _tmp150 * (-_tmp195 * x(6, 0) + _tmp196 * x(9, 0));
-  const Scalar _tmp198 =
-      _tmp149 * (F_d_hat(0, 0) - _tmp52) + _tmp150 * (_tmp195 * x(9, 0) + _tmp196 * x(6, 0));
-  const Scalar _tmp199 = _tmp154 * x(3, 0) - _tmp155 * x(3, 0);
-  const Scalar _tmp200 = _tmp152 * x(3, 0) - _tmp187 * x(3, 0);
-  const Scalar _tmp201 = -_tmp117 * (_tmp41 + 1) + _tmp157 * x(3, 0) - _tmp33;
-  const Scalar _tmp202 = _tmp199 * x(4, 0) + _tmp200 * x(5, 0) + _tmp201 * x(3, 0) + _tmp35;
-  const Scalar _tmp203 =
-      _tmp63 * (-_tmp163 * _tmp3 - _tmp166 * x(3, 0) - _tmp168 * x(3, 0) + _tmp40);
-  const Scalar _tmp204 = _tmp193 * x(3, 0) + _tmp200 - _tmp202 * _tmp58 + _tmp203 * _tmp43;
-  const Scalar _tmp205 =
-      p(0, 0) * (_tmp164 * _tmp53 + _tmp201 - _tmp202 * _tmp80 + _tmp203 * _tmp40) + p(18, 0);
-  const Scalar _tmp206 = _tmp165 * _tmp53 * x(3, 0) + _tmp199 - _tmp202 * _tmp47 + _tmp203 * _tmp38;
-  const Scalar _tmp207 = 1 - _tmp144;
-  const Scalar _tmp208 = -_tmp131 - _tmp133 - _tmp134;
-  const Scalar _tmp209 = -_tmp136 * _tmp208 - _tmp139;
-  const Scalar _tmp210 = -_tmp141 + _tmp143 - _tmp144 * _tmp208 + _tmp208;
-  const Scalar _tmp211 = -_tmp146 - _tmp147 * _tmp208;
-  const Scalar _tmp212 = _tmp56 * _tmp94;
-  const Scalar _tmp213 = r(16, 0) * std::cos(_tmp114);
-  const Scalar _tmp214 = Scalar(1.0) / (_tmp60);
-  const Scalar _tmp215 = Scalar(1.0) / (std::pow(_tmp108, Scalar(2)) * _tmp214 + 1);
-  const Scalar _tmp216 = _tmp108 * _tmp214;
-  const Scalar _tmp217 = _tmp216 * p(0, 0);
-  const Scalar _tmp218 = _tmp81 * _tmp91;
-  const Scalar _tmp219 = _tmp85 * _tmp92;
-  const Scalar _tmp220 = _tmp147 * _tmp217;
-  const Scalar _tmp221 = _tmp136 * _tmp91;
-  const Scalar _tmp222 = _tmp217 * _tmp99;
-  const Scalar _tmp223 = _tmp92 * _tmp97;
-  const Scalar _tmp224 =
-      _tmp113 * _tmp215 * r(16, 0) * (_tmp50 - _tmp55) +
-      _tmp151 * _tmp215 * (_tmp113 * (_tmp171 * _tmp91 + _tmp172 * _tmp92) - _tmp169 * _tmp216) +
-      _tmp197 * _tmp215 * (_tmp113 * (_tmp191 * _tmp91 + _tmp192 * _tmp51) - _tmp194 * _tmp217) +
-      _tmp198 * _tmp215 * (_tmp113 * (_tmp0 * _tmp205 + _tmp206 * _tmp92) - _tmp204 * _tmp217) +
-      _tmp215 * r(10, 0) * (_tmp113 * (_tmp207 * _tmp92 - _tmp221) + _tmp220) +
-      _tmp215 * r(11, 0) * (_tmp113 * (-_tmp218 - _tmp219) - _tmp173 * _tmp217) +
-      _tmp215 * r(3, 0) * (_tmp113 * (_tmp182 * _tmp91 + _tmp183 * _tmp92) - _tmp184 * _tmp217) +
-      _tmp215 * r(4, 0) * (_tmp113 * (_tmp140 * _tmp91 + _tmp145 * _tmp92) - _tmp148 * _tmp217) +
-      _tmp215 * r(5, 0) * (-_tmp110 * _tmp217 + _tmp113 * (_tmp0 * _tmp111 + _tmp112 * _tmp92)) +
-      _tmp215 * r(6, 0) * (_tmp113 * (-_tmp179 * _tmp223 + _tmp180 * _tmp91) + _tmp179 * _tmp222) +
-      _tmp215 * r(7, 0) * (_tmp113 * (-_tmp174 * _tmp221 + _tmp176 * _tmp92) + _tmp174 * _tmp220) +
-      _tmp215 * r(8, 0) *
-          (-_tmp103 * _tmp217 + _tmp113 * (-_tmp102 * _tmp218 - _tmp102 * _tmp219)) +
-      _tmp215 * r(9, 0) * (_tmp113 * (-_tmp223 + _tmp91 * _tmp96) + _tmp222) +
-      _tmp215 * x(3, 0) * (_tmp113 * (_tmp124 * _tmp91 + _tmp127 * _tmp92) - _tmp130 * _tmp217) +
-      _tmp215 * x(4, 0) * (_tmp113 * (_tmp209 * _tmp91 + _tmp210 * _tmp92) - _tmp211 * _tmp217) +
-      _tmp215 * x(5, 0) * (_tmp113 * (_tmp82 * _tmp91 + _tmp87 * _tmp92) - _tmp217 * _tmp75);
-  const Scalar _tmp225 = std::sqrt(Scalar(1 - std::pow(_tmp212, Scalar(2))));
+  const Scalar _tmp80 = _tmp7 * _tmp79;
+  const Scalar _tmp81 = _tmp2 * _tmp65 * p(8, 0);
+  const Scalar _tmp82 = _tmp4 * _tmp79;
+  const Scalar _tmp83 = _tmp10 * _tmp79;
+  const Scalar _tmp84 = _tmp2 * _tmp71 * p(9, 0);
+  const Scalar _tmp85 =
+      _tmp39 *
+      (_tmp11 * _tmp67 + _tmp5 * _tmp63 + _tmp66 * _tmp8 + _tmp78 * x(3, 0) - _tmp80 * x(3, 0) +
+       _tmp81 * x(4, 0) - _tmp82 * x(4, 0) - _tmp83 * x(5, 0) + _tmp84 * x(5, 0)) /
+      std::pow(_tmp12, Scalar(2));
+  const Scalar _tmp86 = _tmp66 * p(18, 0) + p(0, 0) * (-_tmp40 * _tmp78 + _tmp40 * _tmp80 + _tmp76 -
+                                                       _tmp77 * _tmp8 + _tmp8 * _tmp85);
+  const Scalar _tmp87 = _tmp63 * p(19, 0) + p(0, 0) * (-_tmp40 * _tmp81 + _tmp40 * _tmp82 -
+                                                       _tmp5 * _tmp77 + _tmp5 * _tmp85 + _tmp70);
+  const Scalar _tmp88 = Scalar(1.0) / (_tmp61);
+  const Scalar _tmp89 = _tmp67 * p(20, 0) + p(0, 0) * (-_tmp11 * _tmp77 + _tmp11 * _tmp85 +
+                                                       _tmp40 * _tmp83 - _tmp40 * _tmp84 + _tmp73);
+  const Scalar _tmp90 = _tmp55 * _tmp88;
+  const Scalar _tmp91 = std::sqrt(Scalar(1 - std::pow(_tmp90, Scalar(2))));
+  const Scalar _tmp92 = Scalar(1.0) / (_tmp56);
+  const Scalar _tmp93 =
+      (-_tmp48 * _tmp89 * _tmp92 +
+       _tmp51 * (_tmp0 * _tmp87 + _tmp44 * _tmp86 + _tmp53 * r(16, 0) - _tmp54 * r(16, 0))) /
+      (std::pow(_tmp48, Scalar(2)) * _tmp92 + 1);
+  const Scalar _tmp94 = r(16, 0) * std::cos(_tmp52);
 
   // Output terms (1)
   if (chi != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _chi = (*chi);
 
     _chi(0, 0) =
-        _tmp108 * _tmp62 * _tmp94 * r(16, 0) +
-        _tmp151 * _tmp62 *
-            (-_tmp90 * (_tmp169 * _tmp76 + _tmp171 * _tmp84 + _tmp172 * _tmp89) +
-             _tmp94 * (_tmp171 * _tmp92 - _tmp172 * _tmp91)) +
-        _tmp197 * _tmp62 *
-            (-_tmp90 * (_tmp191 * _tmp84 + _tmp192 * _tmp88 + _tmp194 * _tmp77) +
-             _tmp94 * (-_tmp0 * _tmp192 + _tmp191 * _tmp92)) +
-        _tmp198 * _tmp62 *
-            (-_tmp90 * (_tmp204 * _tmp77 + _tmp205 * _tmp83 + _tmp206 * _tmp89) +
-             _tmp94 * (_tmp205 * _tmp51 - _tmp206 * _tmp91)) +
-        _tmp62 * r(10, 0) *
-            (-_tmp90 * (-_tmp177 - _tmp178 + _tmp207 * _tmp89) +
-             _tmp94 * (-_tmp175 - _tmp207 * _tmp91)) +
-        _tmp62 * r(11, 0) *
-            (-_tmp90 * (-_tmp104 - _tmp105 + _tmp173 * _tmp77) + _tmp94 * (-_tmp106 + _tmp107)) +
-        _tmp62 * r(3, 0) *
-            (-_tmp90 * (_tmp182 * _tmp84 + _tmp183 * _tmp89 + _tmp184 * _tmp77) +
-             _tmp94 * (_tmp182 * _tmp92 - _tmp183 * _tmp91)) +
-        _tmp62 * r(4, 0) *
-            (-_tmp90 * (_tmp140 * _tmp84 + _tmp145 * _tmp89 + _tmp148 * _tmp77) +
-             _tmp94 * (_tmp140 * _tmp92 - _tmp145 * _tmp91)) +
-        _tmp62 * r(5, 0) *
-            (-_tmp90 * (_tmp110 * _tmp77 + _tmp111 * _tmp83 + _tmp112 * _tmp89) +
-             _tmp94 * (_tmp111 * _tmp51 - _tmp112 * _tmp91)) +
-        _tmp62 * r(6, 0) *
-            (-_tmp90 * (-_tmp100 * _tmp179 - _tmp179 * _tmp98 + _tmp180 * _tmp84) +
-             _tmp94 * (_tmp101 * _tmp179 + _tmp180 * _tmp92)) +
-        _tmp62 * r(7, 0) *
-            (-_tmp90 * (-_tmp174 * _tmp177 - _tmp174 * _tmp178 + _tmp176 * _tmp89) +
-             _tmp94 * (-_tmp174 * _tmp175 - _tmp176 * _tmp91)) +
-        _tmp62 * r(8, 0) *
-            (-_tmp90 * (-_tmp102 * _tmp104 - _tmp102 * _tmp105 + _tmp103 * _tmp77) +
-             _tmp94 * (-_tmp102 * _tmp106 + _tmp102 * _tmp107)) +
-        _tmp62 * r(9, 0) *
-            (-_tmp90 * (-_tmp100 + _tmp84 * _tmp96 - _tmp98) +
-             _tmp94 * (_tmp101 + _tmp92 * _tmp96)) +
-        _tmp62 * x(3, 0) *
-            (-_tmp90 * (_tmp124 * _tmp84 + _tmp127 * _tmp89 + _tmp130 * _tmp77) +
-             _tmp94 * (_tmp124 * _tmp92 - _tmp127 * _tmp91)) +
-        _tmp62 * x(4, 0) *
-            (-_tmp90 * (_tmp209 * _tmp84 + _tmp210 * _tmp89 + _tmp211 * _tmp77) +
-             _tmp94 * (_tmp209 * _tmp92 - _tmp210 * _tmp91)) +
-        _tmp62 * x(5, 0) *
-            (-_tmp90 * (_tmp75 * _tmp77 + _tmp82 * _tmp84 + _tmp87 * _tmp89) +
-             _tmp94 * (_tmp82 * _tmp92 - _tmp87 * _tmp91)) -
-        r(16, 0) * std::sin(_tmp114);
-    _chi(1, 0) = _tmp212 * _tmp213 + _tmp224 * _tmp225;
-    _chi(2, 0) = -_tmp212 * _tmp224 + _tmp213 * _tmp225;
+        -r(16, 0) * std::sin(_tmp52) +
+        (-Scalar(1) / Scalar(2) * _tmp55 *
+             (2 * _tmp42 * _tmp87 + 2 * _tmp46 * _tmp86 + 2 * _tmp50 * _tmp89) /
+             (_tmp57 * std::sqrt(_tmp57)) +
+         _tmp88 * (_tmp0 * _tmp86 + _tmp43 * r(16, 0) - _tmp44 * _tmp87 + _tmp47 * r(16, 0))) /
+            std::sqrt(Scalar(-std::pow(_tmp55, Scalar(2)) / _tmp57 + 1));
+    _chi(1, 0) = _tmp90 * _tmp94 + _tmp91 * _tmp93;
+    _chi(2, 0) = -_tmp90 * _tmp93 + _tmp91 * _tmp94;
   }
 }  // NOLINT(readability/fn_size)
 

@@ -31,4335 +31,474 @@ void Step(const Eigen::Matrix<Scalar, 13, 1>& x, const Eigen::Matrix<Scalar, 18,
           Eigen::Matrix<Scalar, 3, 1>* const v1e = nullptr,
           Eigen::Matrix<Scalar, 3, 1>* const alpha_v1 = nullptr, Scalar* const Delta = nullptr,
           Scalar* const det_G1 = nullptr) {
-  // Total ops: 13108
+  // Total ops: 1157
 
   // Input arrays
 
-  // Intermediate terms (2849)
+  // Intermediate terms (346)
   const Scalar _tmp0 = p(18, 0) * x(3, 0);
-  const Scalar _tmp1 = std::tanh(r(2, 0) - x(2, 0));
-  const Scalar _tmp2 = std::pow(x(5, 0), Scalar(2));
-  const Scalar _tmp3 = std::pow(x(3, 0), Scalar(2));
-  const Scalar _tmp4 = std::pow(x(4, 0), Scalar(2));
-  const Scalar _tmp5 = (Scalar(1) / Scalar(2)) * _tmp2 + (Scalar(1) / Scalar(2)) * _tmp3 +
-                       (Scalar(1) / Scalar(2)) * _tmp4 + 1;
-  const Scalar _tmp6 = Scalar(1.0) / (_tmp5);
-  const Scalar _tmp7 = _tmp1 * p(9, 0);
-  const Scalar _tmp8 = _tmp6 * _tmp7;
-  const Scalar _tmp9 = _tmp8 + r(5, 0);
-  const Scalar _tmp10 = -_tmp9 + x(5, 0);
-  const Scalar _tmp11 = _tmp10 + _tmp8;
-  const Scalar _tmp12 = std::pow(_tmp1, Scalar(2));
-  const Scalar _tmp13 = 1 - _tmp12;
-  const Scalar _tmp14 = _tmp13 * p(9, 0);
-  const Scalar _tmp15 = _tmp14 * _tmp6;
-  const Scalar _tmp16 = _tmp11 * _tmp15;
-  const Scalar _tmp17 = std::tanh(_tmp10);
-  const Scalar _tmp18 = _tmp17 * p(12, 0);
-  const Scalar _tmp19 = _tmp1 * p(17, 0) - _tmp16 - _tmp18 + r(8, 0);
-  const Scalar _tmp20 = std::tanh(r(1, 0) - x(1, 0));
-  const Scalar _tmp21 = _tmp20 * p(8, 0);
-  const Scalar _tmp22 = _tmp21 * _tmp6;
-  const Scalar _tmp23 = _tmp22 + r(4, 0);
-  const Scalar _tmp24 = -_tmp23 + x(4, 0);
-  const Scalar _tmp25 = std::tanh(_tmp24);
-  const Scalar _tmp26 = _tmp25 * p(11, 0);
-  const Scalar _tmp27 = _tmp22 + _tmp24;
-  const Scalar _tmp28 = std::pow(_tmp20, Scalar(2));
-  const Scalar _tmp29 = 1 - _tmp28;
-  const Scalar _tmp30 = _tmp29 * p(8, 0);
-  const Scalar _tmp31 = _tmp30 * _tmp6;
-  const Scalar _tmp32 = _tmp27 * _tmp31;
-  const Scalar _tmp33 = _tmp20 * p(17, 0) - _tmp26 - _tmp32 + r(7, 0);
-  const Scalar _tmp34 = std::tanh(r(0, 0) - x(0, 0));
-  const Scalar _tmp35 = _tmp34 * p(7, 0);
-  const Scalar _tmp36 = _tmp35 * _tmp6;
-  const Scalar _tmp37 = _tmp36 + r(3, 0);
-  const Scalar _tmp38 = -_tmp37 + x(3, 0);
-  const Scalar _tmp39 = _tmp36 + _tmp38;
-  const Scalar _tmp40 = std::pow(_tmp34, Scalar(2));
-  const Scalar _tmp41 = 1 - _tmp40;
-  const Scalar _tmp42 = _tmp41 * p(7, 0);
-  const Scalar _tmp43 = _tmp42 * _tmp6;
-  const Scalar _tmp44 = _tmp39 * _tmp43;
-  const Scalar _tmp45 = std::tanh(_tmp38);
-  const Scalar _tmp46 = _tmp45 * p(10, 0);
-  const Scalar _tmp47 = _tmp34 * p(17, 0) - _tmp44 - _tmp46 + r(6, 0);
-  const Scalar _tmp48 = _tmp19 * x(5, 0) + _tmp33 * x(4, 0) + _tmp47 * x(3, 0);
-  const Scalar _tmp49 = std::pow(_tmp5, Scalar(-2));
-  const Scalar _tmp50 = _tmp21 * _tmp49;
-  const Scalar _tmp51 = _tmp50 * x(4, 0);
-  const Scalar _tmp52 = _tmp35 * _tmp49;
-  const Scalar _tmp53 = _tmp52 * x(3, 0);
-  const Scalar _tmp54 = _tmp49 * _tmp7;
-  const Scalar _tmp55 = _tmp54 * x(5, 0);
-  const Scalar _tmp56 = _tmp51 + _tmp53 + _tmp55 + 1;
-  const Scalar _tmp57 = Scalar(1.0) / (_tmp56);
-  const Scalar _tmp58 = _tmp52 * _tmp57;
-  const Scalar _tmp59 = -F_d_hat(0, 0) + _tmp0 + p(0, 0) * (_tmp47 - _tmp48 * _tmp58);
-  const Scalar _tmp60 = _tmp50 * _tmp57;
-  const Scalar _tmp61 = p(19, 0) * x(4, 0);
-  const Scalar _tmp62 = -F_d_hat(1, 0) + _tmp61 + p(0, 0) * (_tmp33 - _tmp48 * _tmp60);
-  const Scalar _tmp63 = p(20, 0) * x(5, 0);
-  const Scalar _tmp64 = _tmp54 * _tmp57;
-  const Scalar _tmp65 = _tmp48 * _tmp64;
-  const Scalar _tmp66 = -F_d_hat(2, 0) + _tmp63 + p(0, 0) * p(1, 0) + p(0, 0) * (_tmp19 - _tmp65);
+  const Scalar _tmp1 = (Scalar(1) / Scalar(2)) * std::pow(x(3, 0), Scalar(2)) +
+                       (Scalar(1) / Scalar(2)) * std::pow(x(4, 0), Scalar(2)) +
+                       (Scalar(1) / Scalar(2)) * std::pow(x(5, 0), Scalar(2)) + 1;
+  const Scalar _tmp2 = std::pow(_tmp1, Scalar(-2));
+  const Scalar _tmp3 = std::tanh(r(0, 0) - x(0, 0));
+  const Scalar _tmp4 = _tmp3 * p(7, 0);
+  const Scalar _tmp5 = _tmp2 * _tmp4;
+  const Scalar _tmp6 = std::tanh(r(1, 0) - x(1, 0));
+  const Scalar _tmp7 = _tmp6 * p(8, 0);
+  const Scalar _tmp8 = _tmp2 * _tmp7;
+  const Scalar _tmp9 = _tmp8 * x(4, 0);
+  const Scalar _tmp10 = _tmp5 * x(3, 0);
+  const Scalar _tmp11 = std::tanh(r(2, 0) - x(2, 0));
+  const Scalar _tmp12 = _tmp11 * p(9, 0);
+  const Scalar _tmp13 = _tmp12 * _tmp2;
+  const Scalar _tmp14 = _tmp13 * x(5, 0);
+  const Scalar _tmp15 = _tmp10 + _tmp14 + _tmp9 + 1;
+  const Scalar _tmp16 = Scalar(1.0) / (_tmp15);
+  const Scalar _tmp17 = _tmp11 * p(17, 0);
+  const Scalar _tmp18 = Scalar(1.0) / (_tmp1);
+  const Scalar _tmp19 = _tmp18 * p(9, 0);
+  const Scalar _tmp20 = _tmp11 * _tmp19;
+  const Scalar _tmp21 = _tmp20 + r(5, 0);
+  const Scalar _tmp22 = -_tmp21 + x(5, 0);
+  const Scalar _tmp23 = _tmp20 + _tmp22;
+  const Scalar _tmp24 = std::pow(_tmp11, Scalar(2));
+  const Scalar _tmp25 = 1 - _tmp24;
+  const Scalar _tmp26 = _tmp19 * _tmp25;
+  const Scalar _tmp27 = _tmp23 * _tmp26;
+  const Scalar _tmp28 = std::tanh(_tmp22);
+  const Scalar _tmp29 = _tmp28 * p(12, 0);
+  const Scalar _tmp30 = _tmp17 - _tmp27 - _tmp29 + r(8, 0);
+  const Scalar _tmp31 = _tmp6 * p(17, 0);
+  const Scalar _tmp32 = _tmp18 * _tmp7;
+  const Scalar _tmp33 = _tmp32 + r(4, 0);
+  const Scalar _tmp34 = -_tmp33 + x(4, 0);
+  const Scalar _tmp35 = std::tanh(_tmp34);
+  const Scalar _tmp36 = _tmp35 * p(11, 0);
+  const Scalar _tmp37 = _tmp32 + _tmp34;
+  const Scalar _tmp38 = std::pow(_tmp6, Scalar(2));
+  const Scalar _tmp39 = 1 - _tmp38;
+  const Scalar _tmp40 = _tmp39 * p(8, 0);
+  const Scalar _tmp41 = _tmp18 * _tmp40;
+  const Scalar _tmp42 = _tmp37 * _tmp41;
+  const Scalar _tmp43 = _tmp31 - _tmp36 - _tmp42 + r(7, 0);
+  const Scalar _tmp44 = _tmp3 * p(17, 0);
+  const Scalar _tmp45 = _tmp18 * p(7, 0);
+  const Scalar _tmp46 = _tmp3 * _tmp45;
+  const Scalar _tmp47 = _tmp46 + r(3, 0);
+  const Scalar _tmp48 = -_tmp47 + x(3, 0);
+  const Scalar _tmp49 = _tmp46 + _tmp48;
+  const Scalar _tmp50 = std::pow(_tmp3, Scalar(2));
+  const Scalar _tmp51 = 1 - _tmp50;
+  const Scalar _tmp52 = _tmp45 * _tmp51;
+  const Scalar _tmp53 = _tmp49 * _tmp52;
+  const Scalar _tmp54 = std::tanh(_tmp48);
+  const Scalar _tmp55 = _tmp54 * p(10, 0);
+  const Scalar _tmp56 = _tmp44 - _tmp53 - _tmp55 + r(6, 0);
+  const Scalar _tmp57 = _tmp30 * x(5, 0) + _tmp43 * x(4, 0) + _tmp56 * x(3, 0);
+  const Scalar _tmp58 = _tmp16 * _tmp57;
+  const Scalar _tmp59 = _tmp5 * _tmp58;
+  const Scalar _tmp60 = -F_d_hat(0, 0) + _tmp0 + p(0, 0) * (_tmp56 - _tmp59);
+  const Scalar _tmp61 = _tmp58 * _tmp8;
+  const Scalar _tmp62 = p(19, 0) * x(4, 0);
+  const Scalar _tmp63 = -F_d_hat(1, 0) + _tmp62 + p(0, 0) * (_tmp43 - _tmp61);
+  const Scalar _tmp64 = p(20, 0) * x(5, 0);
+  const Scalar _tmp65 = _tmp13 * _tmp58;
+  const Scalar _tmp66 = -F_d_hat(2, 0) + _tmp64 + p(0, 0) * p(1, 0) + p(0, 0) * (_tmp30 - _tmp65);
   const Scalar _tmp67 = std::pow(_tmp66, Scalar(2));
-  const Scalar _tmp68 = std::pow(_tmp59, Scalar(2)) + std::pow(_tmp62, Scalar(2)) + _tmp67;
+  const Scalar _tmp68 = std::pow(_tmp60, Scalar(2)) + std::pow(_tmp63, Scalar(2)) + _tmp67;
   const Scalar _tmp69 = std::sqrt(_tmp68);
   const Scalar _tmp70 = std::cos(r(15, 0));
-  const Scalar _tmp71 = _tmp62 * _tmp70;
+  const Scalar _tmp71 = _tmp63 * _tmp70;
   const Scalar _tmp72 = std::sin(r(15, 0));
-  const Scalar _tmp73 = _tmp59 * _tmp72;
+  const Scalar _tmp73 = _tmp60 * _tmp72;
   const Scalar _tmp74 = -_tmp71 + _tmp73;
   const Scalar _tmp75 = Scalar(1.0) / (_tmp69);
   const Scalar _tmp76 = _tmp74 * _tmp75;
   const Scalar _tmp77 = std::asin(_tmp76);
-  const Scalar _tmp78 = _tmp62 * _tmp72;
-  const Scalar _tmp79 = _tmp59 * _tmp70;
+  const Scalar _tmp78 = _tmp63 * _tmp72;
+  const Scalar _tmp79 = _tmp60 * _tmp70;
   const Scalar _tmp80 = _tmp78 + _tmp79;
   const Scalar _tmp81 = Scalar(1.0) / (_tmp66);
   const Scalar _tmp82 = std::atan(_tmp80 * _tmp81);
-  const Scalar _tmp83 = (Scalar(1) / Scalar(2)) * _tmp77;
+  const Scalar _tmp83 = (Scalar(1) / Scalar(2)) * r(15, 0);
   const Scalar _tmp84 = std::sin(_tmp83);
   const Scalar _tmp85 = (Scalar(1) / Scalar(2)) * _tmp82;
   const Scalar _tmp86 = std::sin(_tmp85);
-  const Scalar _tmp87 = (Scalar(1) / Scalar(2)) * r(15, 0);
+  const Scalar _tmp87 = (Scalar(1) / Scalar(2)) * _tmp77;
   const Scalar _tmp88 = std::sin(_tmp87);
   const Scalar _tmp89 = _tmp86 * _tmp88;
   const Scalar _tmp90 = _tmp84 * _tmp89;
-  const Scalar _tmp91 = std::cos(_tmp83);
-  const Scalar _tmp92 = std::cos(_tmp87);
+  const Scalar _tmp91 = std::cos(_tmp87);
+  const Scalar _tmp92 = std::cos(_tmp83);
   const Scalar _tmp93 = std::cos(_tmp85);
   const Scalar _tmp94 = _tmp92 * _tmp93;
   const Scalar _tmp95 = _tmp91 * _tmp94;
   const Scalar _tmp96 = _tmp90 + _tmp95;
-  const Scalar _tmp97 = _tmp89 * _tmp91;
-  const Scalar _tmp98 = _tmp84 * _tmp94;
-  const Scalar _tmp99 = -_tmp97 + _tmp98;
-  const Scalar _tmp100 = _tmp88 * _tmp93;
-  const Scalar _tmp101 = _tmp100 * _tmp84;
-  const Scalar _tmp102 = _tmp86 * _tmp92;
-  const Scalar _tmp103 = _tmp102 * _tmp91;
-  const Scalar _tmp104 = _tmp101 + _tmp103;
-  const Scalar _tmp105 = _tmp100 * _tmp91;
-  const Scalar _tmp106 = _tmp102 * _tmp84;
+  const Scalar _tmp97 = _tmp86 * _tmp91;
+  const Scalar _tmp98 = _tmp84 * _tmp97;
+  const Scalar _tmp99 = _tmp88 * _tmp94;
+  const Scalar _tmp100 = -_tmp98 + _tmp99;
+  const Scalar _tmp101 = _tmp84 * _tmp93;
+  const Scalar _tmp102 = _tmp101 * _tmp88;
+  const Scalar _tmp103 = _tmp92 * _tmp97;
+  const Scalar _tmp104 = _tmp102 + _tmp103;
+  const Scalar _tmp105 = _tmp101 * _tmp91;
+  const Scalar _tmp106 = _tmp89 * _tmp92;
   const Scalar _tmp107 = _tmp105 - _tmp106;
-  const Scalar _tmp108 = std::pow(_tmp74, Scalar(2));
-  const Scalar _tmp109 = Scalar(1.0) / (_tmp68);
-  const Scalar _tmp110 = -_tmp108 * _tmp109 + 1;
-  const Scalar _tmp111 = std::pow(_tmp110, Scalar(Scalar(-1) / Scalar(2)));
-  const Scalar _tmp112 = std::pow(p(9, 0), Scalar(2));
-  const Scalar _tmp113 = std::pow(_tmp5, Scalar(-4));
-  const Scalar _tmp114 = std::pow(_tmp56, Scalar(-2));
-  const Scalar _tmp115 = _tmp114 * _tmp48;
-  const Scalar _tmp116 = _tmp113 * _tmp115;
-  const Scalar _tmp117 = _tmp112 * _tmp116;
-  const Scalar _tmp118 = _tmp1 * _tmp13;
-  const Scalar _tmp119 = _tmp117 * _tmp118;
-  const Scalar _tmp120 = _tmp119 * x(5, 0);
-  const Scalar _tmp121 = _tmp14 * _tmp49;
-  const Scalar _tmp122 = _tmp121 * _tmp57;
-  const Scalar _tmp123 = _tmp122 * _tmp48;
-  const Scalar _tmp124 = 1 - std::pow(_tmp17, Scalar(2));
-  const Scalar _tmp125 = _tmp124 * p(12, 0);
-  const Scalar _tmp126 = _tmp125 * _tmp15;
-  const Scalar _tmp127 = _tmp13 * p(17, 0);
-  const Scalar _tmp128 = 2 * _tmp13;
-  const Scalar _tmp129 = _tmp128 * _tmp8;
-  const Scalar _tmp130 = _tmp11 * _tmp129;
-  const Scalar _tmp131 = -_tmp126 - _tmp127 - _tmp130;
-  const Scalar _tmp132 = _tmp64 * x(5, 0);
-  const Scalar _tmp133 = -_tmp120 + _tmp123 - _tmp131 * _tmp132 + _tmp131;
-  const Scalar _tmp134 = 2 * _tmp66;
-  const Scalar _tmp135 = _tmp134 * p(0, 0);
-  const Scalar _tmp136 = _tmp116 * _tmp35;
-  const Scalar _tmp137 = _tmp136 * _tmp14;
-  const Scalar _tmp138 = _tmp137 * x(5, 0);
-  const Scalar _tmp139 = _tmp131 * _tmp58;
-  const Scalar _tmp140 = -_tmp138 - _tmp139 * x(5, 0);
-  const Scalar _tmp141 = 2 * _tmp59;
-  const Scalar _tmp142 = _tmp141 * p(0, 0);
-  const Scalar _tmp143 = _tmp131 * _tmp60;
-  const Scalar _tmp144 = _tmp116 * _tmp21;
-  const Scalar _tmp145 = _tmp14 * _tmp144;
-  const Scalar _tmp146 = _tmp145 * x(5, 0);
-  const Scalar _tmp147 = -_tmp143 * x(5, 0) - _tmp146;
-  const Scalar _tmp148 = 2 * p(0, 0);
-  const Scalar _tmp149 = _tmp148 * _tmp62;
-  const Scalar _tmp150 = _tmp133 * _tmp135 + _tmp140 * _tmp142 + _tmp147 * _tmp149;
-  const Scalar _tmp151 = std::pow(_tmp68, Scalar(Scalar(-3) / Scalar(2)));
-  const Scalar _tmp152 = (Scalar(1) / Scalar(2)) * _tmp151;
-  const Scalar _tmp153 = _tmp152 * _tmp74;
-  const Scalar _tmp154 = _tmp150 * _tmp153;
-  const Scalar _tmp155 = _tmp70 * p(0, 0);
-  const Scalar _tmp156 = _tmp147 * _tmp155;
-  const Scalar _tmp157 = _tmp72 * p(0, 0);
-  const Scalar _tmp158 = _tmp140 * _tmp157;
-  const Scalar _tmp159 = -_tmp156 + _tmp158;
-  const Scalar _tmp160 = _tmp159 * _tmp75;
-  const Scalar _tmp161 = -_tmp154 + _tmp160;
-  const Scalar _tmp162 = _tmp111 * _tmp161;
-  const Scalar _tmp163 = _tmp58 * x(3, 0);
-  const Scalar _tmp164 = 1 - _tmp163;
-  const Scalar _tmp165 = _tmp60 * x(3, 0);
-  const Scalar _tmp166 = _tmp149 * _tmp165;
-  const Scalar _tmp167 = _tmp64 * x(3, 0);
-  const Scalar _tmp168 = _tmp135 * _tmp167;
-  const Scalar _tmp169 = _tmp142 * _tmp164 - _tmp166 - _tmp168;
-  const Scalar _tmp170 = _tmp153 * _tmp169;
-  const Scalar _tmp171 = _tmp157 * _tmp164;
-  const Scalar _tmp172 = _tmp155 * _tmp165;
-  const Scalar _tmp173 = _tmp171 + _tmp172;
-  const Scalar _tmp174 = _tmp173 * _tmp75;
-  const Scalar _tmp175 = -_tmp170 + _tmp174;
-  const Scalar _tmp176 = _tmp111 * r(9, 0);
-  const Scalar _tmp177 = _tmp125 + _tmp15;
-  const Scalar _tmp178 = -_tmp132 * _tmp177 + _tmp177;
-  const Scalar _tmp179 = _tmp58 * x(5, 0);
-  const Scalar _tmp180 = _tmp142 * _tmp179;
-  const Scalar _tmp181 = _tmp60 * x(5, 0);
-  const Scalar _tmp182 = _tmp149 * _tmp181;
-  const Scalar _tmp183 = _tmp135 * _tmp178 - _tmp177 * _tmp180 - _tmp177 * _tmp182;
-  const Scalar _tmp184 = _tmp151 * _tmp183;
-  const Scalar _tmp185 = (Scalar(1) / Scalar(2)) * _tmp184;
-  const Scalar _tmp186 = _tmp185 * _tmp74;
-  const Scalar _tmp187 = _tmp157 * _tmp179;
-  const Scalar _tmp188 = _tmp177 * _tmp187;
-  const Scalar _tmp189 = _tmp155 * _tmp181;
-  const Scalar _tmp190 = _tmp177 * _tmp189;
-  const Scalar _tmp191 = -_tmp188 + _tmp190;
-  const Scalar _tmp192 = _tmp191 * _tmp75;
-  const Scalar _tmp193 = -_tmp186 + _tmp192;
-  const Scalar _tmp194 = _tmp111 * _tmp193;
-  const Scalar _tmp195 = _tmp75 * _tmp80;
-  const Scalar _tmp196 = _tmp111 * _tmp195;
-  const Scalar _tmp197 = _tmp126 + _tmp127 + _tmp130;
-  const Scalar _tmp198 = _tmp120 - _tmp123 - _tmp132 * _tmp197 + _tmp197;
-  const Scalar _tmp199 = _tmp197 * _tmp58;
-  const Scalar _tmp200 = _tmp138 - _tmp199 * x(5, 0);
-  const Scalar _tmp201 = _tmp197 * _tmp60;
-  const Scalar _tmp202 = _tmp146 - _tmp201 * x(5, 0);
-  const Scalar _tmp203 = _tmp135 * _tmp198 + _tmp142 * _tmp200 + _tmp149 * _tmp202;
-  const Scalar _tmp204 = _tmp153 * _tmp203;
-  const Scalar _tmp205 = _tmp155 * _tmp202;
-  const Scalar _tmp206 = _tmp157 * _tmp200;
-  const Scalar _tmp207 = -_tmp205 + _tmp206;
-  const Scalar _tmp208 = _tmp207 * _tmp75;
-  const Scalar _tmp209 = -_tmp204 + _tmp208;
-  const Scalar _tmp210 = _tmp111 * _tmp209;
-  const Scalar _tmp211 = std::sin(_tmp82);
-  const Scalar _tmp212 = _tmp211 * r(16, 0);
-  const Scalar _tmp213 = _tmp42 * _tmp49;
-  const Scalar _tmp214 = _tmp213 * _tmp57;
-  const Scalar _tmp215 = _tmp214 * _tmp48;
-  const Scalar _tmp216 = 1 - std::pow(_tmp45, Scalar(2));
-  const Scalar _tmp217 = _tmp216 * p(10, 0);
-  const Scalar _tmp218 = _tmp217 * _tmp43;
-  const Scalar _tmp219 = _tmp41 * p(17, 0);
-  const Scalar _tmp220 = 2 * _tmp34;
-  const Scalar _tmp221 = _tmp220 * _tmp44;
-  const Scalar _tmp222 = -_tmp218 - _tmp219 - _tmp221;
-  const Scalar _tmp223 = _tmp222 * _tmp58;
-  const Scalar _tmp224 = std::pow(p(7, 0), Scalar(2));
-  const Scalar _tmp225 = _tmp224 * _tmp41;
-  const Scalar _tmp226 = _tmp225 * _tmp34;
-  const Scalar _tmp227 = _tmp116 * _tmp226;
-  const Scalar _tmp228 = _tmp227 * x(3, 0);
-  const Scalar _tmp229 = _tmp215 + _tmp222 - _tmp223 * x(3, 0) - _tmp228;
-  const Scalar _tmp230 = _tmp157 * _tmp229;
-  const Scalar _tmp231 = _tmp222 * _tmp60;
-  const Scalar _tmp232 = _tmp144 * _tmp42;
-  const Scalar _tmp233 = _tmp232 * x(3, 0);
-  const Scalar _tmp234 = -_tmp231 * x(3, 0) - _tmp233;
-  const Scalar _tmp235 = _tmp155 * _tmp234;
-  const Scalar _tmp236 = _tmp230 - _tmp235;
-  const Scalar _tmp237 = _tmp236 * _tmp75;
-  const Scalar _tmp238 = _tmp116 * _tmp7;
-  const Scalar _tmp239 = _tmp238 * _tmp42;
-  const Scalar _tmp240 = _tmp239 * x(3, 0);
-  const Scalar _tmp241 = _tmp222 * _tmp64;
-  const Scalar _tmp242 = -_tmp240 - _tmp241 * x(3, 0);
-  const Scalar _tmp243 = _tmp135 * _tmp242 + _tmp142 * _tmp229 + _tmp149 * _tmp234;
-  const Scalar _tmp244 = _tmp151 * _tmp243;
-  const Scalar _tmp245 = (Scalar(1) / Scalar(2)) * _tmp244;
-  const Scalar _tmp246 = _tmp245 * _tmp74;
-  const Scalar _tmp247 = _tmp237 - _tmp246;
-  const Scalar _tmp248 = _tmp111 * _tmp247;
-  const Scalar _tmp249 = 2 * _tmp20;
-  const Scalar _tmp250 = _tmp249 * _tmp32;
-  const Scalar _tmp251 = 1 - std::pow(_tmp25, Scalar(2));
-  const Scalar _tmp252 = _tmp251 * p(11, 0);
-  const Scalar _tmp253 = _tmp252 * _tmp31;
-  const Scalar _tmp254 = _tmp29 * p(17, 0);
-  const Scalar _tmp255 = _tmp250 + _tmp253 + _tmp254;
-  const Scalar _tmp256 = _tmp255 * _tmp58;
-  const Scalar _tmp257 = _tmp136 * _tmp30;
-  const Scalar _tmp258 = _tmp257 * x(4, 0);
-  const Scalar _tmp259 = -_tmp256 * x(4, 0) + _tmp258;
-  const Scalar _tmp260 = _tmp157 * _tmp259;
-  const Scalar _tmp261 = std::pow(p(8, 0), Scalar(2));
-  const Scalar _tmp262 = _tmp116 * _tmp261;
-  const Scalar _tmp263 = _tmp20 * _tmp29;
-  const Scalar _tmp264 = _tmp262 * _tmp263;
-  const Scalar _tmp265 = _tmp264 * x(4, 0);
-  const Scalar _tmp266 = _tmp30 * _tmp49;
-  const Scalar _tmp267 = _tmp266 * _tmp57;
-  const Scalar _tmp268 = _tmp267 * _tmp48;
-  const Scalar _tmp269 = _tmp51 * _tmp57;
-  const Scalar _tmp270 = -_tmp255 * _tmp269 + _tmp255 + _tmp265 - _tmp268;
-  const Scalar _tmp271 = _tmp155 * _tmp270;
-  const Scalar _tmp272 = _tmp260 - _tmp271;
-  const Scalar _tmp273 = _tmp272 * _tmp75;
-  const Scalar _tmp274 = _tmp238 * _tmp30;
-  const Scalar _tmp275 = _tmp274 * x(4, 0);
-  const Scalar _tmp276 = _tmp255 * _tmp64;
-  const Scalar _tmp277 = _tmp275 - _tmp276 * x(4, 0);
-  const Scalar _tmp278 = _tmp135 * _tmp277 + _tmp142 * _tmp259 + _tmp149 * _tmp270;
-  const Scalar _tmp279 = _tmp153 * _tmp278;
-  const Scalar _tmp280 = _tmp273 - _tmp279;
-  const Scalar _tmp281 = _tmp111 * _tmp280;
-  const Scalar _tmp282 = _tmp11 * _tmp121;
-  const Scalar _tmp283 = _tmp282 * x(5, 0);
-  const Scalar _tmp284 = _tmp55 + 1;
-  const Scalar _tmp285 = _tmp125 * _tmp284;
-  const Scalar _tmp286 = -_tmp15 + _tmp283 - _tmp285;
-  const Scalar _tmp287 = _tmp266 * _tmp27;
-  const Scalar _tmp288 = _tmp287 * x(5, 0);
-  const Scalar _tmp289 = _tmp252 * _tmp50;
-  const Scalar _tmp290 = _tmp288 - _tmp289 * x(5, 0);
-  const Scalar _tmp291 = _tmp213 * _tmp39;
-  const Scalar _tmp292 = _tmp291 * x(5, 0);
-  const Scalar _tmp293 = _tmp217 * _tmp52;
-  const Scalar _tmp294 = _tmp292 - _tmp293 * x(5, 0);
-  const Scalar _tmp295 = _tmp19 + _tmp286 * x(5, 0) + _tmp290 * x(4, 0) + _tmp294 * x(3, 0);
-  const Scalar _tmp296 = std::pow(_tmp5, Scalar(-3));
-  const Scalar _tmp297 = _tmp296 * x(5, 0);
-  const Scalar _tmp298 = 2 * _tmp297;
-  const Scalar _tmp299 = _tmp298 * _tmp35;
-  const Scalar _tmp300 = _tmp299 * x(3, 0);
-  const Scalar _tmp301 = 2 * x(4, 0);
-  const Scalar _tmp302 = _tmp297 * _tmp301;
-  const Scalar _tmp303 = _tmp21 * _tmp302;
-  const Scalar _tmp304 = 2 * _tmp2;
-  const Scalar _tmp305 = _tmp296 * _tmp7;
-  const Scalar _tmp306 = _tmp304 * _tmp305;
-  const Scalar _tmp307 = -_tmp306 + _tmp54;
-  const Scalar _tmp308 = -_tmp300 - _tmp303 + _tmp307;
-  const Scalar _tmp309 = _tmp115 * _tmp54;
-  const Scalar _tmp310 = _tmp298 * _tmp7;
-  const Scalar _tmp311 = _tmp48 * _tmp57;
-  const Scalar _tmp312 =
-      p(0, 0) * (_tmp286 - _tmp295 * _tmp64 + _tmp308 * _tmp309 + _tmp310 * _tmp311) + p(20, 0);
-  const Scalar _tmp313 = _tmp115 * _tmp52;
-  const Scalar _tmp314 = _tmp294 - _tmp295 * _tmp58 + _tmp299 * _tmp311 + _tmp308 * _tmp313;
-  const Scalar _tmp315 = _tmp115 * _tmp50;
-  const Scalar _tmp316 = _tmp21 * _tmp298;
-  const Scalar _tmp317 = _tmp290 - _tmp295 * _tmp60 + _tmp308 * _tmp315 + _tmp311 * _tmp316;
-  const Scalar _tmp318 = _tmp134 * _tmp312 + _tmp142 * _tmp314 + _tmp149 * _tmp317;
-  const Scalar _tmp319 = _tmp153 * _tmp318;
-  const Scalar _tmp320 = _tmp157 * _tmp314;
-  const Scalar _tmp321 = _tmp155 * _tmp317;
-  const Scalar _tmp322 = _tmp320 - _tmp321;
-  const Scalar _tmp323 = _tmp322 * _tmp75;
-  const Scalar _tmp324 = -_tmp319 + _tmp323;
-  const Scalar _tmp325 = -2 * std::pow(x(7, 0), Scalar(2)) - 2 * std::pow(x(8, 0), Scalar(2)) + 1;
-  const Scalar _tmp326 = Scalar(1.0) / (p(0, 0));
-  const Scalar _tmp327 = _tmp326 * _tmp69;
-  const Scalar _tmp328 = _tmp325 * _tmp327 + _tmp326 * (F_d_hat(2, 0) - _tmp63) - p(1, 0);
-  const Scalar _tmp329 = _tmp111 * _tmp328;
-  const Scalar _tmp330 = 1 - _tmp132;
-  const Scalar _tmp331 = _tmp135 * _tmp330 - _tmp180 - _tmp182;
-  const Scalar _tmp332 = _tmp151 * _tmp331;
-  const Scalar _tmp333 = (Scalar(1) / Scalar(2)) * _tmp332;
-  const Scalar _tmp334 = _tmp333 * _tmp74;
-  const Scalar _tmp335 = -_tmp187 + _tmp189;
-  const Scalar _tmp336 = _tmp335 * _tmp75;
-  const Scalar _tmp337 = -_tmp334 + _tmp336;
-  const Scalar _tmp338 = _tmp111 * r(11, 0);
-  const Scalar _tmp339 = _tmp252 + _tmp31;
-  const Scalar _tmp340 = _tmp58 * x(4, 0);
-  const Scalar _tmp341 = _tmp157 * _tmp340;
-  const Scalar _tmp342 = _tmp339 * _tmp341;
-  const Scalar _tmp343 = -_tmp269 * _tmp339 + _tmp339;
-  const Scalar _tmp344 = _tmp155 * _tmp343;
-  const Scalar _tmp345 = -_tmp342 - _tmp344;
-  const Scalar _tmp346 = _tmp345 * _tmp75;
-  const Scalar _tmp347 = _tmp64 * x(4, 0);
-  const Scalar _tmp348 = _tmp135 * _tmp347;
-  const Scalar _tmp349 = _tmp142 * _tmp340;
-  const Scalar _tmp350 = _tmp149 * _tmp343 - _tmp339 * _tmp348 - _tmp339 * _tmp349;
-  const Scalar _tmp351 = _tmp153 * _tmp350;
-  const Scalar _tmp352 = _tmp346 - _tmp351;
-  const Scalar _tmp353 = _tmp111 * _tmp352;
-  const Scalar _tmp354 = _tmp217 + _tmp43;
-  const Scalar _tmp355 = -_tmp163 * _tmp354 + _tmp354;
-  const Scalar _tmp356 = _tmp142 * _tmp355 - _tmp166 * _tmp354 - _tmp168 * _tmp354;
-  const Scalar _tmp357 = _tmp153 * _tmp356;
-  const Scalar _tmp358 = _tmp157 * _tmp355;
-  const Scalar _tmp359 = _tmp172 * _tmp354;
-  const Scalar _tmp360 = _tmp358 + _tmp359;
-  const Scalar _tmp361 = _tmp360 * _tmp75;
-  const Scalar _tmp362 = -_tmp357 + _tmp361;
-  const Scalar _tmp363 = _tmp111 * _tmp362;
-  const Scalar _tmp364 = _tmp218 + _tmp219 + _tmp221;
-  const Scalar _tmp365 = _tmp364 * _tmp58;
-  const Scalar _tmp366 = -_tmp215 + _tmp228 + _tmp364 - _tmp365 * x(3, 0);
-  const Scalar _tmp367 = _tmp157 * _tmp366;
-  const Scalar _tmp368 = _tmp364 * _tmp60;
-  const Scalar _tmp369 = _tmp233 - _tmp368 * x(3, 0);
-  const Scalar _tmp370 = _tmp155 * _tmp369;
-  const Scalar _tmp371 = _tmp367 - _tmp370;
-  const Scalar _tmp372 = _tmp371 * _tmp75;
-  const Scalar _tmp373 = _tmp364 * _tmp64;
-  const Scalar _tmp374 = _tmp240 - _tmp373 * x(3, 0);
-  const Scalar _tmp375 = _tmp135 * _tmp374 + _tmp142 * _tmp366 + _tmp149 * _tmp369;
-  const Scalar _tmp376 = _tmp151 * _tmp375;
-  const Scalar _tmp377 = (Scalar(1) / Scalar(2)) * _tmp376;
-  const Scalar _tmp378 = _tmp377 * _tmp74;
-  const Scalar _tmp379 = _tmp372 - _tmp378;
-  const Scalar _tmp380 = _tmp111 * _tmp379;
-  const Scalar _tmp381 = _tmp291 * x(4, 0);
-  const Scalar _tmp382 = -_tmp293 * x(4, 0) + _tmp381;
-  const Scalar _tmp383 = _tmp51 + 1;
-  const Scalar _tmp384 = _tmp252 * _tmp383;
-  const Scalar _tmp385 = _tmp287 * x(4, 0);
-  const Scalar _tmp386 = -_tmp31 - _tmp384 + _tmp385;
-  const Scalar _tmp387 = _tmp125 * _tmp54;
-  const Scalar _tmp388 = _tmp282 * x(4, 0) - _tmp387 * x(4, 0);
-  const Scalar _tmp389 = _tmp33 + _tmp382 * x(3, 0) + _tmp386 * x(4, 0) + _tmp388 * x(5, 0);
-  const Scalar _tmp390 = _tmp296 * _tmp35;
-  const Scalar _tmp391 = _tmp301 * _tmp390;
-  const Scalar _tmp392 = _tmp391 * x(3, 0);
-  const Scalar _tmp393 = _tmp302 * _tmp7;
-  const Scalar _tmp394 = _tmp21 * _tmp296;
-  const Scalar _tmp395 = 2 * _tmp4;
-  const Scalar _tmp396 = _tmp394 * _tmp395;
-  const Scalar _tmp397 = -_tmp396 + _tmp50;
-  const Scalar _tmp398 = -_tmp392 - _tmp393 + _tmp397;
-  const Scalar _tmp399 = _tmp311 * _tmp391 + _tmp313 * _tmp398 + _tmp382 - _tmp389 * _tmp58;
-  const Scalar _tmp400 = _tmp115 * _tmp398;
-  const Scalar _tmp401 = _tmp301 * _tmp394;
-  const Scalar _tmp402 =
-      p(0, 0) * (_tmp311 * _tmp401 + _tmp386 - _tmp389 * _tmp60 + _tmp400 * _tmp50) + p(19, 0);
-  const Scalar _tmp403 = 2 * _tmp402;
-  const Scalar _tmp404 = _tmp301 * _tmp305;
-  const Scalar _tmp405 = _tmp309 * _tmp398 + _tmp311 * _tmp404 + _tmp388 - _tmp389 * _tmp64;
-  const Scalar _tmp406 = _tmp135 * _tmp405 + _tmp142 * _tmp399 + _tmp403 * _tmp62;
-  const Scalar _tmp407 = _tmp153 * _tmp406;
-  const Scalar _tmp408 = _tmp157 * _tmp399;
-  const Scalar _tmp409 = _tmp402 * _tmp70;
-  const Scalar _tmp410 = _tmp408 - _tmp409;
-  const Scalar _tmp411 = _tmp410 * _tmp75;
-  const Scalar _tmp412 = -_tmp407 + _tmp411;
-  const Scalar _tmp413 = 2 * x(7, 0);
-  const Scalar _tmp414 = 2 * x(8, 0);
-  const Scalar _tmp415 = -_tmp413 * x(6, 0) + _tmp414 * x(9, 0);
-  const Scalar _tmp416 = _tmp326 * (F_d_hat(1, 0) - _tmp61) + _tmp327 * _tmp415;
-  const Scalar _tmp417 = _tmp111 * _tmp416;
-  const Scalar _tmp418 = 2 * x(3, 0);
-  const Scalar _tmp419 = _tmp305 * _tmp418;
-  const Scalar _tmp420 = _tmp287 * x(3, 0);
-  const Scalar _tmp421 = -_tmp289 * x(3, 0) + _tmp420;
-  const Scalar _tmp422 = _tmp282 * x(3, 0) - _tmp387 * x(3, 0);
-  const Scalar _tmp423 = _tmp53 + 1;
-  const Scalar _tmp424 = _tmp217 * _tmp423;
-  const Scalar _tmp425 = _tmp291 * x(3, 0);
-  const Scalar _tmp426 = -_tmp424 + _tmp425 - _tmp43;
-  const Scalar _tmp427 = _tmp421 * x(4, 0) + _tmp422 * x(5, 0) + _tmp426 * x(3, 0) + _tmp47;
-  const Scalar _tmp428 = _tmp401 * x(3, 0);
-  const Scalar _tmp429 = _tmp310 * x(3, 0);
-  const Scalar _tmp430 = 2 * _tmp3;
-  const Scalar _tmp431 = _tmp390 * _tmp430;
-  const Scalar _tmp432 = -_tmp431 + _tmp52;
-  const Scalar _tmp433 = -_tmp428 - _tmp429 + _tmp432;
-  const Scalar _tmp434 = _tmp115 * _tmp433;
-  const Scalar _tmp435 = _tmp311 * _tmp419 + _tmp422 - _tmp427 * _tmp64 + _tmp434 * _tmp54;
-  const Scalar _tmp436 = _tmp390 * x(3, 0);
-  const Scalar _tmp437 = 2 * _tmp436;
-  const Scalar _tmp438 =
-      p(0, 0) * (_tmp311 * _tmp437 + _tmp426 - _tmp427 * _tmp58 + _tmp434 * _tmp52) + p(18, 0);
-  const Scalar _tmp439 = _tmp394 * _tmp418;
-  const Scalar _tmp440 = _tmp311 * _tmp439 + _tmp421 - _tmp427 * _tmp60 + _tmp434 * _tmp50;
-  const Scalar _tmp441 = _tmp135 * _tmp435 + _tmp141 * _tmp438 + _tmp149 * _tmp440;
-  const Scalar _tmp442 = _tmp153 * _tmp441;
-  const Scalar _tmp443 = _tmp155 * _tmp440;
-  const Scalar _tmp444 = _tmp438 * _tmp72;
-  const Scalar _tmp445 = -_tmp443 + _tmp444;
-  const Scalar _tmp446 = _tmp445 * _tmp75;
-  const Scalar _tmp447 = -_tmp442 + _tmp446;
-  const Scalar _tmp448 = _tmp413 * x(9, 0) + _tmp414 * x(6, 0);
-  const Scalar _tmp449 = _tmp326 * (F_d_hat(0, 0) - _tmp0) + _tmp327 * _tmp448;
-  const Scalar _tmp450 = _tmp111 * _tmp449;
-  const Scalar _tmp451 = 1 - _tmp269;
-  const Scalar _tmp452 = _tmp149 * _tmp451 - _tmp348 - _tmp349;
-  const Scalar _tmp453 = _tmp153 * _tmp452;
-  const Scalar _tmp454 = _tmp155 * _tmp451;
-  const Scalar _tmp455 = -_tmp341 - _tmp454;
-  const Scalar _tmp456 = _tmp455 * _tmp75;
-  const Scalar _tmp457 = -_tmp453 + _tmp456;
-  const Scalar _tmp458 = _tmp111 * r(10, 0);
-  const Scalar _tmp459 = -_tmp250 - _tmp253 - _tmp254;
-  const Scalar _tmp460 = _tmp459 * _tmp58;
-  const Scalar _tmp461 = -_tmp258 - _tmp460 * x(4, 0);
-  const Scalar _tmp462 = _tmp157 * _tmp461;
-  const Scalar _tmp463 = -_tmp265 + _tmp268 - _tmp269 * _tmp459 + _tmp459;
-  const Scalar _tmp464 = _tmp155 * _tmp463;
-  const Scalar _tmp465 = _tmp462 - _tmp464;
-  const Scalar _tmp466 = _tmp465 * _tmp75;
-  const Scalar _tmp467 = _tmp459 * _tmp64;
-  const Scalar _tmp468 = -_tmp275 - _tmp467 * x(4, 0);
-  const Scalar _tmp469 = _tmp135 * _tmp468 + _tmp142 * _tmp461 + _tmp149 * _tmp463;
-  const Scalar _tmp470 = _tmp153 * _tmp469;
-  const Scalar _tmp471 = _tmp466 - _tmp470;
-  const Scalar _tmp472 = _tmp111 * _tmp471;
-  const Scalar _tmp473 =
-      _tmp162 * x(5, 0) + _tmp175 * _tmp176 + _tmp194 * r(8, 0) + _tmp196 * r(16, 0) +
-      _tmp210 * r(5, 0) - _tmp212 + _tmp248 * x(3, 0) + _tmp281 * r(4, 0) + _tmp324 * _tmp329 +
-      _tmp337 * _tmp338 + _tmp353 * r(7, 0) + _tmp363 * r(6, 0) + _tmp380 * r(3, 0) +
-      _tmp412 * _tmp417 + _tmp447 * _tmp450 + _tmp457 * _tmp458 + _tmp472 * x(4, 0);
-  const Scalar _tmp474 = std::cos(_tmp82);
-  const Scalar _tmp475 = _tmp474 * _tmp76;
-  const Scalar _tmp476 = _tmp475 * r(16, 0);
-  const Scalar _tmp477 = Scalar(1.0) / (_tmp67);
-  const Scalar _tmp478 = _tmp312 * _tmp477;
-  const Scalar _tmp479 = _tmp155 * _tmp314 + _tmp157 * _tmp317;
-  const Scalar _tmp480 = -_tmp478 * _tmp80 + _tmp479 * _tmp81;
-  const Scalar _tmp481 = std::pow(_tmp80, Scalar(2));
-  const Scalar _tmp482 = _tmp477 * _tmp481 + 1;
-  const Scalar _tmp483 = Scalar(1.0) / (_tmp482);
-  const Scalar _tmp484 = _tmp328 * _tmp483;
-  const Scalar _tmp485 = _tmp477 * p(0, 0);
-  const Scalar _tmp486 = _tmp485 * _tmp80;
-  const Scalar _tmp487 = _tmp155 * _tmp229 + _tmp157 * _tmp234;
-  const Scalar _tmp488 = -_tmp242 * _tmp486 + _tmp487 * _tmp81;
-  const Scalar _tmp489 = _tmp483 * _tmp488;
-  const Scalar _tmp490 = _tmp155 * _tmp366 + _tmp157 * _tmp369;
-  const Scalar _tmp491 = -_tmp374 * _tmp486 + _tmp490 * _tmp81;
-  const Scalar _tmp492 = _tmp483 * _tmp491;
-  const Scalar _tmp493 = _tmp155 * _tmp179;
-  const Scalar _tmp494 = _tmp157 * _tmp181;
-  const Scalar _tmp495 = -_tmp177 * _tmp493 - _tmp177 * _tmp494;
-  const Scalar _tmp496 = -_tmp178 * _tmp486 + _tmp495 * _tmp81;
-  const Scalar _tmp497 = _tmp483 * _tmp496;
-  const Scalar _tmp498 = -_tmp493 - _tmp494;
-  const Scalar _tmp499 = -_tmp330 * _tmp486 + _tmp498 * _tmp81;
-  const Scalar _tmp500 = _tmp483 * r(11, 0);
-  const Scalar _tmp501 = _tmp140 * _tmp155 + _tmp147 * _tmp157;
-  const Scalar _tmp502 = -_tmp133 * _tmp486 + _tmp501 * _tmp81;
-  const Scalar _tmp503 = _tmp483 * _tmp502;
-  const Scalar _tmp504 = _tmp347 * _tmp486;
-  const Scalar _tmp505 = _tmp155 * _tmp340;
-  const Scalar _tmp506 = _tmp157 * _tmp343 - _tmp339 * _tmp505;
-  const Scalar _tmp507 = _tmp339 * _tmp504 + _tmp506 * _tmp81;
-  const Scalar _tmp508 = _tmp483 * _tmp507;
-  const Scalar _tmp509 = _tmp155 * _tmp399 + _tmp402 * _tmp72;
-  const Scalar _tmp510 = -_tmp405 * _tmp486 + _tmp509 * _tmp81;
-  const Scalar _tmp511 = _tmp416 * _tmp483;
-  const Scalar _tmp512 = _tmp483 * r(16, 0);
-  const Scalar _tmp513 = _tmp71 - _tmp73;
-  const Scalar _tmp514 = _tmp513 * _tmp81;
-  const Scalar _tmp515 = _tmp155 * _tmp200 + _tmp157 * _tmp202;
-  const Scalar _tmp516 = -_tmp198 * _tmp486 + _tmp515 * _tmp81;
-  const Scalar _tmp517 = _tmp483 * _tmp516;
-  const Scalar _tmp518 = _tmp167 * _tmp486;
-  const Scalar _tmp519 = _tmp157 * _tmp165;
-  const Scalar _tmp520 = _tmp155 * _tmp355 - _tmp354 * _tmp519;
-  const Scalar _tmp521 = _tmp354 * _tmp518 + _tmp520 * _tmp81;
-  const Scalar _tmp522 = _tmp483 * _tmp521;
-  const Scalar _tmp523 = _tmp155 * _tmp259 + _tmp157 * _tmp270;
-  const Scalar _tmp524 = -_tmp277 * _tmp486 + _tmp523 * _tmp81;
-  const Scalar _tmp525 = _tmp483 * _tmp524;
-  const Scalar _tmp526 = _tmp157 * _tmp451 - _tmp505;
-  const Scalar _tmp527 = _tmp504 + _tmp526 * _tmp81;
-  const Scalar _tmp528 = _tmp483 * r(10, 0);
-  const Scalar _tmp529 = _tmp155 * _tmp164 - _tmp519;
-  const Scalar _tmp530 = _tmp518 + _tmp529 * _tmp81;
-  const Scalar _tmp531 = _tmp483 * r(9, 0);
-  const Scalar _tmp532 = _tmp157 * _tmp440 + _tmp438 * _tmp70;
-  const Scalar _tmp533 = -_tmp435 * _tmp486 + _tmp532 * _tmp81;
-  const Scalar _tmp534 = _tmp449 * _tmp483;
-  const Scalar _tmp535 = _tmp155 * _tmp461 + _tmp157 * _tmp463;
-  const Scalar _tmp536 = -_tmp468 * _tmp486 + _tmp535 * _tmp81;
-  const Scalar _tmp537 = _tmp483 * _tmp536;
-  const Scalar _tmp538 =
-      _tmp480 * _tmp484 + _tmp489 * x(3, 0) + _tmp492 * r(3, 0) + _tmp497 * r(8, 0) +
-      _tmp499 * _tmp500 + _tmp503 * x(5, 0) + _tmp508 * r(7, 0) + _tmp510 * _tmp511 +
-      _tmp512 * _tmp514 + _tmp517 * r(5, 0) + _tmp522 * r(6, 0) + _tmp525 * r(4, 0) +
-      _tmp527 * _tmp528 + _tmp530 * _tmp531 + _tmp533 * _tmp534 + _tmp537 * x(4, 0);
-  const Scalar _tmp539 = std::cos(_tmp77);
-  const Scalar _tmp540 = _tmp476 + _tmp538 * _tmp539;
-  const Scalar _tmp541 = _tmp474 * _tmp539;
-  const Scalar _tmp542 = _tmp538 * _tmp76;
-  const Scalar _tmp543 = _tmp541 * r(16, 0) - _tmp542;
-  const Scalar _tmp544 =
-      _tmp104 * x(8, 0) + _tmp107 * x(9, 0) + _tmp96 * x(6, 0) + _tmp99 * x(7, 0);
-  const Scalar _tmp545 =
-      -_tmp104 * x(9, 0) + _tmp107 * x(8, 0) + _tmp96 * x(7, 0) - _tmp99 * x(6, 0);
-  const Scalar _tmp546 =
-      -_tmp104 * x(6, 0) - _tmp107 * x(7, 0) + _tmp96 * x(8, 0) + _tmp99 * x(9, 0);
-  const Scalar _tmp547 =
-      _tmp104 * x(7, 0) - _tmp107 * x(6, 0) + _tmp96 * x(9, 0) - _tmp99 * x(8, 0);
-  const Scalar _tmp548 = _tmp544 * p(13, 0);
-  const Scalar _tmp549 = _tmp473 - _tmp545 * _tmp548;
-  const Scalar _tmp550 = _tmp540 - _tmp546 * _tmp548;
-  const Scalar _tmp551 = _tmp543 - _tmp547 * _tmp548;
-  const Scalar _tmp552 = _tmp209 * r(5, 0);
-  const Scalar _tmp553 = _tmp108 / std::pow(_tmp68, Scalar(2));
-  const Scalar _tmp554 = _tmp109 * _tmp74;
-  const Scalar _tmp555 = 2 * _tmp554;
-  const Scalar _tmp556 = _tmp169 * _tmp553 - _tmp173 * _tmp555;
-  const Scalar _tmp557 = std::pow(_tmp110, Scalar(Scalar(-3) / Scalar(2)));
-  const Scalar _tmp558 = (Scalar(1) / Scalar(2)) * _tmp557;
-  const Scalar _tmp559 = _tmp556 * _tmp558;
-  const Scalar _tmp560 = _tmp337 * r(11, 0);
-  const Scalar _tmp561 = _tmp247 * x(3, 0);
-  const Scalar _tmp562 = _tmp352 * r(7, 0);
-  const Scalar _tmp563 = _tmp111 * _tmp324;
-  const Scalar _tmp564 = _tmp325 * _tmp563;
-  const Scalar _tmp565 = (Scalar(1) / Scalar(2)) * _tmp169;
-  const Scalar _tmp566 = _tmp326 * _tmp75;
-  const Scalar _tmp567 = _tmp565 * _tmp566;
-  const Scalar _tmp568 = _tmp193 * r(8, 0);
-  const Scalar _tmp569 = _tmp558 * _tmp568;
-  const Scalar _tmp570 = _tmp529 * _tmp75;
-  const Scalar _tmp571 = _tmp111 * r(16, 0);
-  const Scalar _tmp572 = _tmp266 * x(3, 0);
-  const Scalar _tmp573 = _tmp57 * _tmp572;
-  const Scalar _tmp574 = _tmp113 * _tmp114;
-  const Scalar _tmp575 = _tmp261 * _tmp574;
-  const Scalar _tmp576 = _tmp263 * _tmp575;
-  const Scalar _tmp577 = x(3, 0) * x(4, 0);
-  const Scalar _tmp578 = _tmp576 * _tmp577;
-  const Scalar _tmp579 = -_tmp573 + _tmp578;
-  const Scalar _tmp580 = _tmp30 * _tmp35;
-  const Scalar _tmp581 = _tmp574 * x(3, 0);
-  const Scalar _tmp582 = _tmp581 * x(4, 0);
-  const Scalar _tmp583 = _tmp580 * _tmp582;
-  const Scalar _tmp584 = _tmp157 * _tmp583;
-  const Scalar _tmp585 = _tmp30 * _tmp7;
-  const Scalar _tmp586 = _tmp582 * _tmp585;
-  const Scalar _tmp587 = _tmp135 * _tmp586;
-  const Scalar _tmp588 = 2 * std::pow(p(0, 0), Scalar(2));
-  const Scalar _tmp589 = _tmp277 * _tmp588;
-  const Scalar _tmp590 = _tmp167 * _tmp589;
-  const Scalar _tmp591 = _tmp270 * _tmp588;
-  const Scalar _tmp592 = _tmp165 * _tmp591;
-  const Scalar _tmp593 = _tmp164 * _tmp588;
-  const Scalar _tmp594 = _tmp142 * _tmp583;
-  const Scalar _tmp595 = _tmp259 * _tmp593 + _tmp587 - _tmp590 - _tmp592 + _tmp594;
-  const Scalar _tmp596 =
-      (Scalar(3) / Scalar(4)) * _tmp74 / std::pow(_tmp68, Scalar(Scalar(5) / Scalar(2)));
-  const Scalar _tmp597 = _tmp278 * _tmp596;
-  const Scalar _tmp598 = _tmp151 * _tmp272;
-  const Scalar _tmp599 = _tmp151 * _tmp173;
-  const Scalar _tmp600 = (Scalar(1) / Scalar(2)) * _tmp599;
-  const Scalar _tmp601 = _tmp169 * _tmp597 - _tmp278 * _tmp600 - _tmp565 * _tmp598;
-  const Scalar _tmp602 = _tmp111 * r(4, 0);
-  const Scalar _tmp603 = _tmp152 * _tmp80;
-  const Scalar _tmp604 = _tmp169 * _tmp603;
-  const Scalar _tmp605 = _tmp324 * _tmp328;
-  const Scalar _tmp606 = _tmp175 * r(9, 0);
-  const Scalar _tmp607 = _tmp121 * x(3, 0);
-  const Scalar _tmp608 = _tmp57 * _tmp607;
-  const Scalar _tmp609 = _tmp112 * _tmp118;
-  const Scalar _tmp610 = _tmp609 * x(5, 0);
-  const Scalar _tmp611 = _tmp581 * _tmp610;
-  const Scalar _tmp612 = -_tmp608 + _tmp611;
-  const Scalar _tmp613 = _tmp202 * _tmp588;
-  const Scalar _tmp614 = _tmp165 * _tmp613;
-  const Scalar _tmp615 = _tmp14 * x(5, 0);
-  const Scalar _tmp616 = _tmp581 * _tmp615;
-  const Scalar _tmp617 = _tmp35 * _tmp616;
-  const Scalar _tmp618 = _tmp142 * _tmp617;
-  const Scalar _tmp619 = _tmp21 * _tmp616;
-  const Scalar _tmp620 = _tmp149 * _tmp619;
-  const Scalar _tmp621 = _tmp198 * _tmp588;
-  const Scalar _tmp622 = _tmp167 * _tmp621;
-  const Scalar _tmp623 = _tmp200 * _tmp593 - _tmp614 + _tmp618 + _tmp620 - _tmp622;
-  const Scalar _tmp624 = _tmp151 * _tmp207;
-  const Scalar _tmp625 = _tmp157 * _tmp617;
-  const Scalar _tmp626 = _tmp155 * _tmp619;
-  const Scalar _tmp627 = _tmp203 * _tmp596;
-  const Scalar _tmp628 =
-      _tmp169 * _tmp627 - _tmp203 * _tmp600 - _tmp565 * _tmp624 + _tmp75 * (_tmp625 - _tmp626);
-  const Scalar _tmp629 = _tmp111 * r(5, 0);
-  const Scalar _tmp630 = _tmp111 * _tmp447;
-  const Scalar _tmp631 = _tmp448 * _tmp630;
-  const Scalar _tmp632 = _tmp362 * r(6, 0);
-  const Scalar _tmp633 = _tmp379 * r(3, 0);
-  const Scalar _tmp634 = _tmp573 - _tmp578;
-  const Scalar _tmp635 = _tmp468 * _tmp588;
-  const Scalar _tmp636 = _tmp167 * _tmp635;
-  const Scalar _tmp637 = _tmp463 * _tmp588;
-  const Scalar _tmp638 = _tmp165 * _tmp637;
-  const Scalar _tmp639 = _tmp461 * _tmp593 - _tmp587 - _tmp594 - _tmp636 - _tmp638;
-  const Scalar _tmp640 = -_tmp584;
-  const Scalar _tmp641 = _tmp469 * _tmp596;
-  const Scalar _tmp642 = _tmp151 * _tmp465;
-  const Scalar _tmp643 = (Scalar(1) / Scalar(2)) * _tmp642;
-  const Scalar _tmp644 = _tmp169 * _tmp641 - _tmp169 * _tmp643 - _tmp469 * _tmp600;
-  const Scalar _tmp645 = _tmp111 * x(4, 0);
-  const Scalar _tmp646 = _tmp3 * _tmp574;
-  const Scalar _tmp647 = _tmp21 * _tmp42;
-  const Scalar _tmp648 = _tmp646 * _tmp647;
-  const Scalar _tmp649 = _tmp155 * _tmp648;
-  const Scalar _tmp650 = _tmp213 * x(3, 0);
-  const Scalar _tmp651 = _tmp57 * _tmp650;
-  const Scalar _tmp652 = _tmp226 * _tmp3;
-  const Scalar _tmp653 = _tmp574 * _tmp652;
-  const Scalar _tmp654 = _tmp651 - _tmp653;
-  const Scalar _tmp655 = _tmp152 * _tmp236;
-  const Scalar _tmp656 = _tmp169 * _tmp596;
-  const Scalar _tmp657 = _tmp149 * _tmp648;
-  const Scalar _tmp658 = _tmp234 * _tmp588;
-  const Scalar _tmp659 = _tmp165 * _tmp658;
-  const Scalar _tmp660 = _tmp242 * _tmp588;
-  const Scalar _tmp661 = _tmp167 * _tmp660;
-  const Scalar _tmp662 = _tmp42 * _tmp7;
-  const Scalar _tmp663 = _tmp646 * _tmp662;
-  const Scalar _tmp664 = _tmp135 * _tmp663;
-  const Scalar _tmp665 =
-      -_tmp153 * (_tmp142 * _tmp654 + _tmp229 * _tmp593 - _tmp657 - _tmp659 - _tmp661 - _tmp664) -
-      _tmp169 * _tmp655 - _tmp173 * _tmp245 + _tmp243 * _tmp656 +
-      _tmp75 * (_tmp157 * _tmp654 + _tmp649);
-  const Scalar _tmp666 = _tmp111 * x(3, 0);
-  const Scalar _tmp667 = _tmp161 * x(5, 0);
-  const Scalar _tmp668 = _tmp114 * _tmp308;
-  const Scalar _tmp669 = _tmp50 * _tmp668;
-  const Scalar _tmp670 = _tmp669 * x(3, 0);
-  const Scalar _tmp671 = _tmp57 * x(3, 0);
-  const Scalar _tmp672 = _tmp316 * _tmp671;
-  const Scalar _tmp673 = _tmp670 + _tmp672;
-  const Scalar _tmp674 = _tmp429 * _tmp57;
-  const Scalar _tmp675 = _tmp54 * x(3, 0);
-  const Scalar _tmp676 = _tmp668 * _tmp675;
-  const Scalar _tmp677 = _tmp674 + _tmp676;
-  const Scalar _tmp678 = _tmp53 * _tmp668;
-  const Scalar _tmp679 = _tmp300 * _tmp57;
-  const Scalar _tmp680 = _tmp678 + _tmp679;
-  const Scalar _tmp681 = _tmp317 * _tmp588;
-  const Scalar _tmp682 = _tmp165 * _tmp681;
-  const Scalar _tmp683 = _tmp148 * _tmp312;
-  const Scalar _tmp684 = _tmp167 * _tmp683;
-  const Scalar _tmp685 = _tmp142 * _tmp680 + _tmp314 * _tmp593 - _tmp682 - _tmp684;
-  const Scalar _tmp686 = _tmp157 * _tmp680;
-  const Scalar _tmp687 = _tmp318 * _tmp596;
-  const Scalar _tmp688 = _tmp151 * _tmp322;
-  const Scalar _tmp689 = _tmp169 * _tmp687 - _tmp318 * _tmp600 - _tmp565 * _tmp688;
-  const Scalar _tmp690 = _tmp356 * _tmp596;
-  const Scalar _tmp691 = (Scalar(1) / Scalar(2)) * _tmp356;
-  const Scalar _tmp692 = _tmp28 * _tmp588;
-  const Scalar _tmp693 = _tmp575 * _tmp692;
-  const Scalar _tmp694 = _tmp3 * _tmp693;
-  const Scalar _tmp695 = _tmp112 * _tmp12 * _tmp588;
-  const Scalar _tmp696 = _tmp646 * _tmp695;
-  const Scalar _tmp697 = _tmp354 * _tmp696;
-  const Scalar _tmp698 = _tmp151 * _tmp360;
-  const Scalar _tmp699 = -_tmp153 * (_tmp354 * _tmp694 + _tmp355 * _tmp593 + _tmp697) +
-                         _tmp169 * _tmp690 - _tmp565 * _tmp698 - _tmp599 * _tmp691;
-  const Scalar _tmp700 = _tmp111 * r(6, 0);
-  const Scalar _tmp701 = -_tmp651 + _tmp653;
-  const Scalar _tmp702 = _tmp152 * _tmp371;
-  const Scalar _tmp703 = _tmp369 * _tmp588;
-  const Scalar _tmp704 = _tmp165 * _tmp703;
-  const Scalar _tmp705 = _tmp374 * _tmp588;
-  const Scalar _tmp706 = _tmp167 * _tmp705;
-  const Scalar _tmp707 =
-      -_tmp153 * (_tmp142 * _tmp701 + _tmp366 * _tmp593 + _tmp657 + _tmp664 - _tmp704 - _tmp706) -
-      _tmp169 * _tmp702 - _tmp173 * _tmp377 + _tmp375 * _tmp656 +
-      _tmp75 * (_tmp157 * _tmp701 - _tmp649);
-  const Scalar _tmp708 = _tmp111 * r(3, 0);
-  const Scalar _tmp709 = _tmp471 * x(4, 0);
-  const Scalar _tmp710 = _tmp305 * _tmp57;
-  const Scalar _tmp711 = _tmp430 * _tmp710;
-  const Scalar _tmp712 = _tmp114 * _tmp433;
-  const Scalar _tmp713 = _tmp675 * _tmp712;
-  const Scalar _tmp714 = -_tmp64;
-  const Scalar _tmp715 = _tmp711 + _tmp713 + _tmp714;
-  const Scalar _tmp716 = _tmp394 * _tmp57;
-  const Scalar _tmp717 = _tmp430 * _tmp716;
-  const Scalar _tmp718 = _tmp50 * _tmp712;
-  const Scalar _tmp719 = _tmp718 * x(3, 0);
-  const Scalar _tmp720 = -_tmp60;
-  const Scalar _tmp721 = _tmp717 + _tmp719 + _tmp720;
-  const Scalar _tmp722 = _tmp148 * _tmp438;
-  const Scalar _tmp723 = _tmp435 * _tmp588;
-  const Scalar _tmp724 = _tmp167 * _tmp723;
-  const Scalar _tmp725 = _tmp431 * _tmp57;
-  const Scalar _tmp726 = _tmp53 * _tmp712;
-  const Scalar _tmp727 = -_tmp58;
-  const Scalar _tmp728 = _tmp725 + _tmp726 + _tmp727;
-  const Scalar _tmp729 = _tmp440 * _tmp588;
-  const Scalar _tmp730 = _tmp165 * _tmp729;
-  const Scalar _tmp731 = _tmp142 * _tmp728 + _tmp164 * _tmp722 - _tmp724 - _tmp730;
-  const Scalar _tmp732 = _tmp157 * _tmp728;
-  const Scalar _tmp733 = _tmp151 * _tmp445;
-  const Scalar _tmp734 = -_tmp441 * _tmp600 + _tmp441 * _tmp656 - _tmp565 * _tmp733;
-  const Scalar _tmp735 = _tmp183 * _tmp596;
-  const Scalar _tmp736 = _tmp179 * _tmp593;
-  const Scalar _tmp737 = _tmp178 * _tmp588;
-  const Scalar _tmp738 = _tmp167 * _tmp737;
-  const Scalar _tmp739 = x(3, 0) * x(5, 0);
-  const Scalar _tmp740 = _tmp693 * _tmp739;
-  const Scalar _tmp741 = _tmp152 * _tmp191;
-  const Scalar _tmp742 = -_tmp153 * (-_tmp177 * _tmp736 + _tmp177 * _tmp740 - _tmp738) +
-                         _tmp169 * _tmp735 - _tmp169 * _tmp741 - _tmp173 * _tmp185;
-  const Scalar _tmp743 = _tmp111 * r(8, 0);
-  const Scalar _tmp744 = _tmp152 * _tmp335;
-  const Scalar _tmp745 = _tmp330 * _tmp588;
-  const Scalar _tmp746 = _tmp167 * _tmp745;
-  const Scalar _tmp747 = -_tmp153 * (-_tmp736 + _tmp740 - _tmp746) - _tmp169 * _tmp744 -
-                         _tmp173 * _tmp333 + _tmp331 * _tmp656;
-  const Scalar _tmp748 = _tmp608 - _tmp611;
-  const Scalar _tmp749 = _tmp147 * _tmp588;
-  const Scalar _tmp750 = _tmp165 * _tmp749;
-  const Scalar _tmp751 = _tmp140 * _tmp588;
-  const Scalar _tmp752 = _tmp133 * _tmp588;
-  const Scalar _tmp753 = _tmp167 * _tmp752;
-  const Scalar _tmp754 = _tmp164 * _tmp751 - _tmp618 - _tmp620 - _tmp750 - _tmp753;
-  const Scalar _tmp755 = _tmp151 * _tmp159;
-  const Scalar _tmp756 =
-      -_tmp150 * _tmp600 + _tmp150 * _tmp656 - _tmp565 * _tmp755 + _tmp75 * (-_tmp625 + _tmp626);
-  const Scalar _tmp757 = _tmp111 * x(5, 0);
-  const Scalar _tmp758 = (Scalar(1) / Scalar(2)) * _tmp98;
-  const Scalar _tmp759 = _tmp483 * _tmp530;
-  const Scalar _tmp760 = (Scalar(1) / Scalar(2)) * _tmp97;
-  const Scalar _tmp761 = _tmp111 * _tmp175;
-  const Scalar _tmp762 = (Scalar(1) / Scalar(2)) * _tmp103;
-  const Scalar _tmp763 = (Scalar(1) / Scalar(2)) * _tmp101;
-  const Scalar _tmp764 =
-      -_tmp758 * _tmp759 - _tmp759 * _tmp760 - _tmp761 * _tmp762 - _tmp761 * _tmp763;
-  const Scalar _tmp765 = (Scalar(1) / Scalar(2)) * _tmp95;
-  const Scalar _tmp766 = (Scalar(1) / Scalar(2)) * _tmp90;
-  const Scalar _tmp767 = (Scalar(1) / Scalar(2)) * _tmp106;
-  const Scalar _tmp768 = (Scalar(1) / Scalar(2)) * _tmp105;
-  const Scalar _tmp769 =
-      _tmp759 * _tmp765 - _tmp759 * _tmp766 - _tmp761 * _tmp767 + _tmp761 * _tmp768;
-  const Scalar _tmp770 =
-      -_tmp759 * _tmp767 - _tmp759 * _tmp768 + _tmp761 * _tmp765 + _tmp761 * _tmp766;
-  const Scalar _tmp771 =
-      -_tmp758 * _tmp761 - _tmp759 * _tmp762 + _tmp759 * _tmp763 + _tmp760 * _tmp761;
-  const Scalar _tmp772 =
-      _tmp764 * x(9, 0) + _tmp769 * x(8, 0) + _tmp770 * x(7, 0) + _tmp771 * x(6, 0);
-  const Scalar _tmp773 = _tmp545 * p(13, 0);
-  const Scalar _tmp774 = _tmp474 * r(16, 0);
-  const Scalar _tmp775 = _tmp483 * _tmp774;
-  const Scalar _tmp776 = _tmp457 * r(10, 0);
-  const Scalar _tmp777 = _tmp412 * _tmp416;
-  const Scalar _tmp778 = _tmp447 * _tmp449;
-  const Scalar _tmp779 = _tmp195 * r(16, 0);
-  const Scalar _tmp780 = _tmp280 * r(4, 0);
-  const Scalar _tmp781 = _tmp111 * _tmp412;
-  const Scalar _tmp782 = _tmp415 * _tmp781;
-  const Scalar _tmp783 = _tmp151 * _tmp345;
-  const Scalar _tmp784 = _tmp350 * _tmp596;
-  const Scalar _tmp785 = (Scalar(1) / Scalar(2)) * _tmp350;
-  const Scalar _tmp786 = _tmp582 * _tmp695;
-  const Scalar _tmp787 = _tmp339 * _tmp786;
-  const Scalar _tmp788 = _tmp340 * _tmp593;
-  const Scalar _tmp789 = _tmp343 * _tmp588;
-  const Scalar _tmp790 = _tmp165 * _tmp789;
-  const Scalar _tmp791 = -_tmp153 * (-_tmp339 * _tmp788 + _tmp787 - _tmp790) + _tmp169 * _tmp784 -
-                         _tmp565 * _tmp783 - _tmp599 * _tmp785;
-  const Scalar _tmp792 = _tmp111 * r(7, 0);
-  const Scalar _tmp793 = _tmp114 * _tmp398;
-  const Scalar _tmp794 = _tmp53 * _tmp793;
-  const Scalar _tmp795 = _tmp392 * _tmp57;
-  const Scalar _tmp796 = _tmp794 + _tmp795;
-  const Scalar _tmp797 = _tmp157 * _tmp796;
-  const Scalar _tmp798 = _tmp428 * _tmp57;
-  const Scalar _tmp799 = _tmp50 * _tmp793;
-  const Scalar _tmp800 = _tmp799 * x(3, 0);
-  const Scalar _tmp801 = _tmp798 + _tmp800;
-  const Scalar _tmp802 = _tmp404 * _tmp671;
-  const Scalar _tmp803 = _tmp675 * _tmp793;
-  const Scalar _tmp804 = _tmp802 + _tmp803;
-  const Scalar _tmp805 = _tmp403 * p(0, 0);
-  const Scalar _tmp806 = _tmp165 * _tmp805;
-  const Scalar _tmp807 = _tmp405 * _tmp588;
-  const Scalar _tmp808 = _tmp167 * _tmp807;
-  const Scalar _tmp809 = _tmp142 * _tmp796 + _tmp399 * _tmp593 - _tmp806 - _tmp808;
-  const Scalar _tmp810 = _tmp406 * _tmp596;
-  const Scalar _tmp811 = (Scalar(1) / Scalar(2)) * _tmp406;
-  const Scalar _tmp812 = _tmp151 * _tmp410;
-  const Scalar _tmp813 = _tmp169 * _tmp810 - _tmp565 * _tmp812 - _tmp599 * _tmp811;
-  const Scalar _tmp814 = _tmp451 * _tmp588;
-  const Scalar _tmp815 = _tmp165 * _tmp814;
-  const Scalar _tmp816 = _tmp151 * _tmp455;
-  const Scalar _tmp817 = -_tmp153 * (_tmp786 - _tmp788 - _tmp815) - _tmp452 * _tmp600 +
-                         _tmp452 * _tmp656 - _tmp565 * _tmp816;
-  const Scalar _tmp818 = _tmp152 * _tmp469;
-  const Scalar _tmp819 = _tmp366 * _tmp588;
-  const Scalar _tmp820 = _tmp301 * x(3, 0);
-  const Scalar _tmp821 = std::pow(_tmp56, Scalar(-3));
-  const Scalar _tmp822 = _tmp48 * _tmp821;
-  const Scalar _tmp823 = _tmp822 / std::pow(_tmp5, Scalar(6));
-  const Scalar _tmp824 = _tmp30 * _tmp823;
-  const Scalar _tmp825 = _tmp662 * _tmp820 * _tmp824;
-  const Scalar _tmp826 = _tmp582 * _tmp662;
-  const Scalar _tmp827 = _tmp459 * _tmp826;
-  const Scalar _tmp828 = _tmp364 * _tmp586;
-  const Scalar _tmp829 = _tmp825 + _tmp827 - _tmp828;
-  const Scalar _tmp830 = _tmp213 * x(4, 0);
-  const Scalar _tmp831 = _tmp57 * _tmp830;
-  const Scalar _tmp832 = _tmp459 * _tmp831;
-  const Scalar _tmp833 = _tmp226 * _tmp581;
-  const Scalar _tmp834 = _tmp833 * x(4, 0);
-  const Scalar _tmp835 = _tmp459 * _tmp834;
-  const Scalar _tmp836 = _tmp364 * _tmp583;
-  const Scalar _tmp837 = _tmp116 * _tmp30;
-  const Scalar _tmp838 = _tmp837 * x(4, 0);
-  const Scalar _tmp839 = _tmp42 * _tmp838;
-  const Scalar _tmp840 = _tmp220 * _tmp225;
-  const Scalar _tmp841 = _tmp577 * _tmp824 * _tmp840;
-  const Scalar _tmp842 = -_tmp839 + _tmp841;
-  const Scalar _tmp843 = -_tmp832 + _tmp835 - _tmp836 + _tmp842;
-  const Scalar _tmp844 = _tmp364 * _tmp578;
-  const Scalar _tmp845 = _tmp582 * _tmp647;
-  const Scalar _tmp846 = _tmp459 * _tmp845;
-  const Scalar _tmp847 = _tmp364 * _tmp573;
-  const Scalar _tmp848 = _tmp249 * _tmp29;
-  const Scalar _tmp849 = _tmp261 * _tmp848;
-  const Scalar _tmp850 = _tmp823 * _tmp849;
-  const Scalar _tmp851 = _tmp42 * _tmp577 * _tmp850;
-  const Scalar _tmp852 = _tmp42 * _tmp837 * x(3, 0);
-  const Scalar _tmp853 = _tmp851 - _tmp852;
-  const Scalar _tmp854 = -_tmp844 + _tmp846 + _tmp847 + _tmp853;
-  const Scalar _tmp855 = _tmp374 * _tmp635;
-  const Scalar _tmp856 = -_tmp153 * (_tmp135 * _tmp829 + _tmp142 * _tmp843 + _tmp149 * _tmp854 +
-                                     _tmp369 * _tmp637 + _tmp461 * _tmp819 + _tmp855) -
-                         _tmp371 * _tmp818 + _tmp375 * _tmp641 - _tmp375 * _tmp643 +
-                         _tmp75 * (-_tmp155 * _tmp854 + _tmp157 * _tmp843);
-  const Scalar _tmp857 = -_tmp371 * _tmp555 + _tmp375 * _tmp553;
-  const Scalar _tmp858 = _tmp213 * x(5, 0);
-  const Scalar _tmp859 = _tmp57 * _tmp858;
-  const Scalar _tmp860 = _tmp177 * _tmp859;
-  const Scalar _tmp861 = _tmp142 * _tmp860;
-  const Scalar _tmp862 = _tmp833 * x(5, 0);
-  const Scalar _tmp863 = _tmp177 * _tmp862;
-  const Scalar _tmp864 = _tmp142 * _tmp863;
-  const Scalar _tmp865 = _tmp181 * _tmp703;
-  const Scalar _tmp866 = _tmp581 * x(5, 0);
-  const Scalar _tmp867 = _tmp662 * _tmp866;
-  const Scalar _tmp868 = _tmp135 * _tmp867;
-  const Scalar _tmp869 = _tmp177 * _tmp868;
-  const Scalar _tmp870 = _tmp178 * _tmp705;
-  const Scalar _tmp871 = _tmp179 * _tmp819;
-  const Scalar _tmp872 = _tmp647 * _tmp866;
-  const Scalar _tmp873 = _tmp149 * _tmp872;
-  const Scalar _tmp874 = _tmp177 * _tmp873;
-  const Scalar _tmp875 = -_tmp177 * _tmp865 - _tmp177 * _tmp871 + _tmp869 + _tmp870 + _tmp874;
-  const Scalar _tmp876 = _tmp157 * _tmp863;
-  const Scalar _tmp877 = _tmp155 * _tmp872;
-  const Scalar _tmp878 = _tmp177 * _tmp877;
-  const Scalar _tmp879 = -_tmp878;
-  const Scalar _tmp880 = _tmp157 * _tmp860;
-  const Scalar _tmp881 = -_tmp185 * _tmp371 - _tmp191 * _tmp377 + _tmp375 * _tmp735;
-  const Scalar _tmp882 = _tmp558 * _tmp857;
-  const Scalar _tmp883 = _tmp142 * _tmp859;
-  const Scalar _tmp884 = _tmp142 * _tmp862;
-  const Scalar _tmp885 = _tmp374 * _tmp745;
-  const Scalar _tmp886 = -_tmp865 + _tmp868 - _tmp871 + _tmp873 + _tmp885;
-  const Scalar _tmp887 = _tmp157 * _tmp862;
-  const Scalar _tmp888 = -_tmp877;
-  const Scalar _tmp889 = _tmp157 * _tmp859;
-  const Scalar _tmp890 = _tmp331 * _tmp596;
-  const Scalar _tmp891 = -_tmp333 * _tmp371 - _tmp335 * _tmp377 + _tmp375 * _tmp890;
-  const Scalar _tmp892 = _tmp490 * _tmp75;
-  const Scalar _tmp893 = _tmp354 * _tmp646;
-  const Scalar _tmp894 = _tmp662 * _tmp893;
-  const Scalar _tmp895 = _tmp135 * _tmp894;
-  const Scalar _tmp896 = 2 * _tmp43;
-  const Scalar _tmp897 = _tmp34 * _tmp896;
-  const Scalar _tmp898 = -_tmp897;
-  const Scalar _tmp899 = _tmp216 * _tmp46;
-  const Scalar _tmp900 = 2 * _tmp899;
-  const Scalar _tmp901 = _tmp43 * _tmp900;
-  const Scalar _tmp902 = _tmp898 + _tmp901;
-  const Scalar _tmp903 = _tmp165 * _tmp902;
-  const Scalar _tmp904 = _tmp647 * _tmp893;
-  const Scalar _tmp905 = _tmp149 * _tmp904;
-  const Scalar _tmp906 = _tmp167 * _tmp902;
-  const Scalar _tmp907 = _tmp354 * _tmp651;
-  const Scalar _tmp908 = _tmp354 * _tmp653;
-  const Scalar _tmp909 = -_tmp163 * _tmp902 + _tmp902 - _tmp907 + _tmp908;
-  const Scalar _tmp910 = _tmp354 * _tmp706;
-  const Scalar _tmp911 = _tmp142 * _tmp909 - _tmp354 * _tmp704 + _tmp355 * _tmp819 - _tmp910;
-  const Scalar _tmp912 = _tmp157 * _tmp909;
-  const Scalar _tmp913 = _tmp155 * _tmp904;
-  const Scalar _tmp914 = (Scalar(1) / Scalar(2)) * _tmp698;
-  const Scalar _tmp915 = _tmp152 * _tmp356;
-  const Scalar _tmp916 = -_tmp371 * _tmp915 + _tmp375 * _tmp690 - _tmp375 * _tmp914;
-  const Scalar _tmp917 =
-      _tmp380 * _tmp765 + _tmp380 * _tmp766 - _tmp492 * _tmp767 - _tmp492 * _tmp768;
-  const Scalar _tmp918 =
-      -_tmp380 * _tmp758 + _tmp380 * _tmp760 - _tmp492 * _tmp762 + _tmp492 * _tmp763;
-  const Scalar _tmp919 =
-      -_tmp380 * _tmp767 + _tmp380 * _tmp768 + _tmp492 * _tmp765 - _tmp492 * _tmp766;
-  const Scalar _tmp920 =
-      -_tmp380 * _tmp762 - _tmp380 * _tmp763 - _tmp492 * _tmp758 - _tmp492 * _tmp760;
-  const Scalar _tmp921 = (Scalar(1) / Scalar(2)) * _tmp688;
-  const Scalar _tmp922 = _tmp217 * _tmp858;
-  const Scalar _tmp923 = _tmp226 * _tmp900;
-  const Scalar _tmp924 = _tmp297 * _tmp923;
-  const Scalar _tmp925 = _tmp220 * _tmp292;
-  const Scalar _tmp926 = -_tmp922 - _tmp924 - _tmp925;
-  const Scalar _tmp927 = _tmp115 / std::pow(_tmp5, Scalar(5));
-  const Scalar _tmp928 = 4 * _tmp927;
-  const Scalar _tmp929 = _tmp739 * _tmp928;
-  const Scalar _tmp930 = _tmp647 * _tmp929;
-  const Scalar _tmp931 = _tmp113 * _tmp822;
-  const Scalar _tmp932 = _tmp308 * _tmp931;
-  const Scalar _tmp933 = _tmp418 * _tmp647;
-  const Scalar _tmp934 = _tmp932 * _tmp933;
-  const Scalar _tmp935 = _tmp295 * _tmp581;
-  const Scalar _tmp936 = _tmp647 * _tmp935;
-  const Scalar _tmp937 =
-      -_tmp165 * _tmp926 + _tmp364 * _tmp670 + _tmp364 * _tmp672 - _tmp930 - _tmp934 + _tmp936;
-  const Scalar _tmp938 = _tmp226 * _tmp928;
-  const Scalar _tmp939 = _tmp739 * _tmp938;
-  const Scalar _tmp940 = _tmp840 * x(3, 0);
-  const Scalar _tmp941 = _tmp932 * _tmp940;
-  const Scalar _tmp942 = _tmp295 * _tmp833;
-  const Scalar _tmp943 = _tmp214 * _tmp295;
-  const Scalar _tmp944 = _tmp115 * _tmp308;
-  const Scalar _tmp945 = _tmp213 * _tmp944;
-  const Scalar _tmp946 = _tmp298 * _tmp311;
-  const Scalar _tmp947 = _tmp42 * _tmp946;
-  const Scalar _tmp948 = -_tmp163 * _tmp926 + _tmp364 * _tmp678 + _tmp364 * _tmp679 + _tmp926 -
-                         _tmp939 - _tmp941 + _tmp942 - _tmp943 + _tmp945 + _tmp947;
-  const Scalar _tmp949 = _tmp374 * _tmp683;
-  const Scalar _tmp950 = _tmp662 * _tmp929;
-  const Scalar _tmp951 = _tmp418 * _tmp662;
-  const Scalar _tmp952 = _tmp932 * _tmp951;
-  const Scalar _tmp953 = _tmp662 * _tmp935;
-  const Scalar _tmp954 =
-      -_tmp167 * _tmp926 + _tmp364 * _tmp674 + _tmp364 * _tmp676 - _tmp950 - _tmp952 + _tmp953;
-  const Scalar _tmp955 = -_tmp153 * (_tmp135 * _tmp954 + _tmp142 * _tmp948 + _tmp149 * _tmp937 +
-                                     _tmp314 * _tmp819 + _tmp369 * _tmp681 + _tmp949) -
-                         _tmp318 * _tmp702 + _tmp375 * _tmp687 - _tmp375 * _tmp921 +
-                         _tmp75 * (-_tmp155 * _tmp937 + _tmp157 * _tmp948);
-  const Scalar _tmp956 = 2 * _tmp650;
-  const Scalar _tmp957 = _tmp57 * _tmp956;
-  const Scalar _tmp958 = _tmp364 * _tmp646;
-  const Scalar _tmp959 = _tmp215 * _tmp220;
-  const Scalar _tmp960 = 4 * _tmp40 * _tmp44;
-  const Scalar _tmp961 = std::pow(_tmp41, Scalar(2));
-  const Scalar _tmp962 = _tmp224 * _tmp961;
-  const Scalar _tmp963 = _tmp49 * _tmp900 * _tmp962;
-  const Scalar _tmp964 = _tmp219 * _tmp220;
-  const Scalar _tmp965 = 2 * _tmp6;
-  const Scalar _tmp966 = _tmp39 * _tmp961 * _tmp965 * p(7, 0);
-  const Scalar _tmp967 = _tmp217 * _tmp897;
-  const Scalar _tmp968 = -_tmp960 + _tmp963 - _tmp964 + _tmp966 - _tmp967;
-  const Scalar _tmp969 = _tmp116 * _tmp418;
-  const Scalar _tmp970 = _tmp225 * _tmp40 * _tmp969;
-  const Scalar _tmp971 = _tmp220 * _tmp3 * _tmp823 * _tmp961 * [&]() {
-    const Scalar base = p(7, 0);
+  const Scalar _tmp108 = std::sin(_tmp82);
+  const Scalar _tmp109 = _tmp108 * r(16, 0);
+  const Scalar _tmp110 = std::pow(_tmp74, Scalar(2));
+  const Scalar _tmp111 = Scalar(1.0) / (_tmp68);
+  const Scalar _tmp112 = -_tmp110 * _tmp111 + 1;
+  const Scalar _tmp113 = std::pow(_tmp112, Scalar(Scalar(-1) / Scalar(2)));
+  const Scalar _tmp114 = 2 * x(6, 0);
+  const Scalar _tmp115 = 2 * x(9, 0);
+  const Scalar _tmp116 = -_tmp114 * x(7, 0) + _tmp115 * x(8, 0);
+  const Scalar _tmp117 = Scalar(1.0) / (p(0, 0));
+  const Scalar _tmp118 = _tmp117 * _tmp69;
+  const Scalar _tmp119 = _tmp116 * _tmp118;
+  const Scalar _tmp120 = _tmp117 * (F_d_hat(1, 0) - _tmp62);
+  const Scalar _tmp121 = _tmp119 + _tmp120;
+  const Scalar _tmp122 = _tmp121 - r(7, 0);
+  const Scalar _tmp123 = r(4, 0) - x(4, 0);
+  const Scalar _tmp124 = _tmp114 * x(8, 0) + _tmp115 * x(7, 0);
+  const Scalar _tmp125 = _tmp118 * _tmp124;
+  const Scalar _tmp126 = _tmp117 * (F_d_hat(0, 0) - _tmp0);
+  const Scalar _tmp127 = _tmp125 + _tmp126;
+  const Scalar _tmp128 = -2 * std::pow(x(7, 0), Scalar(2)) - 2 * std::pow(x(8, 0), Scalar(2)) + 1;
+  const Scalar _tmp129 = _tmp118 * _tmp128;
+  const Scalar _tmp130 = _tmp117 * (F_d_hat(2, 0) - _tmp64);
+  const Scalar _tmp131 = _tmp129 + _tmp130 - p(1, 0);
+  const Scalar _tmp132 = _tmp121 * x(4, 0) + _tmp127 * x(3, 0) + _tmp131 * x(5, 0);
+  const Scalar _tmp133 = _tmp132 * _tmp8;
+  const Scalar _tmp134 = _tmp122 - _tmp123 * _tmp41 + _tmp133;
+  const Scalar _tmp135 = 1 - std::pow(_tmp35, Scalar(2));
+  const Scalar _tmp136 = _tmp135 * p(11, 0);
+  const Scalar _tmp137 = _tmp39 * p(17, 0);
+  const Scalar _tmp138 = _tmp37 * _tmp40;
+  const Scalar _tmp139 = _tmp132 * _tmp2;
+  const Scalar _tmp140 = 2 * _tmp123;
+  const Scalar _tmp141 = _tmp32 * _tmp39;
+  const Scalar _tmp142 = _tmp141 * _tmp37;
+  const Scalar _tmp143 = -_tmp122 * _tmp41 + _tmp123 * _tmp137 - _tmp134 * _tmp136 +
+                         _tmp138 * _tmp139 + _tmp140 * _tmp142 + r(10, 0);
+  const Scalar _tmp144 = r(5, 0) - x(5, 0);
+  const Scalar _tmp145 = _tmp20 * _tmp25;
+  const Scalar _tmp146 = 2 * _tmp145 * _tmp23;
+  const Scalar _tmp147 = _tmp13 * _tmp132;
+  const Scalar _tmp148 = _tmp131 - r(8, 0);
+  const Scalar _tmp149 = -_tmp144 * _tmp26 + _tmp147 + _tmp148;
+  const Scalar _tmp150 = 1 - std::pow(_tmp28, Scalar(2));
+  const Scalar _tmp151 = _tmp150 * p(12, 0);
+  const Scalar _tmp152 = _tmp25 * p(17, 0);
+  const Scalar _tmp153 = _tmp25 * p(9, 0);
+  const Scalar _tmp154 = _tmp153 * _tmp23;
+  const Scalar _tmp155 = _tmp139 * _tmp154 + _tmp144 * _tmp146 + _tmp144 * _tmp152 -
+                         _tmp148 * _tmp26 - _tmp149 * _tmp151 + r(11, 0);
+  const Scalar _tmp156 = r(3, 0) - x(3, 0);
+  const Scalar _tmp157 = _tmp132 * _tmp5;
+  const Scalar _tmp158 = _tmp127 - r(6, 0);
+  const Scalar _tmp159 = -_tmp156 * _tmp52 + _tmp157 + _tmp158;
+  const Scalar _tmp160 = 1 - std::pow(_tmp54, Scalar(2));
+  const Scalar _tmp161 = _tmp160 * p(10, 0);
+  const Scalar _tmp162 = _tmp46 * _tmp51;
+  const Scalar _tmp163 = 2 * _tmp162 * _tmp49;
+  const Scalar _tmp164 = _tmp51 * p(17, 0);
+  const Scalar _tmp165 = _tmp51 * p(7, 0);
+  const Scalar _tmp166 = _tmp165 * _tmp49;
+  const Scalar _tmp167 = _tmp139 * _tmp166 + _tmp156 * _tmp163 + _tmp156 * _tmp164 -
+                         _tmp158 * _tmp52 - _tmp159 * _tmp161 + r(9, 0);
+  const Scalar _tmp168 = _tmp121 * _tmp43 + _tmp127 * _tmp56 + _tmp131 * _tmp30 +
+                         _tmp143 * x(4, 0) + _tmp155 * x(5, 0) + _tmp167 * x(3, 0);
+  const Scalar _tmp169 = _tmp16 * _tmp168;
+  const Scalar _tmp170 = _tmp165 * _tmp2;
+  const Scalar _tmp171 = _tmp156 * _tmp170;
+  const Scalar _tmp172 = _tmp4 * x(3, 0);
+  const Scalar _tmp173 = std::pow(_tmp1, Scalar(-3));
+  const Scalar _tmp174 = 2 * _tmp173;
+  const Scalar _tmp175 = _tmp132 * _tmp174;
+  const Scalar _tmp176 = _tmp2 * _tmp40;
+  const Scalar _tmp177 = _tmp176 * x(4, 0);
+  const Scalar _tmp178 = _tmp7 * x(4, 0);
+  const Scalar _tmp179 = _tmp170 * x(3, 0);
+  const Scalar _tmp180 = _tmp12 * x(5, 0);
+  const Scalar _tmp181 = _tmp153 * _tmp2;
+  const Scalar _tmp182 = _tmp181 * x(5, 0);
+  const Scalar _tmp183 = _tmp121 * _tmp8 + _tmp123 * _tmp177 + _tmp127 * _tmp5 + _tmp13 * _tmp131 +
+                         _tmp144 * _tmp182 + _tmp156 * _tmp179 - _tmp172 * _tmp175 -
+                         _tmp175 * _tmp178 - _tmp175 * _tmp180;
+  const Scalar _tmp184 = std::pow(_tmp15, Scalar(-2));
+  const Scalar _tmp185 = _tmp184 * _tmp57;
+  const Scalar _tmp186 = _tmp183 * _tmp185;
+  const Scalar _tmp187 = _tmp4 * _tmp58;
+  const Scalar _tmp188 = _tmp127 * p(18, 0);
+  const Scalar _tmp189 = _tmp188 + p(0, 0) * (_tmp167 - _tmp169 * _tmp5 - _tmp171 * _tmp58 +
+                                              _tmp175 * _tmp187 + _tmp186 * _tmp5);
+  const Scalar _tmp190 = _tmp189 * _tmp72;
+  const Scalar _tmp191 = _tmp175 * _tmp58;
+  const Scalar _tmp192 = _tmp176 * _tmp58;
+  const Scalar _tmp193 = _tmp121 * p(19, 0);
+  const Scalar _tmp194 = _tmp193 + p(0, 0) * (-_tmp123 * _tmp192 + _tmp143 - _tmp169 * _tmp8 +
+                                              _tmp186 * _tmp8 + _tmp191 * _tmp7);
+  const Scalar _tmp195 = _tmp194 * _tmp70;
+  const Scalar _tmp196 = _tmp190 - _tmp195 + _tmp78 * r(16, 0) + _tmp79 * r(16, 0);
+  const Scalar _tmp197 = _tmp196 * _tmp75;
+  const Scalar _tmp198 = 2 * _tmp63;
+  const Scalar _tmp199 = _tmp181 * _tmp58;
+  const Scalar _tmp200 = _tmp131 * p(20, 0);
+  const Scalar _tmp201 = _tmp200 + p(0, 0) * (_tmp12 * _tmp191 - _tmp13 * _tmp169 +
+                                              _tmp13 * _tmp186 - _tmp144 * _tmp199 + _tmp155);
+  const Scalar _tmp202 = 2 * _tmp66;
+  const Scalar _tmp203 = 2 * _tmp60;
+  const Scalar _tmp204 = _tmp189 * _tmp203 + _tmp194 * _tmp198 + _tmp201 * _tmp202;
+  const Scalar _tmp205 = std::pow(_tmp68, Scalar(Scalar(-3) / Scalar(2)));
+  const Scalar _tmp206 = _tmp204 * _tmp205;
+  const Scalar _tmp207 = (Scalar(1) / Scalar(2)) * _tmp74;
+  const Scalar _tmp208 = _tmp206 * _tmp207;
+  const Scalar _tmp209 = _tmp197 - _tmp208;
+  const Scalar _tmp210 = _tmp113 * _tmp209;
+  const Scalar _tmp211 = -_tmp109 + _tmp210;
+  const Scalar _tmp212 = Scalar(1.0) / (_tmp67);
+  const Scalar _tmp213 = _tmp212 * _tmp80;
+  const Scalar _tmp214 = _tmp189 * _tmp70;
+  const Scalar _tmp215 = _tmp194 * _tmp72;
+  const Scalar _tmp216 = _tmp214 + _tmp215 + _tmp71 * r(16, 0) - _tmp73 * r(16, 0);
+  const Scalar _tmp217 = -_tmp201 * _tmp213 + _tmp216 * _tmp81;
+  const Scalar _tmp218 = std::cos(_tmp77);
+  const Scalar _tmp219 = std::pow(_tmp80, Scalar(2));
+  const Scalar _tmp220 = _tmp212 * _tmp219 + 1;
+  const Scalar _tmp221 = Scalar(1.0) / (_tmp220);
+  const Scalar _tmp222 = _tmp218 * _tmp221;
+  const Scalar _tmp223 = _tmp217 * _tmp222;
+  const Scalar _tmp224 = std::cos(_tmp82);
+  const Scalar _tmp225 = _tmp224 * _tmp76;
+  const Scalar _tmp226 = _tmp225 * r(16, 0);
+  const Scalar _tmp227 = _tmp223 + _tmp226;
+  const Scalar _tmp228 = _tmp218 * _tmp224;
+  const Scalar _tmp229 = _tmp217 * _tmp221;
+  const Scalar _tmp230 = _tmp229 * _tmp76;
+  const Scalar _tmp231 = _tmp228 * r(16, 0) - _tmp230;
+  const Scalar _tmp232 =
+      _tmp100 * x(7, 0) + _tmp104 * x(8, 0) + _tmp107 * x(9, 0) + _tmp96 * x(6, 0);
+  const Scalar _tmp233 =
+      -_tmp100 * x(6, 0) - _tmp104 * x(9, 0) + _tmp107 * x(8, 0) + _tmp96 * x(7, 0);
+  const Scalar _tmp234 =
+      _tmp100 * x(9, 0) - _tmp104 * x(6, 0) - _tmp107 * x(7, 0) + _tmp96 * x(8, 0);
+  const Scalar _tmp235 =
+      -_tmp100 * x(8, 0) + _tmp104 * x(7, 0) - _tmp107 * x(6, 0) + _tmp96 * x(9, 0);
+  const Scalar _tmp236 = _tmp232 * p(13, 0);
+  const Scalar _tmp237 = _tmp211 - _tmp233 * _tmp236;
+  const Scalar _tmp238 = _tmp227 - _tmp234 * _tmp236;
+  const Scalar _tmp239 = _tmp231 - _tmp235 * _tmp236;
+  const Scalar _tmp240 = (Scalar(1) / Scalar(2)) * x(12, 0);
+  const Scalar _tmp241 = (Scalar(1) / Scalar(2)) * x(10, 0);
+  const Scalar _tmp242 = (Scalar(1) / Scalar(2)) * x(11, 0);
+  const Scalar _tmp243 = -_tmp240 * x(9, 0) - _tmp241 * x(7, 0) - _tmp242 * x(8, 0);
+  const Scalar _tmp244 = _tmp240 * x(8, 0) + _tmp241 * x(6, 0) - _tmp242 * x(9, 0);
+  const Scalar _tmp245 = -_tmp240 * x(7, 0) + _tmp241 * x(9, 0) + _tmp242 * x(6, 0);
+  const Scalar _tmp246 = _tmp240 * x(6, 0) - _tmp241 * x(8, 0) + _tmp242 * x(7, 0);
+  const Scalar _tmp247 = (Scalar(1) / Scalar(2)) * _tmp210;
+  const Scalar _tmp248 = (Scalar(1) / Scalar(2)) * _tmp229;
+  const Scalar _tmp249 = (Scalar(1) / Scalar(2)) * r(16, 0);
+  const Scalar _tmp250 = _tmp102 * _tmp248 - _tmp103 * _tmp248 - _tmp105 * _tmp249 +
+                         _tmp106 * _tmp249 + _tmp247 * _tmp98 - _tmp247 * _tmp99;
+  const Scalar _tmp251 = -_tmp102 * _tmp249 - _tmp103 * _tmp249 - _tmp105 * _tmp248 -
+                         _tmp106 * _tmp248 + _tmp247 * _tmp90 + _tmp247 * _tmp95;
+  const Scalar _tmp252 = -_tmp102 * _tmp247 - _tmp103 * _tmp247 - _tmp248 * _tmp98 -
+                         _tmp248 * _tmp99 + _tmp249 * _tmp90 + _tmp249 * _tmp95;
+  const Scalar _tmp253 = _tmp105 * _tmp247 - _tmp106 * _tmp247 - _tmp248 * _tmp90 +
+                         _tmp248 * _tmp95 - _tmp249 * _tmp98 + _tmp249 * _tmp99;
+  const Scalar _tmp254 =
+      p(13, 0) * (_tmp100 * _tmp244 + _tmp104 * _tmp245 + _tmp107 * _tmp246 + _tmp243 * _tmp96 +
+                  _tmp250 * x(6, 0) + _tmp251 * x(7, 0) + _tmp252 * x(9, 0) + _tmp253 * x(8, 0));
+  const Scalar _tmp255 = _tmp224 * r(16, 0);
+  const Scalar _tmp256 = std::pow(_tmp123, Scalar(2));
+  const Scalar _tmp257 = 2 * _tmp256;
+  const Scalar _tmp258 = _tmp257 * _tmp39;
+  const Scalar _tmp259 = std::pow(_tmp132, Scalar(2));
+  const Scalar _tmp260 = 6 / std::pow(_tmp1, Scalar(4));
+  const Scalar _tmp261 = _tmp259 * _tmp260;
+  const Scalar _tmp262 = _tmp261 * _tmp58;
+  const Scalar _tmp263 = 2 * _tmp246;
+  const Scalar _tmp264 = 2 * _tmp243;
+  const Scalar _tmp265 = (Scalar(1) / Scalar(2)) * _tmp117 * _tmp204 * _tmp75;
+  const Scalar _tmp266 =
+      -_tmp117 * _tmp188 +
+      _tmp118 * (_tmp114 * _tmp245 + _tmp115 * _tmp244 + _tmp263 * x(7, 0) + _tmp264 * x(8, 0)) +
+      _tmp124 * _tmp265;
+  const Scalar _tmp267 = -_tmp117 * _tmp200 +
+                         _tmp118 * (-4 * _tmp244 * x(7, 0) - 4 * _tmp245 * x(8, 0)) +
+                         _tmp128 * _tmp265;
+  const Scalar _tmp268 =
+      _tmp116 * _tmp265 - _tmp117 * _tmp193 +
+      _tmp118 * (-_tmp114 * _tmp244 + _tmp115 * _tmp245 + _tmp263 * x(8, 0) - _tmp264 * x(7, 0));
+  const Scalar _tmp269 = std::pow(_tmp121, Scalar(2)) + std::pow(_tmp127, Scalar(2)) +
+                         std::pow(_tmp131, Scalar(2)) + _tmp266 * x(3, 0) + _tmp267 * x(5, 0) +
+                         _tmp268 * x(4, 0);
+  const Scalar _tmp270 = _tmp174 * _tmp269;
+  const Scalar _tmp271 = _tmp270 * _tmp58;
+  const Scalar _tmp272 = std::pow(_tmp183, Scalar(2)) * _tmp57 / [&]() {
+    const Scalar base = _tmp15;
     return base * base * base;
   }();
-  const Scalar _tmp972 = _tmp962 * _tmp969;
-  const Scalar _tmp973 = -_tmp163 * _tmp968 + _tmp959 + _tmp968 - _tmp970 - _tmp971 + _tmp972;
-  const Scalar _tmp974 = -_tmp364 * _tmp957 + _tmp840 * _tmp958 + _tmp973;
-  const Scalar _tmp975 = _tmp430 * _tmp574;
-  const Scalar _tmp976 = _tmp647 * _tmp975;
-  const Scalar _tmp977 = _tmp220 * _tmp233;
-  const Scalar _tmp978 = _tmp430 * _tmp823 * _tmp962;
-  const Scalar _tmp979 = _tmp21 * _tmp978;
-  const Scalar _tmp980 = -_tmp165 * _tmp968 - _tmp977 - _tmp979;
-  const Scalar _tmp981 = _tmp364 * _tmp976 + _tmp980;
-  const Scalar _tmp982 = std::pow(_tmp374, Scalar(2)) * _tmp588;
-  const Scalar _tmp983 = _tmp662 * _tmp975;
-  const Scalar _tmp984 = _tmp220 * _tmp240;
-  const Scalar _tmp985 = _tmp7 * _tmp978;
-  const Scalar _tmp986 = -_tmp167 * _tmp968 - _tmp984 - _tmp985;
-  const Scalar _tmp987 = _tmp364 * _tmp983 + _tmp986;
-  const Scalar _tmp988 = _tmp142 * _tmp831;
-  const Scalar _tmp989 = _tmp142 * _tmp834;
-  const Scalar _tmp990 = _tmp347 * _tmp705;
-  const Scalar _tmp991 = _tmp135 * _tmp826;
-  const Scalar _tmp992 = _tmp340 * _tmp819;
-  const Scalar _tmp993 = _tmp149 * _tmp845;
-  const Scalar _tmp994 = _tmp369 * _tmp814 - _tmp990 + _tmp991 - _tmp992 + _tmp993;
-  const Scalar _tmp995 = _tmp157 * _tmp834;
-  const Scalar _tmp996 = _tmp155 * _tmp845;
-  const Scalar _tmp997 = -_tmp996;
-  const Scalar _tmp998 = _tmp157 * _tmp831;
-  const Scalar _tmp999 = _tmp452 * _tmp596;
-  const Scalar _tmp1000 = _tmp375 * _tmp999 - _tmp377 * _tmp455 - _tmp452 * _tmp702;
-  const Scalar _tmp1001 = (Scalar(1) / Scalar(2)) * _tmp598;
-  const Scalar _tmp1002 = -_tmp825;
-  const Scalar _tmp1003 = _tmp255 * _tmp826;
-  const Scalar _tmp1004 = _tmp1002 + _tmp1003 + _tmp828;
-  const Scalar _tmp1005 = _tmp255 * _tmp831;
-  const Scalar _tmp1006 = _tmp255 * _tmp834;
-  const Scalar _tmp1007 = _tmp839 - _tmp841;
-  const Scalar _tmp1008 = -_tmp1005 + _tmp1006 + _tmp1007 + _tmp836;
-  const Scalar _tmp1009 = _tmp255 * _tmp845;
-  const Scalar _tmp1010 = -_tmp851 + _tmp852;
-  const Scalar _tmp1011 = _tmp1009 + _tmp1010 + _tmp844 - _tmp847;
-  const Scalar _tmp1012 = _tmp374 * _tmp589;
-  const Scalar _tmp1013 = -_tmp1001 * _tmp375 -
-                          _tmp153 * (_tmp1004 * _tmp135 + _tmp1008 * _tmp142 + _tmp1011 * _tmp149 +
-                                     _tmp1012 + _tmp259 * _tmp819 + _tmp369 * _tmp591) -
-                          _tmp278 * _tmp702 + _tmp375 * _tmp597 +
-                          _tmp75 * (_tmp1008 * _tmp157 - _tmp1011 * _tmp155);
-  const Scalar _tmp1014 = _tmp296 * _tmp42;
-  const Scalar _tmp1015 = _tmp1014 * _tmp430;
-  const Scalar _tmp1016 = _tmp115 * (-_tmp1015 + _tmp213);
-  const Scalar _tmp1017 = _tmp217 * _tmp650;
-  const Scalar _tmp1018 = _tmp220 * _tmp425;
-  const Scalar _tmp1019 = _tmp423 * _tmp900;
-  const Scalar _tmp1020 = _tmp1019 * _tmp43;
-  const Scalar _tmp1021 = -_tmp1017 - _tmp1018 - _tmp1020 + _tmp897;
-  const Scalar _tmp1022 = _tmp1021 * x(3, 0);
-  const Scalar _tmp1023 = _tmp1022 + _tmp364;
-  const Scalar _tmp1024 = _tmp3 * _tmp927;
-  const Scalar _tmp1025 = _tmp1024 * _tmp840;
-  const Scalar _tmp1026 = _tmp427 * _tmp833;
-  const Scalar _tmp1027 = _tmp214 * _tmp427;
-  const Scalar _tmp1028 = _tmp433 * _tmp931;
-  const Scalar _tmp1029 = _tmp1028 * _tmp940;
-  const Scalar _tmp1030 = _tmp311 * _tmp418;
-  const Scalar _tmp1031 = _tmp1014 * _tmp1030;
-  const Scalar _tmp1032 = _tmp213 * _tmp434;
-  const Scalar _tmp1033 = _tmp1021 + _tmp1026 - _tmp1027 - _tmp1029 + _tmp1031 + _tmp1032 +
-                          _tmp364 * _tmp725 + _tmp364 * _tmp726;
-  const Scalar _tmp1034 = _tmp1016 * _tmp52 - _tmp1023 * _tmp58 - _tmp1025 + _tmp1033;
-  const Scalar _tmp1035 = _tmp430 * _tmp927;
-  const Scalar _tmp1036 = _tmp1035 * _tmp647;
-  const Scalar _tmp1037 = _tmp1028 * _tmp933;
-  const Scalar _tmp1038 = _tmp427 * _tmp581;
-  const Scalar _tmp1039 = _tmp1038 * _tmp647;
-  const Scalar _tmp1040 = -_tmp1037 + _tmp1039 + _tmp364 * _tmp717 + _tmp364 * _tmp719;
-  const Scalar _tmp1041 = _tmp1016 * _tmp50 - _tmp1023 * _tmp60 - _tmp1036 + _tmp1040;
-  const Scalar _tmp1042 = _tmp1035 * _tmp662;
-  const Scalar _tmp1043 = _tmp1028 * _tmp951;
-  const Scalar _tmp1044 = _tmp1038 * _tmp662;
-  const Scalar _tmp1045 = -_tmp1043 + _tmp1044 + _tmp364 * _tmp711 + _tmp364 * _tmp713;
-  const Scalar _tmp1046 = _tmp1016 * _tmp54 - _tmp1023 * _tmp64 - _tmp1042 + _tmp1045;
-  const Scalar _tmp1047 = _tmp374 * _tmp723;
-  const Scalar _tmp1048 = _tmp1047 + _tmp366 * _tmp722 + _tmp440 * _tmp703;
-  const Scalar _tmp1049 = (Scalar(1) / Scalar(2)) * _tmp733;
-  const Scalar _tmp1050 = -_tmp1049 * _tmp375 + _tmp375 * _tmp441 * _tmp596 - _tmp441 * _tmp702;
-  const Scalar _tmp1051 = (Scalar(1) / Scalar(2)) * _tmp566;
-  const Scalar _tmp1052 = _tmp1051 * _tmp375;
-  const Scalar _tmp1053 =
-      _tmp917 * x(7, 0) + _tmp918 * x(6, 0) + _tmp919 * x(8, 0) + _tmp920 * x(9, 0);
-  const Scalar _tmp1054 = _tmp339 * _tmp834;
-  const Scalar _tmp1055 = _tmp1054 * _tmp157;
-  const Scalar _tmp1056 = _tmp339 * _tmp996;
-  const Scalar _tmp1057 = -_tmp1056;
-  const Scalar _tmp1058 = _tmp339 * _tmp831;
-  const Scalar _tmp1059 = _tmp1058 * _tmp157;
-  const Scalar _tmp1060 = _tmp1058 * _tmp142;
-  const Scalar _tmp1061 = _tmp1054 * _tmp142;
-  const Scalar _tmp1062 = _tmp339 * _tmp991;
-  const Scalar _tmp1063 = _tmp339 * _tmp990;
-  const Scalar _tmp1064 = _tmp339 * _tmp993;
-  const Scalar _tmp1065 = _tmp1062 - _tmp1063 + _tmp1064 - _tmp339 * _tmp992 + _tmp369 * _tmp789;
-  const Scalar _tmp1066 = -_tmp345 * _tmp377 - _tmp350 * _tmp702 + _tmp375 * _tmp784;
-  const Scalar _tmp1067 = _tmp558 * _tmp606;
-  const Scalar _tmp1068 = _tmp197 * _tmp872;
-  const Scalar _tmp1069 = _tmp615 * _tmp823;
-  const Scalar _tmp1070 = _tmp1069 * _tmp933;
-  const Scalar _tmp1071 = -_tmp1070;
-  const Scalar _tmp1072 = _tmp364 * _tmp619;
-  const Scalar _tmp1073 = _tmp1068 + _tmp1071 + _tmp1072;
-  const Scalar _tmp1074 = _tmp364 * _tmp617;
-  const Scalar _tmp1075 = _tmp197 * _tmp859;
-  const Scalar _tmp1076 = _tmp197 * _tmp862;
-  const Scalar _tmp1077 = _tmp739 * _tmp823;
-  const Scalar _tmp1078 = _tmp1077 * _tmp14 * _tmp840;
-  const Scalar _tmp1079 = _tmp116 * _tmp42;
-  const Scalar _tmp1080 = _tmp1079 * _tmp615;
-  const Scalar _tmp1081 = -_tmp1078 + _tmp1080;
-  const Scalar _tmp1082 = _tmp1074 - _tmp1075 + _tmp1076 + _tmp1081;
-  const Scalar _tmp1083 = (Scalar(1) / Scalar(2)) * _tmp624;
-  const Scalar _tmp1084 = _tmp364 * _tmp608;
-  const Scalar _tmp1085 = _tmp364 * _tmp611;
-  const Scalar _tmp1086 = _tmp197 * _tmp867;
-  const Scalar _tmp1087 = _tmp1079 * _tmp14 * x(3, 0);
-  const Scalar _tmp1088 = 2 * _tmp1;
-  const Scalar _tmp1089 = _tmp1088 * _tmp112 * _tmp13;
-  const Scalar _tmp1090 = _tmp1077 * _tmp1089 * _tmp42;
-  const Scalar _tmp1091 = _tmp1087 - _tmp1090;
-  const Scalar _tmp1092 = -_tmp1084 + _tmp1085 + _tmp1086 + _tmp1091;
-  const Scalar _tmp1093 = _tmp374 * _tmp621;
-  const Scalar _tmp1094 = _tmp200 * _tmp588;
-  const Scalar _tmp1095 = -_tmp1083 * _tmp375 -
-                          _tmp153 * (_tmp1073 * _tmp149 + _tmp1082 * _tmp142 + _tmp1092 * _tmp135 +
-                                     _tmp1093 + _tmp1094 * _tmp366 + _tmp202 * _tmp703) -
-                          _tmp203 * _tmp702 + _tmp375 * _tmp627 +
-                          _tmp75 * (-_tmp1073 * _tmp155 + _tmp1082 * _tmp157);
-  const Scalar _tmp1096 = _tmp242 * _tmp705;
-  const Scalar _tmp1097 = _tmp960 - _tmp963 + _tmp964 - _tmp966 + _tmp967;
-  const Scalar _tmp1098 = -_tmp1097 * _tmp163 + _tmp1097 - _tmp222 * _tmp651 + _tmp222 * _tmp653 +
-                          _tmp364 * _tmp651 - _tmp364 * _tmp653 - _tmp959 + _tmp970 + _tmp971 -
-                          _tmp972;
-  const Scalar _tmp1099 = _tmp222 * _tmp646;
-  const Scalar _tmp1100 =
-      -_tmp1097 * _tmp165 + _tmp1099 * _tmp647 - _tmp647 * _tmp958 + _tmp977 + _tmp979;
-  const Scalar _tmp1101 =
-      -_tmp1097 * _tmp167 + _tmp1099 * _tmp662 - _tmp662 * _tmp958 + _tmp984 + _tmp985;
-  const Scalar _tmp1102 = _tmp243 * _tmp596;
-  const Scalar _tmp1103 = _tmp1102 * _tmp375 -
-                          _tmp153 * (_tmp1096 + _tmp1098 * _tmp142 + _tmp1100 * _tmp149 +
-                                     _tmp1101 * _tmp135 + _tmp229 * _tmp819 + _tmp234 * _tmp703) -
-                          _tmp236 * _tmp377 - _tmp245 * _tmp371 +
-                          _tmp75 * (_tmp1098 * _tmp157 - _tmp1100 * _tmp155);
-  const Scalar _tmp1104 = (Scalar(1) / Scalar(2)) * _tmp80;
-  const Scalar _tmp1105 = _tmp1104 * _tmp376;
-  const Scalar _tmp1106 = _tmp301 * _tmp311;
-  const Scalar _tmp1107 = _tmp1014 * _tmp1106;
-  const Scalar _tmp1108 = _tmp213 * _tmp400;
-  const Scalar _tmp1109 = _tmp296 * x(4, 0);
-  const Scalar _tmp1110 = _tmp1109 * _tmp923;
-  const Scalar _tmp1111 = _tmp217 * _tmp830;
-  const Scalar _tmp1112 = _tmp220 * _tmp381;
-  const Scalar _tmp1113 = -_tmp1110 - _tmp1111 - _tmp1112;
-  const Scalar _tmp1114 = _tmp398 * _tmp931;
-  const Scalar _tmp1115 = _tmp1114 * _tmp940;
-  const Scalar _tmp1116 = _tmp577 * _tmp938;
-  const Scalar _tmp1117 = _tmp389 * _tmp833;
-  const Scalar _tmp1118 = _tmp389 * _tmp57;
-  const Scalar _tmp1119 = _tmp1118 * _tmp213;
-  const Scalar _tmp1120 = _tmp1107 + _tmp1108 - _tmp1113 * _tmp163 + _tmp1113 - _tmp1115 -
-                          _tmp1116 + _tmp1117 - _tmp1119 + _tmp364 * _tmp794 + _tmp364 * _tmp795;
-  const Scalar _tmp1121 = _tmp405 * _tmp705;
-  const Scalar _tmp1122 = _tmp1113 * x(3, 0);
-  const Scalar _tmp1123 = _tmp389 * _tmp581;
-  const Scalar _tmp1124 = _tmp1123 * _tmp647;
-  const Scalar _tmp1125 = _tmp1114 * _tmp933;
-  const Scalar _tmp1126 = _tmp577 * _tmp928;
-  const Scalar _tmp1127 = _tmp1126 * _tmp647;
-  const Scalar _tmp1128 =
-      -_tmp1122 * _tmp60 + _tmp1124 - _tmp1125 - _tmp1127 + _tmp364 * _tmp798 + _tmp364 * _tmp800;
-  const Scalar _tmp1129 = _tmp1123 * _tmp662;
-  const Scalar _tmp1130 = _tmp1126 * _tmp662;
-  const Scalar _tmp1131 = _tmp1114 * _tmp951;
-  const Scalar _tmp1132 =
-      -_tmp1122 * _tmp64 + _tmp1129 - _tmp1130 - _tmp1131 + _tmp364 * _tmp802 + _tmp364 * _tmp803;
-  const Scalar _tmp1133 = _tmp152 * _tmp406;
-  const Scalar _tmp1134 = -_tmp1133 * _tmp371 -
-                          _tmp153 * (_tmp1120 * _tmp142 + _tmp1121 + _tmp1128 * _tmp149 +
-                                     _tmp1132 * _tmp135 + _tmp369 * _tmp805 + _tmp399 * _tmp819) +
-                          _tmp375 * _tmp810 - _tmp377 * _tmp410 +
-                          _tmp75 * (_tmp1120 * _tmp157 - _tmp1128 * _tmp155);
-  const Scalar _tmp1135 = (Scalar(1) / Scalar(2)) * _tmp755;
-  const Scalar _tmp1136 = _tmp150 * _tmp596;
-  const Scalar _tmp1137 = _tmp131 * _tmp867;
-  const Scalar _tmp1138 = -_tmp1087 + _tmp1090;
-  const Scalar _tmp1139 = _tmp1084 - _tmp1085 + _tmp1137 + _tmp1138;
-  const Scalar _tmp1140 = _tmp131 * _tmp859;
-  const Scalar _tmp1141 = _tmp131 * _tmp862;
-  const Scalar _tmp1142 = _tmp1078 - _tmp1080;
-  const Scalar _tmp1143 = -_tmp1074 - _tmp1140 + _tmp1141 + _tmp1142;
-  const Scalar _tmp1144 = _tmp131 * _tmp872;
-  const Scalar _tmp1145 = _tmp1070 - _tmp1072 + _tmp1144;
-  const Scalar _tmp1146 = _tmp374 * _tmp752;
-  const Scalar _tmp1147 = -_tmp1135 * _tmp375 + _tmp1136 * _tmp375 - _tmp150 * _tmp702 -
-                          _tmp153 * (_tmp1139 * _tmp135 + _tmp1143 * _tmp142 + _tmp1145 * _tmp149 +
-                                     _tmp1146 + _tmp147 * _tmp703 + _tmp366 * _tmp751) +
-                          _tmp75 * (_tmp1143 * _tmp157 - _tmp1145 * _tmp155);
-  const Scalar _tmp1148 = _tmp558 * (_tmp452 * _tmp553 - _tmp455 * _tmp555);
-  const Scalar _tmp1149 = (Scalar(1) / Scalar(2)) * _tmp816;
-  const Scalar _tmp1150 = _tmp4 * _tmp574;
-  const Scalar _tmp1151 = _tmp1150 * _tmp585;
-  const Scalar _tmp1152 = _tmp1151 * _tmp135;
-  const Scalar _tmp1153 = _tmp347 * _tmp635;
-  const Scalar _tmp1154 = _tmp4 * _tmp576;
-  const Scalar _tmp1155 = _tmp266 * x(4, 0);
-  const Scalar _tmp1156 = _tmp1155 * _tmp57;
-  const Scalar _tmp1157 = -_tmp1154 + _tmp1156;
-  const Scalar _tmp1158 = _tmp1150 * _tmp580;
-  const Scalar _tmp1159 = _tmp1158 * _tmp142;
-  const Scalar _tmp1160 = _tmp461 * _tmp588;
-  const Scalar _tmp1161 = _tmp1160 * _tmp340;
-  const Scalar _tmp1162 = _tmp1158 * _tmp157;
-  const Scalar _tmp1163 =
-      -_tmp1149 * _tmp469 -
-      _tmp153 *
-          (-_tmp1152 - _tmp1153 + _tmp1157 * _tmp149 - _tmp1159 - _tmp1161 + _tmp463 * _tmp814) +
-      _tmp452 * _tmp641 - _tmp452 * _tmp643 + _tmp75 * (-_tmp1157 * _tmp155 - _tmp1162);
-  const Scalar _tmp1164 = _tmp51 * _tmp712;
-  const Scalar _tmp1165 = _tmp1164 + _tmp798;
-  const Scalar _tmp1166 = -_tmp1165 * _tmp155;
-  const Scalar _tmp1167 = _tmp52 * _tmp712;
-  const Scalar _tmp1168 = _tmp1167 * x(4, 0);
-  const Scalar _tmp1169 = _tmp1168 + _tmp795;
-  const Scalar _tmp1170 = _tmp54 * _tmp712;
-  const Scalar _tmp1171 = _tmp1170 * x(4, 0);
-  const Scalar _tmp1172 = _tmp1171 + _tmp802;
-  const Scalar _tmp1173 = _tmp340 * _tmp722;
-  const Scalar _tmp1174 = _tmp347 * _tmp723;
-  const Scalar _tmp1175 = _tmp1165 * _tmp149 - _tmp1173 - _tmp1174 + _tmp440 * _tmp814;
-  const Scalar _tmp1176 = (Scalar(1) / Scalar(2)) * _tmp441;
-  const Scalar _tmp1177 = -_tmp1049 * _tmp452 - _tmp1176 * _tmp816 + _tmp441 * _tmp999;
-  const Scalar _tmp1178 = _tmp526 * _tmp75;
-  const Scalar _tmp1179 = _tmp121 * x(4, 0);
-  const Scalar _tmp1180 = _tmp1179 * _tmp57;
-  const Scalar _tmp1181 = x(4, 0) * x(5, 0);
-  const Scalar _tmp1182 = _tmp574 * _tmp609;
-  const Scalar _tmp1183 = _tmp1181 * _tmp1182;
-  const Scalar _tmp1184 = _tmp1180 - _tmp1183;
-  const Scalar _tmp1185 = _tmp1181 * _tmp574;
-  const Scalar _tmp1186 = _tmp14 * _tmp21;
-  const Scalar _tmp1187 = _tmp1185 * _tmp1186;
-  const Scalar _tmp1188 = _tmp1187 * _tmp149;
-  const Scalar _tmp1189 = _tmp340 * _tmp751;
-  const Scalar _tmp1190 = _tmp14 * _tmp35;
-  const Scalar _tmp1191 = _tmp1185 * _tmp1190;
-  const Scalar _tmp1192 = _tmp1191 * _tmp142;
-  const Scalar _tmp1193 = _tmp347 * _tmp752;
-  const Scalar _tmp1194 = -_tmp1188 - _tmp1189 - _tmp1192 - _tmp1193 + _tmp147 * _tmp814;
-  const Scalar _tmp1195 = _tmp1191 * _tmp157;
-  const Scalar _tmp1196 = _tmp1187 * _tmp155;
-  const Scalar _tmp1197 = -_tmp1135 * _tmp452 - _tmp1149 * _tmp150 + _tmp150 * _tmp999 +
-                          _tmp75 * (-_tmp1195 + _tmp1196);
-  const Scalar _tmp1198 = _tmp483 * _tmp527;
-  const Scalar _tmp1199 = _tmp111 * _tmp457;
-  const Scalar _tmp1200 =
-      -_tmp1198 * _tmp762 + _tmp1198 * _tmp763 - _tmp1199 * _tmp758 + _tmp1199 * _tmp760;
-  const Scalar _tmp1201 =
-      -_tmp1198 * _tmp767 - _tmp1198 * _tmp768 + _tmp1199 * _tmp765 + _tmp1199 * _tmp766;
-  const Scalar _tmp1202 =
-      _tmp1198 * _tmp765 - _tmp1198 * _tmp766 - _tmp1199 * _tmp767 + _tmp1199 * _tmp768;
-  const Scalar _tmp1203 =
-      -_tmp1198 * _tmp758 - _tmp1198 * _tmp760 - _tmp1199 * _tmp762 - _tmp1199 * _tmp763;
-  const Scalar _tmp1204 =
-      _tmp1200 * x(6, 0) + _tmp1201 * x(7, 0) + _tmp1202 * x(8, 0) + _tmp1203 * x(9, 0);
-  const Scalar _tmp1205 = -_tmp1180 + _tmp1183;
-  const Scalar _tmp1206 = _tmp1094 * _tmp340;
-  const Scalar _tmp1207 = _tmp347 * _tmp621;
-  const Scalar _tmp1208 = _tmp1188 + _tmp1192 - _tmp1206 - _tmp1207 + _tmp202 * _tmp814;
-  const Scalar _tmp1209 =
-      -_tmp1083 * _tmp452 - _tmp1149 * _tmp203 + _tmp452 * _tmp627 + _tmp75 * (_tmp1195 - _tmp1196);
-  const Scalar _tmp1210 = _tmp224 * _tmp40;
-  const Scalar _tmp1211 = _tmp1210 * _tmp588;
-  const Scalar _tmp1212 = _tmp1150 * _tmp1211;
-  const Scalar _tmp1213 = _tmp1150 * _tmp695;
-  const Scalar _tmp1214 = _tmp1213 * _tmp339;
-  const Scalar _tmp1215 = (Scalar(1) / Scalar(2)) * _tmp783;
-  const Scalar _tmp1216 = -_tmp1215 * _tmp452 -
-                          _tmp153 * (_tmp1212 * _tmp339 + _tmp1214 + _tmp451 * _tmp789) +
-                          _tmp452 * _tmp784 - _tmp785 * _tmp816;
-  const Scalar _tmp1217 = _tmp831 - _tmp834;
-  const Scalar _tmp1218 = _tmp347 * _tmp660;
-  const Scalar _tmp1219 = _tmp229 * _tmp588;
-  const Scalar _tmp1220 = _tmp1219 * _tmp340;
-  const Scalar _tmp1221 = -_tmp1218 - _tmp1220 + _tmp234 * _tmp814 - _tmp991 - _tmp993;
-  const Scalar _tmp1222 = _tmp243 * _tmp999 - _tmp245 * _tmp455 - _tmp452 * _tmp655;
-  const Scalar _tmp1223 = _tmp1051 * _tmp452;
-  const Scalar _tmp1224 = _tmp354 * _tmp786;
-  const Scalar _tmp1225 = _tmp355 * _tmp588;
-  const Scalar _tmp1226 = _tmp1225 * _tmp340;
-  const Scalar _tmp1227 = -_tmp153 * (_tmp1224 - _tmp1226 - _tmp354 * _tmp815) + _tmp452 * _tmp690 -
-                          _tmp452 * _tmp914 - _tmp691 * _tmp816;
-  const Scalar _tmp1228 = _tmp347 * _tmp589;
-  const Scalar _tmp1229 = _tmp1154 - _tmp1156;
-  const Scalar _tmp1230 = _tmp259 * _tmp588;
-  const Scalar _tmp1231 = _tmp1230 * _tmp340;
-  const Scalar _tmp1232 = -_tmp1001 * _tmp452 - _tmp1149 * _tmp278 -
-                          _tmp153 * (_tmp1152 + _tmp1159 - _tmp1228 + _tmp1229 * _tmp149 -
-                                     _tmp1231 + _tmp270 * _tmp814) +
-                          _tmp452 * _tmp597 + _tmp75 * (_tmp1162 - _tmp1229 * _tmp155);
-  const Scalar _tmp1233 = _tmp347 * _tmp745;
-  const Scalar _tmp1234 = _tmp1185 * _tmp1211;
-  const Scalar _tmp1235 = _tmp181 * _tmp814;
-  const Scalar _tmp1236 = -_tmp153 * (-_tmp1233 + _tmp1234 - _tmp1235) + _tmp331 * _tmp999 -
-                          _tmp333 * _tmp455 - _tmp452 * _tmp744;
-  const Scalar _tmp1237 = _tmp390 * _tmp57;
-  const Scalar _tmp1238 = _tmp1237 * _tmp395;
-  const Scalar _tmp1239 = _tmp52 * _tmp793;
-  const Scalar _tmp1240 = _tmp1239 * x(4, 0);
-  const Scalar _tmp1241 = _tmp1238 + _tmp1240 + _tmp727;
-  const Scalar _tmp1242 = _tmp395 * _tmp710;
-  const Scalar _tmp1243 = _tmp54 * x(4, 0);
-  const Scalar _tmp1244 = _tmp1243 * _tmp793;
-  const Scalar _tmp1245 = _tmp1242 + _tmp1244 + _tmp714;
-  const Scalar _tmp1246 = _tmp396 * _tmp57;
-  const Scalar _tmp1247 = _tmp51 * _tmp793;
-  const Scalar _tmp1248 = _tmp1246 + _tmp1247 + _tmp720;
-  const Scalar _tmp1249 = _tmp399 * _tmp588;
-  const Scalar _tmp1250 = _tmp1249 * _tmp340;
-  const Scalar _tmp1251 = _tmp347 * _tmp807;
-  const Scalar _tmp1252 = _tmp1248 * _tmp149 - _tmp1250 - _tmp1251 + _tmp451 * _tmp805;
-  const Scalar _tmp1253 = -_tmp1248 * _tmp155;
-  const Scalar _tmp1254 = (Scalar(1) / Scalar(2)) * _tmp812;
-  const Scalar _tmp1255 = -_tmp1254 * _tmp452 + _tmp452 * _tmp810 - _tmp811 * _tmp816;
-  const Scalar _tmp1256 = _tmp303 * _tmp57;
-  const Scalar _tmp1257 = _tmp51 * _tmp668;
-  const Scalar _tmp1258 = _tmp1256 + _tmp1257;
-  const Scalar _tmp1259 = -_tmp1258 * _tmp155;
-  const Scalar _tmp1260 = _tmp52 * _tmp668;
-  const Scalar _tmp1261 = _tmp1260 * x(4, 0);
-  const Scalar _tmp1262 = _tmp302 * _tmp35;
-  const Scalar _tmp1263 = _tmp1262 * _tmp57;
-  const Scalar _tmp1264 = _tmp1261 + _tmp1263;
-  const Scalar _tmp1265 = _tmp393 * _tmp57;
-  const Scalar _tmp1266 = _tmp1243 * _tmp668;
-  const Scalar _tmp1267 = _tmp1265 + _tmp1266;
-  const Scalar _tmp1268 = _tmp314 * _tmp588;
-  const Scalar _tmp1269 = _tmp1268 * _tmp340;
-  const Scalar _tmp1270 = _tmp347 * _tmp683;
-  const Scalar _tmp1271 = _tmp1258 * _tmp149 - _tmp1269 - _tmp1270 + _tmp451 * _tmp681;
-  const Scalar _tmp1272 = -_tmp1149 * _tmp318 + _tmp452 * _tmp687 - _tmp452 * _tmp921;
-  const Scalar _tmp1273 = _tmp347 * _tmp737;
-  const Scalar _tmp1274 = _tmp1234 * _tmp177;
-  const Scalar _tmp1275 = -_tmp153 * (-_tmp1235 * _tmp177 - _tmp1273 + _tmp1274) -
-                          _tmp185 * _tmp455 + _tmp452 * _tmp735 - _tmp452 * _tmp741;
-  const Scalar _tmp1276 = -_tmp831 + _tmp834;
-  const Scalar _tmp1277 = _tmp452 * _tmp603;
-  const Scalar _tmp1278 = -_tmp236 * _tmp555 + _tmp243 * _tmp553;
-  const Scalar _tmp1279 = _tmp1278 * _tmp558;
-  const Scalar _tmp1280 = _tmp181 * _tmp658;
-  const Scalar _tmp1281 = _tmp178 * _tmp660;
-  const Scalar _tmp1282 = _tmp1219 * _tmp179;
-  const Scalar _tmp1283 = -_tmp1280 * _tmp177 + _tmp1281 - _tmp1282 * _tmp177 - _tmp869 - _tmp874;
-  const Scalar _tmp1284 = -_tmp185 * _tmp236 - _tmp191 * _tmp245 + _tmp243 * _tmp735;
-  const Scalar _tmp1285 = _tmp487 * _tmp75;
-  const Scalar _tmp1286 = _tmp897 - _tmp901;
-  const Scalar _tmp1287 = _tmp1286 * _tmp165;
-  const Scalar _tmp1288 = _tmp1286 * _tmp167;
-  const Scalar _tmp1289 = -_tmp1286 * _tmp163 + _tmp1286 + _tmp907 - _tmp908;
-  const Scalar _tmp1290 = _tmp354 * _tmp661;
-  const Scalar _tmp1291 = _tmp1225 * _tmp229 + _tmp1289 * _tmp142 - _tmp1290 - _tmp354 * _tmp659;
-  const Scalar _tmp1292 = _tmp1289 * _tmp157;
-  const Scalar _tmp1293 = -_tmp236 * _tmp915 + _tmp243 * _tmp690 - _tmp243 * _tmp914;
-  const Scalar _tmp1294 = -_tmp1099 * _tmp840 + _tmp222 * _tmp957 + _tmp973;
-  const Scalar _tmp1295 = -_tmp222 * _tmp976 + _tmp980;
-  const Scalar _tmp1296 = std::pow(_tmp242, Scalar(2)) * _tmp588;
-  const Scalar _tmp1297 = -_tmp222 * _tmp983 + _tmp986;
-  const Scalar _tmp1298 = _tmp222 * _tmp586;
-  const Scalar _tmp1299 = -_tmp1003 + _tmp1298 + _tmp825;
-  const Scalar _tmp1300 = _tmp222 * _tmp583;
-  const Scalar _tmp1301 = _tmp1005 - _tmp1006 + _tmp1300 + _tmp842;
-  const Scalar _tmp1302 = _tmp222 * _tmp578;
-  const Scalar _tmp1303 = _tmp222 * _tmp573;
-  const Scalar _tmp1304 = -_tmp1009 + _tmp1302 - _tmp1303 + _tmp853;
-  const Scalar _tmp1305 = _tmp242 * _tmp589;
-  const Scalar _tmp1306 =
-      _tmp111 *
-      (-_tmp1001 * _tmp243 -
-       _tmp153 * (_tmp1219 * _tmp259 + _tmp1299 * _tmp135 + _tmp1301 * _tmp142 +
-                  _tmp1304 * _tmp149 + _tmp1305 + _tmp234 * _tmp591) +
-       _tmp243 * _tmp597 - _tmp278 * _tmp655 + _tmp75 * (_tmp1301 * _tmp157 - _tmp1304 * _tmp155));
-  const Scalar _tmp1307 = _tmp1051 * _tmp631;
-  const Scalar _tmp1308 = _tmp1002 - _tmp1298 - _tmp827;
-  const Scalar _tmp1309 = _tmp1007 - _tmp1300 + _tmp832 - _tmp835;
-  const Scalar _tmp1310 = _tmp1010 - _tmp1302 + _tmp1303 - _tmp846;
-  const Scalar _tmp1311 = _tmp242 * _tmp635;
-  const Scalar _tmp1312 = -_tmp153 * (_tmp1219 * _tmp461 + _tmp1308 * _tmp135 + _tmp1309 * _tmp142 +
-                                      _tmp1310 * _tmp149 + _tmp1311 + _tmp234 * _tmp637) -
-                          _tmp236 * _tmp818 + _tmp243 * _tmp641 - _tmp243 * _tmp643 +
-                          _tmp75 * (_tmp1309 * _tmp157 - _tmp1310 * _tmp155);
-  const Scalar _tmp1313 = _tmp1051 * _tmp782;
-  const Scalar _tmp1314 = _tmp1218 * _tmp339;
-  const Scalar _tmp1315 = -_tmp1062 - _tmp1064 - _tmp1220 * _tmp339 - _tmp1314 + _tmp234 * _tmp789;
-  const Scalar _tmp1316 = _tmp243 * _tmp784 - _tmp245 * _tmp345 - _tmp350 * _tmp655;
-  const Scalar _tmp1317 = _tmp1017 + _tmp1018 + _tmp1020 + _tmp898;
-  const Scalar _tmp1318 = _tmp1317 * x(3, 0);
-  const Scalar _tmp1319 = _tmp1318 + _tmp222;
-  const Scalar _tmp1320 = _tmp115 * (_tmp1015 - _tmp213);
-  const Scalar _tmp1321 = _tmp1037 - _tmp1039 + _tmp222 * _tmp717 + _tmp222 * _tmp719;
-  const Scalar _tmp1322 = _tmp1036 - _tmp1319 * _tmp60 + _tmp1320 * _tmp50 + _tmp1321;
-  const Scalar _tmp1323 = -_tmp1026 + _tmp1027 + _tmp1029 - _tmp1031 - _tmp1032 + _tmp1317 +
-                          _tmp222 * _tmp725 + _tmp222 * _tmp726;
-  const Scalar _tmp1324 = _tmp1025 - _tmp1319 * _tmp58 + _tmp1320 * _tmp52 + _tmp1323;
-  const Scalar _tmp1325 = _tmp1043 - _tmp1044 + _tmp222 * _tmp711 + _tmp222 * _tmp713;
-  const Scalar _tmp1326 = _tmp1042 - _tmp1319 * _tmp64 + _tmp1320 * _tmp54 + _tmp1325;
-  const Scalar _tmp1327 = _tmp242 * _tmp723;
-  const Scalar _tmp1328 = _tmp1327 + _tmp229 * _tmp722 + _tmp440 * _tmp658;
-  const Scalar _tmp1329 = -_tmp1049 * _tmp243 + _tmp1102 * _tmp441 - _tmp441 * _tmp655;
-  const Scalar _tmp1330 = _tmp922 + _tmp924 + _tmp925;
-  const Scalar _tmp1331 =
-      -_tmp1330 * _tmp165 + _tmp222 * _tmp670 + _tmp222 * _tmp672 + _tmp930 + _tmp934 - _tmp936;
-  const Scalar _tmp1332 = -_tmp1330 * _tmp163 + _tmp1330 + _tmp222 * _tmp678 + _tmp222 * _tmp679 +
-                          _tmp939 + _tmp941 - _tmp942 + _tmp943 - _tmp945 - _tmp947;
-  const Scalar _tmp1333 = _tmp242 * _tmp683;
-  const Scalar _tmp1334 =
-      -_tmp1330 * _tmp167 + _tmp222 * _tmp674 + _tmp222 * _tmp676 + _tmp950 + _tmp952 - _tmp953;
-  const Scalar _tmp1335 = -_tmp153 * (_tmp1268 * _tmp229 + _tmp1331 * _tmp149 + _tmp1332 * _tmp142 +
-                                      _tmp1333 + _tmp1334 * _tmp135 + _tmp234 * _tmp681) +
-                          _tmp243 * _tmp687 - _tmp243 * _tmp921 - _tmp318 * _tmp655 +
-                          _tmp75 * (-_tmp1331 * _tmp155 + _tmp1332 * _tmp157);
-  const Scalar _tmp1336 = _tmp222 * _tmp619;
-  const Scalar _tmp1337 = -_tmp1068 + _tmp1070 + _tmp1336;
-  const Scalar _tmp1338 = _tmp222 * _tmp617;
-  const Scalar _tmp1339 = _tmp1075 - _tmp1076 + _tmp1142 + _tmp1338;
-  const Scalar _tmp1340 = _tmp222 * _tmp608;
-  const Scalar _tmp1341 = _tmp222 * _tmp611;
-  const Scalar _tmp1342 = -_tmp1086 + _tmp1138 - _tmp1340 + _tmp1341;
-  const Scalar _tmp1343 = _tmp242 * _tmp621;
-  const Scalar _tmp1344 = -_tmp1083 * _tmp243 -
-                          _tmp153 * (_tmp1094 * _tmp229 + _tmp1337 * _tmp149 + _tmp1339 * _tmp142 +
-                                     _tmp1342 * _tmp135 + _tmp1343 + _tmp202 * _tmp658) -
-                          _tmp203 * _tmp655 + _tmp243 * _tmp627 +
-                          _tmp75 * (-_tmp1337 * _tmp155 + _tmp1339 * _tmp157);
-  const Scalar _tmp1345 = _tmp1051 * _tmp564;
-  const Scalar _tmp1346 = _tmp1104 * _tmp244;
-  const Scalar _tmp1347 =
-      _tmp248 * _tmp765 + _tmp248 * _tmp766 - _tmp489 * _tmp767 - _tmp489 * _tmp768;
-  const Scalar _tmp1348 =
-      -_tmp248 * _tmp758 + _tmp248 * _tmp760 - _tmp489 * _tmp762 + _tmp489 * _tmp763;
-  const Scalar _tmp1349 =
-      -_tmp248 * _tmp762 - _tmp248 * _tmp763 - _tmp489 * _tmp758 - _tmp489 * _tmp760;
-  const Scalar _tmp1350 =
-      -_tmp248 * _tmp767 + _tmp248 * _tmp768 + _tmp489 * _tmp765 - _tmp489 * _tmp766;
-  const Scalar _tmp1351 = _tmp1110 + _tmp1111 + _tmp1112;
-  const Scalar _tmp1352 = -_tmp1107 - _tmp1108 + _tmp1115 + _tmp1116 - _tmp1117 + _tmp1119 -
-                          _tmp1351 * _tmp163 + _tmp1351 + _tmp222 * _tmp794 + _tmp222 * _tmp795;
-  const Scalar _tmp1353 = _tmp405 * _tmp660;
-  const Scalar _tmp1354 = _tmp1351 * x(3, 0);
-  const Scalar _tmp1355 =
-      -_tmp1124 + _tmp1125 + _tmp1127 - _tmp1354 * _tmp60 + _tmp222 * _tmp798 + _tmp222 * _tmp800;
-  const Scalar _tmp1356 =
-      -_tmp1129 + _tmp1130 + _tmp1131 - _tmp1354 * _tmp64 + _tmp222 * _tmp802 + _tmp222 * _tmp803;
-  const Scalar _tmp1357 = -_tmp1133 * _tmp236 -
-                          _tmp153 * (_tmp1219 * _tmp399 + _tmp135 * _tmp1356 + _tmp1352 * _tmp142 +
-                                     _tmp1353 + _tmp1355 * _tmp149 + _tmp234 * _tmp805) +
-                          _tmp243 * _tmp810 - _tmp245 * _tmp410 +
-                          _tmp75 * (_tmp1352 * _tmp157 - _tmp1355 * _tmp155);
-  const Scalar _tmp1358 = _tmp242 * _tmp745;
-  const Scalar _tmp1359 = -_tmp1280 - _tmp1282 + _tmp1358 - _tmp868 - _tmp873;
-  const Scalar _tmp1360 = _tmp1102 * _tmp331 - _tmp236 * _tmp333 - _tmp245 * _tmp335;
-  const Scalar _tmp1361 = _tmp1091 - _tmp1137 + _tmp1340 - _tmp1341;
-  const Scalar _tmp1362 = _tmp1081 + _tmp1140 - _tmp1141 - _tmp1338;
-  const Scalar _tmp1363 = _tmp1071 - _tmp1144 - _tmp1336;
-  const Scalar _tmp1364 = _tmp242 * _tmp752;
-  const Scalar _tmp1365 = -_tmp1135 * _tmp243 + _tmp1136 * _tmp243 - _tmp150 * _tmp655 -
-                          _tmp153 * (_tmp135 * _tmp1361 + _tmp1362 * _tmp142 + _tmp1363 * _tmp149 +
-                                     _tmp1364 + _tmp147 * _tmp658 + _tmp229 * _tmp751) +
-                          _tmp75 * (_tmp1362 * _tmp157 - _tmp1363 * _tmp155);
-  const Scalar _tmp1366 =
-      _tmp1347 * x(7, 0) + _tmp1348 * x(6, 0) + _tmp1349 * x(9, 0) + _tmp1350 * x(8, 0);
-  const Scalar _tmp1367 = _tmp558 * (-_tmp272 * _tmp555 + _tmp278 * _tmp553);
-  const Scalar _tmp1368 =
-      -_tmp281 * _tmp767 + _tmp281 * _tmp768 + _tmp525 * _tmp765 - _tmp525 * _tmp766;
-  const Scalar _tmp1369 =
-      -_tmp281 * _tmp762 - _tmp281 * _tmp763 - _tmp525 * _tmp758 - _tmp525 * _tmp760;
-  const Scalar _tmp1370 =
-      -_tmp281 * _tmp758 + _tmp281 * _tmp760 - _tmp525 * _tmp762 + _tmp525 * _tmp763;
-  const Scalar _tmp1371 =
-      _tmp281 * _tmp765 + _tmp281 * _tmp766 - _tmp525 * _tmp767 - _tmp525 * _tmp768;
-  const Scalar _tmp1372 = _tmp278 * _tmp603;
-  const Scalar _tmp1373 = _tmp277 * _tmp723;
-  const Scalar _tmp1374 = _tmp574 * x(4, 0);
-  const Scalar _tmp1375 = _tmp1374 * _tmp427;
-  const Scalar _tmp1376 = _tmp1375 * _tmp585;
-  const Scalar _tmp1377 = _tmp301 * _tmp585;
-  const Scalar _tmp1378 = _tmp1028 * _tmp1377;
-  const Scalar _tmp1379 = _tmp296 * x(3, 0);
-  const Scalar _tmp1380 = _tmp251 * _tmp26;
-  const Scalar _tmp1381 = 2 * _tmp1380;
-  const Scalar _tmp1382 = _tmp1381 * _tmp261;
-  const Scalar _tmp1383 = _tmp1382 * _tmp263;
-  const Scalar _tmp1384 = _tmp1379 * _tmp1383;
-  const Scalar _tmp1385 = _tmp249 * _tmp420;
-  const Scalar _tmp1386 = _tmp252 * _tmp572;
-  const Scalar _tmp1387 = -_tmp1384 - _tmp1385 - _tmp1386;
-  const Scalar _tmp1388 = _tmp1126 * _tmp585;
-  const Scalar _tmp1389 =
-      _tmp1171 * _tmp255 + _tmp1376 - _tmp1378 - _tmp1387 * _tmp347 - _tmp1388 + _tmp255 * _tmp802;
-  const Scalar _tmp1390 = _tmp301 * _tmp580;
-  const Scalar _tmp1391 = _tmp1028 * _tmp1390;
-  const Scalar _tmp1392 = _tmp1126 * _tmp580;
-  const Scalar _tmp1393 = _tmp1375 * _tmp580;
-  const Scalar _tmp1394 =
-      _tmp1168 * _tmp255 - _tmp1387 * _tmp340 - _tmp1391 - _tmp1392 + _tmp1393 + _tmp255 * _tmp795;
-  const Scalar _tmp1395 = _tmp263 * _tmp928;
-  const Scalar _tmp1396 = _tmp1395 * _tmp261;
-  const Scalar _tmp1397 = _tmp1396 * _tmp577;
-  const Scalar _tmp1398 = _tmp849 * x(4, 0);
-  const Scalar _tmp1399 = _tmp1028 * _tmp1398;
-  const Scalar _tmp1400 = _tmp296 * _tmp30;
-  const Scalar _tmp1401 = _tmp1030 * _tmp1400;
-  const Scalar _tmp1402 = _tmp266 * _tmp434;
-  const Scalar _tmp1403 = _tmp267 * _tmp427;
-  const Scalar _tmp1404 = _tmp576 * x(4, 0);
-  const Scalar _tmp1405 = _tmp1404 * _tmp427;
-  const Scalar _tmp1406 = _tmp1164 * _tmp255 - _tmp1387 * _tmp269 + _tmp1387 - _tmp1397 - _tmp1399 +
-                          _tmp1401 + _tmp1402 - _tmp1403 + _tmp1405 + _tmp255 * _tmp798;
-  const Scalar _tmp1407 = -_tmp1049 * _tmp278 - _tmp1176 * _tmp598 -
-                          _tmp153 * (_tmp135 * _tmp1389 + _tmp1373 + _tmp1394 * _tmp142 +
-                                     _tmp1406 * _tmp149 + _tmp259 * _tmp722 + _tmp440 * _tmp591) +
-                          _tmp441 * _tmp597 + _tmp75 * (_tmp1394 * _tmp157 - _tmp1406 * _tmp155);
-  const Scalar _tmp1408 = _tmp1158 * _tmp339;
-  const Scalar _tmp1409 = _tmp1408 * _tmp157;
-  const Scalar _tmp1410 = _tmp1381 * _tmp31;
-  const Scalar _tmp1411 = _tmp249 * _tmp31;
-  const Scalar _tmp1412 = -_tmp1411;
-  const Scalar _tmp1413 = _tmp1410 + _tmp1412;
-  const Scalar _tmp1414 = _tmp1413 * _tmp340;
-  const Scalar _tmp1415 = _tmp1156 * _tmp339;
-  const Scalar _tmp1416 = _tmp1154 * _tmp339;
-  const Scalar _tmp1417 = -_tmp1413 * _tmp269 + _tmp1413 - _tmp1415 + _tmp1416;
-  const Scalar _tmp1418 = -_tmp1417 * _tmp155;
-  const Scalar _tmp1419 = _tmp1151 * _tmp339;
-  const Scalar _tmp1420 = _tmp135 * _tmp1419;
-  const Scalar _tmp1421 = _tmp1413 * _tmp347;
-  const Scalar _tmp1422 = _tmp1408 * _tmp142;
-  const Scalar _tmp1423 = _tmp1228 * _tmp339;
-  const Scalar _tmp1424 = -_tmp1231 * _tmp339 + _tmp1417 * _tmp149 - _tmp1423 + _tmp270 * _tmp789;
-  const Scalar _tmp1425 = -_tmp1215 * _tmp278 + _tmp350 * _tmp597 - _tmp598 * _tmp785;
-  const Scalar _tmp1426 = _tmp1051 * _tmp278;
-  const Scalar _tmp1427 =
-      _tmp1368 * x(8, 0) + _tmp1369 * x(9, 0) + _tmp1370 * x(6, 0) + _tmp1371 * x(7, 0);
-  const Scalar _tmp1428 = _tmp261 * _tmp4;
-  const Scalar _tmp1429 = _tmp1428 * _tmp848 * _tmp927;
-  const Scalar _tmp1430 = _tmp1400 * _tmp395;
-  const Scalar _tmp1431 = -_tmp1430 + _tmp266;
-  const Scalar _tmp1432 = _tmp1381 * _tmp383;
-  const Scalar _tmp1433 = _tmp1432 * _tmp31;
-  const Scalar _tmp1434 = _tmp249 * _tmp385;
-  const Scalar _tmp1435 = _tmp1155 * _tmp252;
-  const Scalar _tmp1436 = _tmp1411 - _tmp1433 - _tmp1434 - _tmp1435;
-  const Scalar _tmp1437 = _tmp1436 * x(4, 0);
-  const Scalar _tmp1438 = _tmp1437 + _tmp255;
-  const Scalar _tmp1439 = _tmp1114 * _tmp1398;
-  const Scalar _tmp1440 = _tmp1404 * _tmp389;
-  const Scalar _tmp1441 = _tmp267 * _tmp389;
-  const Scalar _tmp1442 = _tmp266 * _tmp400;
-  const Scalar _tmp1443 = _tmp1106 * _tmp1400;
-  const Scalar _tmp1444 = _tmp1246 * _tmp255 + _tmp1247 * _tmp255 + _tmp1436 - _tmp1439 + _tmp1440 -
-                          _tmp1441 + _tmp1442 + _tmp1443;
-  const Scalar _tmp1445 = -_tmp1429 + _tmp1431 * _tmp315 - _tmp1438 * _tmp60 + _tmp1444;
-  const Scalar _tmp1446 = _tmp395 * _tmp580;
-  const Scalar _tmp1447 = _tmp1446 * _tmp927;
-  const Scalar _tmp1448 = _tmp1114 * _tmp1390;
-  const Scalar _tmp1449 = _tmp35 * _tmp389;
-  const Scalar _tmp1450 = _tmp1374 * _tmp1449 * _tmp30;
-  const Scalar _tmp1451 = _tmp1238 * _tmp255 + _tmp1240 * _tmp255 - _tmp1448 + _tmp1450;
-  const Scalar _tmp1452 = _tmp1431 * _tmp313 - _tmp1438 * _tmp58 - _tmp1447 + _tmp1451;
-  const Scalar _tmp1453 = _tmp395 * _tmp585;
-  const Scalar _tmp1454 = _tmp1453 * _tmp927;
-  const Scalar _tmp1455 = _tmp1114 * _tmp1377;
-  const Scalar _tmp1456 = _tmp1374 * _tmp389 * _tmp585;
-  const Scalar _tmp1457 = _tmp1242 * _tmp255 + _tmp1244 * _tmp255 - _tmp1455 + _tmp1456;
-  const Scalar _tmp1458 = _tmp1431 * _tmp309 - _tmp1438 * _tmp64 - _tmp1454 + _tmp1457;
-  const Scalar _tmp1459 = _tmp405 * _tmp589;
-  const Scalar _tmp1460 = _tmp1249 * _tmp259 + _tmp1459 + _tmp270 * _tmp805;
-  const Scalar _tmp1461 = -_tmp1254 * _tmp278 + _tmp406 * _tmp597 - _tmp598 * _tmp811;
-  const Scalar _tmp1462 = _tmp523 * _tmp75;
-  const Scalar _tmp1463 = std::pow(_tmp29, Scalar(2));
-  const Scalar _tmp1464 = _tmp262 * _tmp301;
-  const Scalar _tmp1465 = _tmp1463 * _tmp1464;
-  const Scalar _tmp1466 = _tmp1463 * _tmp823;
-  const Scalar _tmp1467 = _tmp1466 * _tmp249 * _tmp4 * [&]() {
-    const Scalar base = p(8, 0);
-    return base * base * base;
-  }();
-  const Scalar _tmp1468 = _tmp249 * _tmp268;
-  const Scalar _tmp1469 = _tmp1464 * _tmp28 * _tmp29;
-  const Scalar _tmp1470 = 4 * _tmp28 * _tmp32;
-  const Scalar _tmp1471 = _tmp1382 * _tmp1463 * _tmp49;
-  const Scalar _tmp1472 = _tmp249 * _tmp254;
-  const Scalar _tmp1473 = _tmp1463 * _tmp27 * _tmp965 * p(8, 0);
-  const Scalar _tmp1474 = _tmp1411 * _tmp252;
-  const Scalar _tmp1475 = _tmp1470 - _tmp1471 + _tmp1472 - _tmp1473 + _tmp1474;
-  const Scalar _tmp1476 = -_tmp1154 * _tmp255 + _tmp1154 * _tmp459 + _tmp1156 * _tmp255 -
-                          _tmp1156 * _tmp459 - _tmp1465 + _tmp1467 - _tmp1468 + _tmp1469 -
-                          _tmp1475 * _tmp269 + _tmp1475;
-  const Scalar _tmp1477 = _tmp277 * _tmp635;
-  const Scalar _tmp1478 = _tmp1466 * _tmp261 * _tmp395;
-  const Scalar _tmp1479 = _tmp1478 * _tmp35;
-  const Scalar _tmp1480 = _tmp249 * _tmp258;
-  const Scalar _tmp1481 =
-      -_tmp1158 * _tmp255 + _tmp1158 * _tmp459 - _tmp1475 * _tmp340 + _tmp1479 + _tmp1480;
-  const Scalar _tmp1482 = _tmp1478 * _tmp7;
-  const Scalar _tmp1483 = _tmp249 * _tmp275;
-  const Scalar _tmp1484 =
-      -_tmp1151 * _tmp255 + _tmp1151 * _tmp459 - _tmp1475 * _tmp347 + _tmp1482 + _tmp1483;
-  const Scalar _tmp1485 = -_tmp1001 * _tmp469 -
-                          _tmp153 * (_tmp1160 * _tmp259 + _tmp135 * _tmp1484 + _tmp142 * _tmp1481 +
-                                     _tmp1476 * _tmp149 + _tmp1477 + _tmp463 * _tmp591) -
-                          _tmp278 * _tmp643 + _tmp469 * _tmp597 +
-                          _tmp75 * (-_tmp1476 * _tmp155 + _tmp1481 * _tmp157);
-  const Scalar _tmp1486 = _tmp1181 * _tmp576;
-  const Scalar _tmp1487 = _tmp1486 * _tmp149;
-  const Scalar _tmp1488 = _tmp266 * x(5, 0);
-  const Scalar _tmp1489 = _tmp1488 * _tmp57;
-  const Scalar _tmp1490 = _tmp1489 * _tmp149;
-  const Scalar _tmp1491 = _tmp181 * _tmp591;
-  const Scalar _tmp1492 = _tmp1185 * _tmp580;
-  const Scalar _tmp1493 = _tmp142 * _tmp1492;
-  const Scalar _tmp1494 = _tmp330 * _tmp589;
-  const Scalar _tmp1495 = _tmp1185 * _tmp585;
-  const Scalar _tmp1496 = _tmp135 * _tmp1495;
-  const Scalar _tmp1497 = _tmp1230 * _tmp179;
-  const Scalar _tmp1498 = -_tmp1491 + _tmp1493 + _tmp1494 + _tmp1496 - _tmp1497;
-  const Scalar _tmp1499 = _tmp1492 * _tmp157;
-  const Scalar _tmp1500 = _tmp1486 * _tmp155;
-  const Scalar _tmp1501 = _tmp1489 * _tmp155;
-  const Scalar _tmp1502 = -_tmp1001 * _tmp331 - _tmp278 * _tmp744 + _tmp331 * _tmp597;
-  const Scalar _tmp1503 = _tmp1183 * _tmp255;
-  const Scalar _tmp1504 = _tmp131 * _tmp1495;
-  const Scalar _tmp1505 = _tmp1180 * _tmp255;
-  const Scalar _tmp1506 = _tmp1089 * _tmp1181 * _tmp824;
-  const Scalar _tmp1507 = _tmp14 * _tmp838;
-  const Scalar _tmp1508 = _tmp1506 - _tmp1507;
-  const Scalar _tmp1509 = -_tmp1503 + _tmp1504 + _tmp1505 + _tmp1508;
-  const Scalar _tmp1510 = _tmp277 * _tmp752;
-  const Scalar _tmp1511 = _tmp1187 * _tmp255;
-  const Scalar _tmp1512 = _tmp131 * _tmp1489;
-  const Scalar _tmp1513 = _tmp131 * _tmp1486;
-  const Scalar _tmp1514 = _tmp615 * _tmp837;
-  const Scalar _tmp1515 = _tmp1181 * _tmp14 * _tmp850;
-  const Scalar _tmp1516 = -_tmp1514 + _tmp1515;
-  const Scalar _tmp1517 = -_tmp1511 - _tmp1512 + _tmp1513 + _tmp1516;
-  const Scalar _tmp1518 = _tmp1191 * _tmp255;
-  const Scalar _tmp1519 = _tmp1069 * _tmp1390;
-  const Scalar _tmp1520 = _tmp131 * _tmp1492;
-  const Scalar _tmp1521 = -_tmp1518 + _tmp1519 + _tmp1520;
-  const Scalar _tmp1522 = -_tmp1001 * _tmp150 - _tmp1135 * _tmp278 + _tmp150 * _tmp597 -
-                          _tmp153 * (_tmp135 * _tmp1509 + _tmp142 * _tmp1521 + _tmp147 * _tmp591 +
-                                     _tmp149 * _tmp1517 + _tmp1510 + _tmp259 * _tmp751) +
-                          _tmp75 * (-_tmp1517 * _tmp155 + _tmp1521 * _tmp157);
-  const Scalar _tmp1523 = _tmp1446 * _tmp574;
-  const Scalar _tmp1524 = -_tmp1470 + _tmp1471 - _tmp1472 + _tmp1473 - _tmp1474;
-  const Scalar _tmp1525 = -_tmp1479 - _tmp1480 - _tmp1524 * _tmp340;
-  const Scalar _tmp1526 = _tmp1523 * _tmp255 + _tmp1525;
-  const Scalar _tmp1527 = 2 * _tmp1155;
-  const Scalar _tmp1528 = _tmp1527 * _tmp57;
-  const Scalar _tmp1529 = _tmp4 * _tmp575 * _tmp848;
-  const Scalar _tmp1530 = _tmp1465 - _tmp1467 + _tmp1468 - _tmp1469 - _tmp1524 * _tmp269 + _tmp1524;
-  const Scalar _tmp1531 = -_tmp1528 * _tmp255 + _tmp1529 * _tmp255 + _tmp1530;
-  const Scalar _tmp1532 = std::pow(_tmp277, Scalar(2)) * _tmp588;
-  const Scalar _tmp1533 = _tmp1453 * _tmp574;
-  const Scalar _tmp1534 = -_tmp1482 - _tmp1483 - _tmp1524 * _tmp347;
-  const Scalar _tmp1535 = _tmp1533 * _tmp255 + _tmp1534;
-  const Scalar _tmp1536 = _tmp1486 * _tmp177;
-  const Scalar _tmp1537 = _tmp149 * _tmp1536;
-  const Scalar _tmp1538 = _tmp1489 * _tmp177;
-  const Scalar _tmp1539 = _tmp149 * _tmp1538;
-  const Scalar _tmp1540 = _tmp1496 * _tmp177;
-  const Scalar _tmp1541 = _tmp1493 * _tmp177;
-  const Scalar _tmp1542 = _tmp178 * _tmp589;
-  const Scalar _tmp1543 = -_tmp1491 * _tmp177 - _tmp1497 * _tmp177 + _tmp1540 + _tmp1541 + _tmp1542;
-  const Scalar _tmp1544 = _tmp1536 * _tmp155;
-  const Scalar _tmp1545 = _tmp1499 * _tmp177;
-  const Scalar _tmp1546 = _tmp1538 * _tmp155;
-  const Scalar _tmp1547 = -_tmp1001 * _tmp183 + _tmp278 * _tmp735 - _tmp278 * _tmp741;
-  const Scalar _tmp1548 = _tmp149 * _tmp578;
-  const Scalar _tmp1549 = _tmp149 * _tmp573;
-  const Scalar _tmp1550 = _tmp155 * _tmp578;
-  const Scalar _tmp1551 = _tmp155 * _tmp573;
-  const Scalar _tmp1552 = _tmp1181 * _tmp1396;
-  const Scalar _tmp1553 = _tmp266 * _tmp944;
-  const Scalar _tmp1554 = _tmp30 * _tmp946;
-  const Scalar _tmp1555 = _tmp1398 * _tmp932;
-  const Scalar _tmp1556 = _tmp267 * _tmp295;
-  const Scalar _tmp1557 = _tmp1383 * _tmp297;
-  const Scalar _tmp1558 = _tmp249 * _tmp288;
-  const Scalar _tmp1559 = _tmp1488 * _tmp252;
-  const Scalar _tmp1560 = -_tmp1557 - _tmp1558 - _tmp1559;
-  const Scalar _tmp1561 = _tmp1404 * _tmp295;
-  const Scalar _tmp1562 = _tmp1256 * _tmp255 + _tmp1257 * _tmp255 - _tmp1552 + _tmp1553 + _tmp1554 -
-                          _tmp1555 - _tmp1556 - _tmp1560 * _tmp269 + _tmp1560 + _tmp1561;
-  const Scalar _tmp1563 = _tmp1374 * _tmp295;
-  const Scalar _tmp1564 = _tmp1563 * _tmp585;
-  const Scalar _tmp1565 = _tmp1377 * _tmp932;
-  const Scalar _tmp1566 = _tmp1181 * _tmp928;
-  const Scalar _tmp1567 = _tmp1566 * _tmp585;
-  const Scalar _tmp1568 =
-      _tmp1265 * _tmp255 + _tmp1266 * _tmp255 - _tmp1560 * _tmp347 + _tmp1564 - _tmp1565 - _tmp1567;
-  const Scalar _tmp1569 = _tmp1563 * _tmp580;
-  const Scalar _tmp1570 = _tmp1566 * _tmp580;
-  const Scalar _tmp1571 = _tmp1390 * _tmp932;
-  const Scalar _tmp1572 =
-      _tmp1261 * _tmp255 + _tmp1263 * _tmp255 - _tmp1560 * _tmp340 + _tmp1569 - _tmp1570 - _tmp1571;
-  const Scalar _tmp1573 = _tmp277 * _tmp683;
-  const Scalar _tmp1574 = -_tmp1001 * _tmp318 -
-                          _tmp153 * (_tmp1268 * _tmp259 + _tmp135 * _tmp1568 + _tmp142 * _tmp1572 +
-                                     _tmp149 * _tmp1562 + _tmp1573 + _tmp270 * _tmp681) -
-                          _tmp278 * _tmp921 + _tmp318 * _tmp597 +
-                          _tmp75 * (-_tmp155 * _tmp1562 + _tmp157 * _tmp1572);
-  const Scalar _tmp1575 = _tmp354 * _tmp578;
-  const Scalar _tmp1576 = _tmp155 * _tmp1575;
-  const Scalar _tmp1577 = _tmp354 * _tmp573;
-  const Scalar _tmp1578 = _tmp155 * _tmp1577;
-  const Scalar _tmp1579 = _tmp354 * _tmp584;
-  const Scalar _tmp1580 = _tmp149 * _tmp1575;
-  const Scalar _tmp1581 = _tmp149 * _tmp1577;
-  const Scalar _tmp1582 = _tmp354 * _tmp587;
-  const Scalar _tmp1583 = _tmp354 * _tmp590;
-  const Scalar _tmp1584 = _tmp354 * _tmp594;
-  const Scalar _tmp1585 = _tmp1225 * _tmp259 + _tmp1582 - _tmp1583 + _tmp1584 - _tmp354 * _tmp592;
-  const Scalar _tmp1586 = -_tmp278 * _tmp914 + _tmp356 * _tmp597 - _tmp598 * _tmp691;
-  const Scalar _tmp1587 = _tmp1489 * _tmp197;
-  const Scalar _tmp1588 = _tmp1486 * _tmp197;
-  const Scalar _tmp1589 = _tmp1514 - _tmp1515;
-  const Scalar _tmp1590 = _tmp1511 - _tmp1587 + _tmp1588 + _tmp1589;
-  const Scalar _tmp1591 = -_tmp1519;
-  const Scalar _tmp1592 = _tmp1492 * _tmp197;
-  const Scalar _tmp1593 = _tmp1518 + _tmp1591 + _tmp1592;
-  const Scalar _tmp1594 = _tmp1495 * _tmp197;
-  const Scalar _tmp1595 = -_tmp1506 + _tmp1507;
-  const Scalar _tmp1596 = _tmp1503 - _tmp1505 + _tmp1594 + _tmp1595;
-  const Scalar _tmp1597 = _tmp277 * _tmp621;
-  const Scalar _tmp1598 = -_tmp1001 * _tmp203 - _tmp1083 * _tmp278 -
-                          _tmp153 * (_tmp1094 * _tmp259 + _tmp135 * _tmp1596 + _tmp142 * _tmp1593 +
-                                     _tmp149 * _tmp1590 + _tmp1597 + _tmp202 * _tmp591) +
-                          _tmp203 * _tmp597 + _tmp75 * (-_tmp155 * _tmp1590 + _tmp157 * _tmp1593);
-  const Scalar _tmp1599 = -_tmp1523 * _tmp459 + _tmp1525;
-  const Scalar _tmp1600 = _tmp1528 * _tmp459 - _tmp1529 * _tmp459 + _tmp1530;
-  const Scalar _tmp1601 = std::pow(_tmp468, Scalar(2)) * _tmp588;
-  const Scalar _tmp1602 = -_tmp1533 * _tmp459 + _tmp1534;
-  const Scalar _tmp1603 = -_tmp465 * _tmp555 + _tmp469 * _tmp553;
-  const Scalar _tmp1604 = _tmp1603 * _tmp558;
-  const Scalar _tmp1605 = _tmp1187 * _tmp459;
-  const Scalar _tmp1606 = _tmp1512 - _tmp1513 + _tmp1589 - _tmp1605;
-  const Scalar _tmp1607 = _tmp1191 * _tmp459;
-  const Scalar _tmp1608 = -_tmp1520 + _tmp1591 - _tmp1607;
-  const Scalar _tmp1609 = _tmp1183 * _tmp459;
-  const Scalar _tmp1610 = _tmp1180 * _tmp459;
-  const Scalar _tmp1611 = -_tmp1504 + _tmp1595 - _tmp1609 + _tmp1610;
-  const Scalar _tmp1612 = _tmp468 * _tmp752;
-  const Scalar _tmp1613 = -_tmp1135 * _tmp469 + _tmp150 * _tmp641 - _tmp150 * _tmp643 -
-                          _tmp153 * (_tmp135 * _tmp1611 + _tmp142 * _tmp1608 + _tmp147 * _tmp637 +
-                                     _tmp149 * _tmp1606 + _tmp1612 + _tmp461 * _tmp751) +
-                          _tmp75 * (-_tmp155 * _tmp1606 + _tmp157 * _tmp1608);
-  const Scalar _tmp1614 =
-      -_tmp472 * _tmp767 + _tmp472 * _tmp768 + _tmp537 * _tmp765 - _tmp537 * _tmp766;
-  const Scalar _tmp1615 =
-      -_tmp472 * _tmp762 - _tmp472 * _tmp763 - _tmp537 * _tmp758 - _tmp537 * _tmp760;
-  const Scalar _tmp1616 =
-      -_tmp472 * _tmp758 + _tmp472 * _tmp760 - _tmp537 * _tmp762 + _tmp537 * _tmp763;
-  const Scalar _tmp1617 =
-      _tmp472 * _tmp765 + _tmp472 * _tmp766 - _tmp537 * _tmp767 - _tmp537 * _tmp768;
-  const Scalar _tmp1618 = _tmp1430 - _tmp266;
-  const Scalar _tmp1619 = _tmp1412 + _tmp1433 + _tmp1434 + _tmp1435;
-  const Scalar _tmp1620 = _tmp1619 * x(4, 0);
-  const Scalar _tmp1621 = _tmp1620 + _tmp459;
-  const Scalar _tmp1622 = _tmp1246 * _tmp459 + _tmp1247 * _tmp459 + _tmp1439 - _tmp1440 + _tmp1441 -
-                          _tmp1442 - _tmp1443 + _tmp1619;
-  const Scalar _tmp1623 = _tmp1429 + _tmp1618 * _tmp315 - _tmp1621 * _tmp60 + _tmp1622;
-  const Scalar _tmp1624 = _tmp1238 * _tmp459 + _tmp1240 * _tmp459 + _tmp1448 - _tmp1450;
-  const Scalar _tmp1625 = _tmp1447 + _tmp1618 * _tmp313 - _tmp1621 * _tmp58 + _tmp1624;
-  const Scalar _tmp1626 = _tmp1242 * _tmp459 + _tmp1244 * _tmp459 + _tmp1455 - _tmp1456;
-  const Scalar _tmp1627 = _tmp1454 + _tmp1618 * _tmp309 - _tmp1621 * _tmp64 + _tmp1626;
-  const Scalar _tmp1628 = _tmp405 * _tmp635;
-  const Scalar _tmp1629 = _tmp1160 * _tmp399 + _tmp1628 + _tmp463 * _tmp805;
-  const Scalar _tmp1630 = -_tmp1254 * _tmp469 + _tmp469 * _tmp810 - _tmp642 * _tmp811;
-  const Scalar _tmp1631 = _tmp80 * _tmp818;
-  const Scalar _tmp1632 = _tmp1384 + _tmp1385 + _tmp1386;
-  const Scalar _tmp1633 = _tmp1164 * _tmp459 + _tmp1397 + _tmp1399 - _tmp1401 - _tmp1402 +
-                          _tmp1403 - _tmp1405 - _tmp1632 * _tmp269 + _tmp1632 + _tmp459 * _tmp798;
-  const Scalar _tmp1634 =
-      _tmp1168 * _tmp459 + _tmp1391 + _tmp1392 - _tmp1393 - _tmp1632 * _tmp340 + _tmp459 * _tmp795;
-  const Scalar _tmp1635 = _tmp468 * _tmp723;
-  const Scalar _tmp1636 =
-      _tmp1171 * _tmp459 - _tmp1376 + _tmp1378 + _tmp1388 - _tmp1632 * _tmp347 + _tmp459 * _tmp802;
-  const Scalar _tmp1637 = -_tmp1049 * _tmp469 -
-                          _tmp153 * (_tmp135 * _tmp1636 + _tmp142 * _tmp1634 + _tmp149 * _tmp1633 +
-                                     _tmp1635 + _tmp440 * _tmp637 + _tmp461 * _tmp722) +
-                          _tmp441 * _tmp641 - _tmp441 * _tmp643 +
-                          _tmp75 * (-_tmp155 * _tmp1633 + _tmp157 * _tmp1634);
-  const Scalar _tmp1638 = _tmp1508 - _tmp1594 + _tmp1609 - _tmp1610;
-  const Scalar _tmp1639 = _tmp468 * _tmp621;
-  const Scalar _tmp1640 = _tmp1516 + _tmp1587 - _tmp1588 + _tmp1605;
-  const Scalar _tmp1641 = _tmp1519 - _tmp1592 + _tmp1607;
-  const Scalar _tmp1642 = -_tmp1083 * _tmp469 -
-                          _tmp153 * (_tmp1094 * _tmp461 + _tmp135 * _tmp1638 + _tmp142 * _tmp1641 +
-                                     _tmp149 * _tmp1640 + _tmp1639 + _tmp202 * _tmp637) -
-                          _tmp203 * _tmp643 + _tmp469 * _tmp627 +
-                          _tmp75 * (-_tmp155 * _tmp1640 + _tmp157 * _tmp1641);
-  const Scalar _tmp1643 = -_tmp1499;
-  const Scalar _tmp1644 = _tmp330 * _tmp635;
-  const Scalar _tmp1645 = _tmp181 * _tmp637;
-  const Scalar _tmp1646 = _tmp1160 * _tmp179;
-  const Scalar _tmp1647 = -_tmp1493 - _tmp1496 + _tmp1644 - _tmp1645 - _tmp1646;
-  const Scalar _tmp1648 = _tmp331 * _tmp641 - _tmp331 * _tmp643 - _tmp335 * _tmp818;
-  const Scalar _tmp1649 = _tmp1557 + _tmp1558 + _tmp1559;
-  const Scalar _tmp1650 = _tmp1256 * _tmp459 + _tmp1257 * _tmp459 + _tmp1552 - _tmp1553 - _tmp1554 +
-                          _tmp1555 + _tmp1556 - _tmp1561 - _tmp1649 * _tmp269 + _tmp1649;
-  const Scalar _tmp1651 =
-      _tmp1265 * _tmp459 + _tmp1266 * _tmp459 - _tmp1564 + _tmp1565 + _tmp1567 - _tmp1649 * _tmp347;
-  const Scalar _tmp1652 =
-      _tmp1261 * _tmp459 + _tmp1263 * _tmp459 - _tmp1569 + _tmp1570 + _tmp1571 - _tmp1649 * _tmp340;
-  const Scalar _tmp1653 = _tmp468 * _tmp683;
-  const Scalar _tmp1654 = -_tmp153 * (_tmp1268 * _tmp461 + _tmp135 * _tmp1651 + _tmp142 * _tmp1652 +
-                                      _tmp149 * _tmp1650 + _tmp1653 + _tmp463 * _tmp681) -
-                          _tmp318 * _tmp643 + _tmp469 * _tmp687 - _tmp469 * _tmp921 +
-                          _tmp75 * (-_tmp155 * _tmp1650 + _tmp157 * _tmp1652);
-  const Scalar _tmp1655 = _tmp535 * _tmp75;
-  const Scalar _tmp1656 = _tmp178 * _tmp635;
-  const Scalar _tmp1657 = -_tmp1540 - _tmp1541 - _tmp1645 * _tmp177 - _tmp1646 * _tmp177 + _tmp1656;
-  const Scalar _tmp1658 = -_tmp1545;
-  const Scalar _tmp1659 = -_tmp183 * _tmp643 - _tmp191 * _tmp818 + _tmp469 * _tmp735;
-  const Scalar _tmp1660 = -_tmp1579;
-  const Scalar _tmp1661 = _tmp354 * _tmp636;
-  const Scalar _tmp1662 = _tmp1225 * _tmp461 - _tmp1582 - _tmp1584 - _tmp1661 - _tmp354 * _tmp638;
-  const Scalar _tmp1663 = _tmp356 * _tmp641 - _tmp356 * _tmp643 - _tmp469 * _tmp914;
-  const Scalar _tmp1664 = -_tmp1410 + _tmp1411;
-  const Scalar _tmp1665 = _tmp1664 * _tmp340;
-  const Scalar _tmp1666 = _tmp1415 - _tmp1416 - _tmp1664 * _tmp269 + _tmp1664;
-  const Scalar _tmp1667 = -_tmp155 * _tmp1666;
-  const Scalar _tmp1668 = _tmp1664 * _tmp347;
-  const Scalar _tmp1669 = _tmp1153 * _tmp339;
-  const Scalar _tmp1670 = -_tmp1161 * _tmp339 + _tmp149 * _tmp1666 - _tmp1669 + _tmp463 * _tmp789;
-  const Scalar _tmp1671 = -_tmp1215 * _tmp469 + _tmp350 * _tmp641 - _tmp350 * _tmp643;
-  const Scalar _tmp1672 =
-      _tmp1614 * x(8, 0) + _tmp1615 * x(9, 0) + _tmp1616 * x(6, 0) + _tmp1617 * x(7, 0);
-  const Scalar _tmp1673 = 4 * _tmp327;
-  const Scalar _tmp1674 = _tmp1673 * x(7, 0);
-  const Scalar _tmp1675 = -_tmp548 * _tmp96;
-  const Scalar _tmp1676 = _tmp327 * _tmp781;
-  const Scalar _tmp1677 = 2 * _tmp1676;
-  const Scalar _tmp1678 = _tmp327 * _tmp630;
-  const Scalar _tmp1679 = 2 * _tmp1678;
-  const Scalar _tmp1680 = (Scalar(1) / Scalar(2)) * x(10, 0) * x(6, 0) -
-                          Scalar(1) / Scalar(2) * x(11, 0) * x(9, 0) +
-                          (Scalar(1) / Scalar(2)) * x(12, 0) * x(8, 0);
-  const Scalar _tmp1681 = _tmp111 * _tmp337;
-  const Scalar _tmp1682 = _tmp121 * x(5, 0);
-  const Scalar _tmp1683 = 2 * _tmp1682;
-  const Scalar _tmp1684 = _tmp1683 * _tmp57;
-  const Scalar _tmp1685 = _tmp2 * _tmp574;
-  const Scalar _tmp1686 = _tmp1685 * _tmp197;
-  const Scalar _tmp1687 = _tmp117 * x(5, 0);
-  const Scalar _tmp1688 = _tmp12 * _tmp128 * _tmp1687;
-  const Scalar _tmp1689 = std::pow(_tmp13, Scalar(2));
-  const Scalar _tmp1690 = _tmp1689 * _tmp823;
-  const Scalar _tmp1691 = _tmp1088 * _tmp1690 * _tmp2 * [&]() {
-    const Scalar base = p(9, 0);
-    return base * base * base;
-  }();
-  const Scalar _tmp1692 = _tmp128 * _tmp65;
-  const Scalar _tmp1693 = _tmp1088 * _tmp127;
-  const Scalar _tmp1694 = _tmp124 * _tmp18;
-  const Scalar _tmp1695 = 2 * _tmp1694;
-  const Scalar _tmp1696 = _tmp112 * _tmp1695;
-  const Scalar _tmp1697 = _tmp1689 * _tmp1696 * _tmp49;
-  const Scalar _tmp1698 = _tmp11 * _tmp1689 * _tmp965 * p(9, 0);
-  const Scalar _tmp1699 = _tmp125 * _tmp129;
-  const Scalar _tmp1700 = 4 * _tmp12 * _tmp16;
-  const Scalar _tmp1701 = -_tmp1693 + _tmp1697 + _tmp1698 - _tmp1699 - _tmp1700;
-  const Scalar _tmp1702 = 2 * _tmp1687 * _tmp1689;
-  const Scalar _tmp1703 =
-      -_tmp132 * _tmp1701 - _tmp1688 - _tmp1691 + _tmp1692 + _tmp1701 + _tmp1702;
-  const Scalar _tmp1704 = _tmp1089 * _tmp1686 - _tmp1684 * _tmp197 + _tmp1703;
-  const Scalar _tmp1705 = _tmp197 * _tmp574;
-  const Scalar _tmp1706 = _tmp1190 * _tmp304;
-  const Scalar _tmp1707 = _tmp128 * x(5, 0);
-  const Scalar _tmp1708 = _tmp136 * _tmp1707 * _tmp7;
-  const Scalar _tmp1709 = _tmp112 * _tmp1690 * _tmp304;
-  const Scalar _tmp1710 = _tmp1709 * _tmp35;
-  const Scalar _tmp1711 = -_tmp1701 * _tmp179 - _tmp1708 - _tmp1710;
-  const Scalar _tmp1712 = _tmp1705 * _tmp1706 + _tmp1711;
-  const Scalar _tmp1713 = std::pow(_tmp198, Scalar(2)) * _tmp588;
-  const Scalar _tmp1714 = _tmp1186 * _tmp304;
-  const Scalar _tmp1715 = _tmp1709 * _tmp21;
-  const Scalar _tmp1716 = _tmp1707 * _tmp21 * _tmp238;
-  const Scalar _tmp1717 = -_tmp1701 * _tmp181 - _tmp1715 - _tmp1716;
-  const Scalar _tmp1718 = _tmp1705 * _tmp1714 + _tmp1717;
-  const Scalar _tmp1719 = _tmp558 * (_tmp203 * _tmp553 - _tmp207 * _tmp555);
-  const Scalar _tmp1720 = _tmp574 * _tmp615;
-  const Scalar _tmp1721 = _tmp1720 * _tmp35;
-  const Scalar _tmp1722 = _tmp1721 * _tmp427;
-  const Scalar _tmp1723 = 2 * _tmp48;
-  const Scalar _tmp1724 = _tmp1723 * _tmp821;
-  const Scalar _tmp1725 = _tmp1724 * _tmp433;
-  const Scalar _tmp1726 = _tmp113 * _tmp615;
-  const Scalar _tmp1727 = _tmp1726 * _tmp35;
-  const Scalar _tmp1728 = _tmp1725 * _tmp1727;
-  const Scalar _tmp1729 = _tmp1190 * _tmp929;
-  const Scalar _tmp1730 = _tmp1695 * _tmp609;
-  const Scalar _tmp1731 = _tmp1379 * _tmp1730;
-  const Scalar _tmp1732 = _tmp125 * _tmp607;
-  const Scalar _tmp1733 = _tmp11 * _tmp128;
-  const Scalar _tmp1734 = _tmp1733 * _tmp675;
-  const Scalar _tmp1735 = -_tmp1731 - _tmp1732 - _tmp1734;
-  const Scalar _tmp1736 = _tmp1167 * x(5, 0);
-  const Scalar _tmp1737 =
-      _tmp1722 - _tmp1728 - _tmp1729 - _tmp1735 * _tmp179 + _tmp1736 * _tmp197 + _tmp197 * _tmp679;
-  const Scalar _tmp1738 = _tmp1726 * _tmp21;
-  const Scalar _tmp1739 = _tmp1725 * _tmp1738;
-  const Scalar _tmp1740 = _tmp1186 * _tmp929;
-  const Scalar _tmp1741 = _tmp718 * x(5, 0);
-  const Scalar _tmp1742 = _tmp1720 * _tmp21;
-  const Scalar _tmp1743 = _tmp1742 * _tmp427;
-  const Scalar _tmp1744 =
-      -_tmp1735 * _tmp181 - _tmp1739 - _tmp1740 + _tmp1741 * _tmp197 + _tmp1743 + _tmp197 * _tmp672;
-  const Scalar _tmp1745 = _tmp198 * _tmp723;
-  const Scalar _tmp1746 = _tmp14 * _tmp296;
-  const Scalar _tmp1747 = _tmp1030 * _tmp1746;
-  const Scalar _tmp1748 = _tmp121 * _tmp434;
-  const Scalar _tmp1749 = _tmp610 * _tmp928 * x(3, 0);
-  const Scalar _tmp1750 = _tmp55 * _tmp712;
-  const Scalar _tmp1751 = _tmp122 * _tmp427;
-  const Scalar _tmp1752 = _tmp1182 * x(5, 0);
-  const Scalar _tmp1753 = _tmp1752 * _tmp427;
-  const Scalar _tmp1754 = _tmp1089 * x(5, 0);
-  const Scalar _tmp1755 = _tmp1028 * _tmp1754;
-  const Scalar _tmp1756 = -_tmp132 * _tmp1735 + _tmp1735 + _tmp1747 + _tmp1748 - _tmp1749 +
-                          _tmp1750 * _tmp197 - _tmp1751 + _tmp1753 - _tmp1755 + _tmp197 * _tmp674;
-  const Scalar _tmp1757 = -_tmp1049 * _tmp203 - _tmp1176 * _tmp624 -
-                          _tmp153 * (_tmp135 * _tmp1756 + _tmp142 * _tmp1737 + _tmp149 * _tmp1744 +
-                                     _tmp1745 + _tmp200 * _tmp722 + _tmp202 * _tmp729) +
-                          _tmp441 * _tmp627 + _tmp75 * (-_tmp155 * _tmp1744 + _tmp157 * _tmp1737);
-  const Scalar _tmp1758 = _tmp1186 * _tmp1566;
-  const Scalar _tmp1759 = _tmp1742 * _tmp389;
-  const Scalar _tmp1760 = _tmp1109 * _tmp1730;
-  const Scalar _tmp1761 = _tmp1179 * _tmp125;
-  const Scalar _tmp1762 = _tmp11 * _tmp13 * _tmp301 * _tmp54;
-  const Scalar _tmp1763 = -_tmp1760 - _tmp1761 - _tmp1762;
-  const Scalar _tmp1764 = _tmp799 * x(5, 0);
-  const Scalar _tmp1765 = _tmp1724 * _tmp398;
-  const Scalar _tmp1766 = _tmp1738 * _tmp1765;
-  const Scalar _tmp1767 =
-      _tmp1256 * _tmp197 - _tmp1758 + _tmp1759 - _tmp1763 * _tmp181 + _tmp1764 * _tmp197 - _tmp1766;
-  const Scalar _tmp1768 = _tmp1239 * x(5, 0);
-  const Scalar _tmp1769 = _tmp1727 * _tmp1765;
-  const Scalar _tmp1770 = _tmp1190 * _tmp1566;
-  const Scalar _tmp1771 = _tmp1449 * _tmp1720;
-  const Scalar _tmp1772 =
-      _tmp1263 * _tmp197 - _tmp1763 * _tmp179 + _tmp1768 * _tmp197 - _tmp1769 - _tmp1770 + _tmp1771;
-  const Scalar _tmp1773 = _tmp1566 * _tmp609;
-  const Scalar _tmp1774 = _tmp1752 * _tmp389;
-  const Scalar _tmp1775 = _tmp1114 * _tmp1754;
-  const Scalar _tmp1776 = _tmp1106 * _tmp1746;
-  const Scalar _tmp1777 = _tmp55 * _tmp793;
-  const Scalar _tmp1778 = _tmp121 * _tmp400;
-  const Scalar _tmp1779 = _tmp1118 * _tmp121;
-  const Scalar _tmp1780 = _tmp1265 * _tmp197 - _tmp132 * _tmp1763 + _tmp1763 - _tmp1773 + _tmp1774 -
-                          _tmp1775 + _tmp1776 + _tmp1777 * _tmp197 + _tmp1778 - _tmp1779;
-  const Scalar _tmp1781 = _tmp405 * _tmp621;
-  const Scalar _tmp1782 = -_tmp1254 * _tmp203 -
-                          _tmp153 * (_tmp1094 * _tmp399 + _tmp135 * _tmp1780 + _tmp142 * _tmp1772 +
-                                     _tmp149 * _tmp1767 + _tmp1781 + _tmp202 * _tmp805) +
-                          _tmp406 * _tmp627 - _tmp624 * _tmp811 +
-                          _tmp75 * (-_tmp155 * _tmp1767 + _tmp157 * _tmp1772);
-  const Scalar _tmp1783 = 2 * _tmp15;
-  const Scalar _tmp1784 = _tmp1694 * _tmp1783;
-  const Scalar _tmp1785 = _tmp1784 * _tmp284;
-  const Scalar _tmp1786 = _tmp125 * _tmp1682;
-  const Scalar _tmp1787 = _tmp1733 * _tmp55;
-  const Scalar _tmp1788 = _tmp129 - _tmp1785 - _tmp1786 - _tmp1787;
-  const Scalar _tmp1789 = _tmp1788 * x(5, 0);
-  const Scalar _tmp1790 = _tmp1789 + _tmp197;
-  const Scalar _tmp1791 = _tmp1746 * _tmp304;
-  const Scalar _tmp1792 = _tmp121 - _tmp1791;
-  const Scalar _tmp1793 = _tmp1714 * _tmp927;
-  const Scalar _tmp1794 = _tmp669 * x(5, 0);
-  const Scalar _tmp1795 = _tmp304 * _tmp716;
-  const Scalar _tmp1796 = _tmp1724 * _tmp308;
-  const Scalar _tmp1797 = _tmp1738 * _tmp1796;
-  const Scalar _tmp1798 = _tmp1742 * _tmp295;
-  const Scalar _tmp1799 = _tmp1794 * _tmp197 + _tmp1795 * _tmp197 - _tmp1797 + _tmp1798;
-  const Scalar _tmp1800 = -_tmp1790 * _tmp60 + _tmp1792 * _tmp315 - _tmp1793 + _tmp1799;
-  const Scalar _tmp1801 = _tmp1706 * _tmp927;
-  const Scalar _tmp1802 = _tmp1721 * _tmp295;
-  const Scalar _tmp1803 = _tmp1260 * x(5, 0);
-  const Scalar _tmp1804 = _tmp1727 * _tmp1796;
-  const Scalar _tmp1805 = _tmp1237 * _tmp304;
-  const Scalar _tmp1806 = _tmp1802 + _tmp1803 * _tmp197 - _tmp1804 + _tmp1805 * _tmp197;
-  const Scalar _tmp1807 = -_tmp1790 * _tmp58 + _tmp1792 * _tmp313 - _tmp1801 + _tmp1806;
-  const Scalar _tmp1808 = _tmp1089 * _tmp2 * _tmp927;
-  const Scalar _tmp1809 = _tmp121 * _tmp944;
-  const Scalar _tmp1810 = _tmp14 * _tmp946;
-  const Scalar _tmp1811 = _tmp306 * _tmp57;
-  const Scalar _tmp1812 = _tmp122 * _tmp295;
-  const Scalar _tmp1813 = _tmp55 * _tmp668;
-  const Scalar _tmp1814 = _tmp1752 * _tmp295;
-  const Scalar _tmp1815 = _tmp1754 * _tmp932;
-  const Scalar _tmp1816 = _tmp1788 + _tmp1809 + _tmp1810 + _tmp1811 * _tmp197 - _tmp1812 +
-                          _tmp1813 * _tmp197 + _tmp1814 - _tmp1815;
-  const Scalar _tmp1817 = -_tmp1790 * _tmp64 + _tmp1792 * _tmp309 - _tmp1808 + _tmp1816;
-  const Scalar _tmp1818 = _tmp198 * _tmp683;
-  const Scalar _tmp1819 = _tmp1094 * _tmp314 + _tmp1818 + _tmp202 * _tmp681;
-  const Scalar _tmp1820 = -_tmp1083 * _tmp318 - _tmp203 * _tmp921 + _tmp318 * _tmp627;
-  const Scalar _tmp1821 = _tmp354 * _tmp611;
-  const Scalar _tmp1822 = _tmp135 * _tmp1821;
-  const Scalar _tmp1823 = _tmp354 * _tmp608;
-  const Scalar _tmp1824 = _tmp135 * _tmp1823;
-  const Scalar _tmp1825 = _tmp354 * _tmp618;
-  const Scalar _tmp1826 = _tmp354 * _tmp620;
-  const Scalar _tmp1827 = _tmp354 * _tmp622;
-  const Scalar _tmp1828 = _tmp1094 * _tmp355 + _tmp1825 + _tmp1826 - _tmp1827 - _tmp354 * _tmp614;
-  const Scalar _tmp1829 = _tmp354 * _tmp625;
-  const Scalar _tmp1830 = _tmp354 * _tmp626;
-  const Scalar _tmp1831 =
-      -_tmp203 * _tmp914 + _tmp356 * _tmp627 - _tmp624 * _tmp691 + _tmp75 * (_tmp1829 - _tmp1830);
-  const Scalar _tmp1832 =
-      -_tmp210 * _tmp762 - _tmp210 * _tmp763 - _tmp517 * _tmp758 - _tmp517 * _tmp760;
-  const Scalar _tmp1833 =
-      -_tmp210 * _tmp767 + _tmp210 * _tmp768 + _tmp517 * _tmp765 - _tmp517 * _tmp766;
-  const Scalar _tmp1834 =
-      -_tmp210 * _tmp758 + _tmp210 * _tmp760 - _tmp517 * _tmp762 + _tmp517 * _tmp763;
-  const Scalar _tmp1835 =
-      _tmp210 * _tmp765 + _tmp210 * _tmp766 - _tmp517 * _tmp767 - _tmp517 * _tmp768;
-  const Scalar _tmp1836 = _tmp1693 - _tmp1697 - _tmp1698 + _tmp1699 + _tmp1700;
-  const Scalar _tmp1837 = _tmp131 * _tmp1685;
-  const Scalar _tmp1838 =
-      -_tmp1186 * _tmp1686 + _tmp1186 * _tmp1837 + _tmp1715 + _tmp1716 - _tmp181 * _tmp1836;
-  const Scalar _tmp1839 =
-      -_tmp1190 * _tmp1686 + _tmp1190 * _tmp1837 + _tmp1708 + _tmp1710 - _tmp179 * _tmp1836;
-  const Scalar _tmp1840 = _tmp1682 * _tmp57;
-  const Scalar _tmp1841 = _tmp1685 * _tmp609;
-  const Scalar _tmp1842 = -_tmp131 * _tmp1840 + _tmp131 * _tmp1841 - _tmp132 * _tmp1836 + _tmp1688 +
-                          _tmp1691 - _tmp1692 - _tmp1702 + _tmp1836 + _tmp1840 * _tmp197 -
-                          _tmp1841 * _tmp197;
-  const Scalar _tmp1843 = _tmp133 * _tmp621;
-  const Scalar _tmp1844 = -_tmp1083 * _tmp150 - _tmp1135 * _tmp203 + _tmp150 * _tmp627 -
-                          _tmp153 * (_tmp135 * _tmp1842 + _tmp142 * _tmp1839 + _tmp147 * _tmp613 +
-                                     _tmp149 * _tmp1838 + _tmp1843 + _tmp200 * _tmp751) +
-                          _tmp75 * (-_tmp155 * _tmp1838 + _tmp157 * _tmp1839);
-  const Scalar _tmp1845 = _tmp203 * _tmp603;
-  const Scalar _tmp1846 = _tmp1685 * _tmp177;
-  const Scalar _tmp1847 = _tmp1190 * _tmp1846;
-  const Scalar _tmp1848 = _tmp142 * _tmp1847;
-  const Scalar _tmp1849 = -_tmp129;
-  const Scalar _tmp1850 = _tmp1784 + _tmp1849;
-  const Scalar _tmp1851 = _tmp179 * _tmp1850;
-  const Scalar _tmp1852 = _tmp1186 * _tmp1846;
-  const Scalar _tmp1853 = _tmp149 * _tmp1852;
-  const Scalar _tmp1854 = _tmp181 * _tmp1850;
-  const Scalar _tmp1855 = _tmp177 * _tmp1841;
-  const Scalar _tmp1856 = _tmp177 * _tmp1840;
-  const Scalar _tmp1857 = -_tmp132 * _tmp1850 + _tmp1850 + _tmp1855 - _tmp1856;
-  const Scalar _tmp1858 = _tmp178 * _tmp621;
-  const Scalar _tmp1859 = _tmp1094 * _tmp179;
-  const Scalar _tmp1860 = _tmp181 * _tmp613;
-  const Scalar _tmp1861 = _tmp135 * _tmp1857 - _tmp177 * _tmp1859 - _tmp177 * _tmp1860 + _tmp1858;
-  const Scalar _tmp1862 = _tmp155 * _tmp1852;
-  const Scalar _tmp1863 = _tmp157 * _tmp1847;
-  const Scalar _tmp1864 = -_tmp185 * _tmp207 + _tmp203 * _tmp735 - _tmp203 * _tmp741;
-  const Scalar _tmp1865 = _tmp1180 * _tmp135;
-  const Scalar _tmp1866 = _tmp1183 * _tmp135;
-  const Scalar _tmp1867 = _tmp1183 * _tmp339;
-  const Scalar _tmp1868 = _tmp135 * _tmp1867;
-  const Scalar _tmp1869 = _tmp1180 * _tmp339;
-  const Scalar _tmp1870 = _tmp135 * _tmp1869;
-  const Scalar _tmp1871 = _tmp1192 * _tmp339;
-  const Scalar _tmp1872 = _tmp1207 * _tmp339;
-  const Scalar _tmp1873 = _tmp1188 * _tmp339;
-  const Scalar _tmp1874 = -_tmp1206 * _tmp339 + _tmp1871 - _tmp1872 + _tmp1873 + _tmp202 * _tmp789;
-  const Scalar _tmp1875 = _tmp1195 * _tmp339;
-  const Scalar _tmp1876 = _tmp1196 * _tmp339;
-  const Scalar _tmp1877 =
-      -_tmp1215 * _tmp203 + _tmp350 * _tmp627 - _tmp624 * _tmp785 + _tmp75 * (_tmp1875 - _tmp1876);
-  const Scalar _tmp1878 =
-      _tmp1832 * x(9, 0) + _tmp1833 * x(8, 0) + _tmp1834 * x(6, 0) + _tmp1835 * x(7, 0);
-  const Scalar _tmp1879 = _tmp515 * _tmp75;
-  const Scalar _tmp1880 = _tmp1186 * _tmp1685;
-  const Scalar _tmp1881 = _tmp149 * _tmp1880;
-  const Scalar _tmp1882 = _tmp1190 * _tmp1685;
-  const Scalar _tmp1883 = _tmp142 * _tmp1882;
-  const Scalar _tmp1884 = _tmp330 * _tmp621;
-  const Scalar _tmp1885 = -_tmp1840 + _tmp1841;
-  const Scalar _tmp1886 = _tmp155 * _tmp1880;
-  const Scalar _tmp1887 = _tmp157 * _tmp1882;
-  const Scalar _tmp1888 =
-      -_tmp1083 * _tmp331 -
-      _tmp153 * (_tmp135 * _tmp1885 - _tmp1859 - _tmp1860 + _tmp1881 + _tmp1883 + _tmp1884) -
-      _tmp203 * _tmp744 + _tmp331 * _tmp627 + _tmp75 * (-_tmp1886 + _tmp1887);
-  const Scalar _tmp1889 = _tmp135 * _tmp608;
-  const Scalar _tmp1890 = _tmp135 * _tmp611;
-  const Scalar _tmp1891 = _tmp860 - _tmp863;
-  const Scalar _tmp1892 = _tmp183 * _tmp553 - _tmp191 * _tmp555;
-  const Scalar _tmp1893 = _tmp1892 * _tmp558;
-  const Scalar _tmp1894 = -_tmp860 + _tmp863;
-  const Scalar _tmp1895 = _tmp177 * _tmp1794;
-  const Scalar _tmp1896 = _tmp1695 * _tmp284;
-  const Scalar _tmp1897 = -_tmp1682 - _tmp1896;
-  const Scalar _tmp1898 = _tmp1897 * x(5, 0);
-  const Scalar _tmp1899 = _tmp177 + _tmp1898;
-  const Scalar _tmp1900 = _tmp177 * _tmp1795;
-  const Scalar _tmp1901 = _tmp1895 - _tmp1899 * _tmp60 + _tmp1900;
-  const Scalar _tmp1902 = _tmp177 * _tmp1805;
-  const Scalar _tmp1903 = _tmp177 * _tmp1803;
-  const Scalar _tmp1904 = -_tmp1899 * _tmp58 + _tmp1902 + _tmp1903;
-  const Scalar _tmp1905 = _tmp177 * _tmp1811 + _tmp177 * _tmp1813 + _tmp1897;
-  const Scalar _tmp1906 = -_tmp1899 * _tmp64 + _tmp1905;
-  const Scalar _tmp1907 = _tmp178 * _tmp683;
-  const Scalar _tmp1908 = _tmp1268 * _tmp179;
-  const Scalar _tmp1909 = _tmp181 * _tmp681;
-  const Scalar _tmp1910 = -_tmp177 * _tmp1908 - _tmp177 * _tmp1909 + _tmp1907;
-  const Scalar _tmp1911 = -_tmp185 * _tmp322 + _tmp318 * _tmp735 - _tmp318 * _tmp741;
-  const Scalar _tmp1912 =
-      -_tmp194 * _tmp767 + _tmp194 * _tmp768 + _tmp497 * _tmp765 - _tmp497 * _tmp766;
-  const Scalar _tmp1913 =
-      -_tmp194 * _tmp762 - _tmp194 * _tmp763 - _tmp497 * _tmp758 - _tmp497 * _tmp760;
-  const Scalar _tmp1914 =
-      -_tmp194 * _tmp758 + _tmp194 * _tmp760 - _tmp497 * _tmp762 + _tmp497 * _tmp763;
-  const Scalar _tmp1915 =
-      _tmp194 * _tmp765 + _tmp194 * _tmp766 - _tmp497 * _tmp767 - _tmp497 * _tmp768;
-  const Scalar _tmp1916 = _tmp1847 - _tmp1851;
-  const Scalar _tmp1917 = _tmp1852 - _tmp1854;
-  const Scalar _tmp1918 = _tmp1211 * _tmp1685;
-  const Scalar _tmp1919 = _tmp1685 * _tmp261 * _tmp692;
-  const Scalar _tmp1920 = _tmp178 * _tmp745;
-  const Scalar _tmp1921 = -_tmp153 * (_tmp177 * _tmp1918 + _tmp177 * _tmp1919 + _tmp1920) -
-                          _tmp185 * _tmp335 - _tmp191 * _tmp333 + _tmp331 * _tmp735;
-  const Scalar _tmp1922 = _tmp1104 * _tmp184;
-  const Scalar _tmp1923 = _tmp177 * _tmp672;
-  const Scalar _tmp1924 = -_tmp1695 * _tmp675 - _tmp607;
-  const Scalar _tmp1925 = _tmp181 * _tmp1924;
-  const Scalar _tmp1926 = _tmp1741 * _tmp177;
-  const Scalar _tmp1927 = _tmp1923 - _tmp1925 + _tmp1926;
-  const Scalar _tmp1928 = _tmp179 * _tmp1924;
-  const Scalar _tmp1929 = _tmp1736 * _tmp177;
-  const Scalar _tmp1930 = _tmp177 * _tmp679;
-  const Scalar _tmp1931 = -_tmp1928 + _tmp1929 + _tmp1930;
-  const Scalar _tmp1932 = -_tmp132 * _tmp1924 + _tmp1750 * _tmp177 + _tmp177 * _tmp674 + _tmp1924;
-  const Scalar _tmp1933 = _tmp178 * _tmp723;
-  const Scalar _tmp1934 = _tmp181 * _tmp729;
-  const Scalar _tmp1935 = _tmp179 * _tmp722;
-  const Scalar _tmp1936 = _tmp135 * _tmp1932 - _tmp177 * _tmp1934 - _tmp177 * _tmp1935 + _tmp1933;
-  const Scalar _tmp1937 = -_tmp185 * _tmp445 + _tmp441 * _tmp735 - _tmp441 * _tmp741;
-  const Scalar _tmp1938 = _tmp62 * p(0, 0);
-  const Scalar _tmp1939 = 4 * _tmp1938;
-  const Scalar _tmp1940 = std::pow(_tmp177, Scalar(2));
-  const Scalar _tmp1941 = -_tmp132 * _tmp1695 + _tmp1695;
-  const Scalar _tmp1942 = 4 * _tmp59;
-  const Scalar _tmp1943 = _tmp1942 * p(0, 0);
-  const Scalar _tmp1944 = std::pow(_tmp178, Scalar(2)) * _tmp588;
-  const Scalar _tmp1945 = _tmp1536 - _tmp1538;
-  const Scalar _tmp1946 = _tmp354 * _tmp740;
-  const Scalar _tmp1947 = _tmp354 * _tmp738;
-  const Scalar _tmp1948 = _tmp1225 * _tmp179;
-  const Scalar _tmp1949 = -_tmp153 * (_tmp177 * _tmp1946 - _tmp177 * _tmp1948 - _tmp1947) -
-                          _tmp183 * _tmp914 - _tmp191 * _tmp915 + _tmp356 * _tmp735;
-  const Scalar _tmp1950 = _tmp495 * _tmp75;
-  const Scalar _tmp1951 = _tmp1273 * _tmp339;
-  const Scalar _tmp1952 = _tmp181 * _tmp789;
-  const Scalar _tmp1953 = -_tmp153 * (_tmp1274 * _tmp339 - _tmp177 * _tmp1952 - _tmp1951) -
-                          _tmp185 * _tmp345 + _tmp350 * _tmp735 - _tmp350 * _tmp741;
-  const Scalar _tmp1954 = -_tmp1179 - _tmp1243 * _tmp1695;
-  const Scalar _tmp1955 = _tmp181 * _tmp1954;
-  const Scalar _tmp1956 = _tmp1256 * _tmp177;
-  const Scalar _tmp1957 = _tmp1764 * _tmp177;
-  const Scalar _tmp1958 = -_tmp1955 + _tmp1956 + _tmp1957;
-  const Scalar _tmp1959 = _tmp1263 * _tmp177;
-  const Scalar _tmp1960 = _tmp1768 * _tmp177;
-  const Scalar _tmp1961 = _tmp179 * _tmp1954;
-  const Scalar _tmp1962 = _tmp1959 + _tmp1960 - _tmp1961;
-  const Scalar _tmp1963 = _tmp405 * _tmp737;
-  const Scalar _tmp1964 = _tmp1265 * _tmp177 - _tmp132 * _tmp1954 + _tmp177 * _tmp1777 + _tmp1954;
-  const Scalar _tmp1965 = _tmp1249 * _tmp179;
-  const Scalar _tmp1966 = _tmp181 * _tmp805;
-  const Scalar _tmp1967 = _tmp135 * _tmp1964 - _tmp177 * _tmp1965 - _tmp177 * _tmp1966 + _tmp1963;
-  const Scalar _tmp1968 = -_tmp185 * _tmp410 + _tmp406 * _tmp735 - _tmp406 * _tmp741;
-  const Scalar _tmp1969 = _tmp129 - _tmp1784;
-  const Scalar _tmp1970 = _tmp179 * _tmp1969;
-  const Scalar _tmp1971 = -_tmp1847 - _tmp1970;
-  const Scalar _tmp1972 = _tmp181 * _tmp1969;
-  const Scalar _tmp1973 = -_tmp1852 - _tmp1972;
-  const Scalar _tmp1974 = -_tmp132 * _tmp1969 - _tmp1855 + _tmp1856 + _tmp1969;
-  const Scalar _tmp1975 = _tmp178 * _tmp752;
-  const Scalar _tmp1976 = _tmp179 * _tmp751;
-  const Scalar _tmp1977 = _tmp181 * _tmp749;
-  const Scalar _tmp1978 = _tmp135 * _tmp1974 - _tmp177 * _tmp1976 - _tmp177 * _tmp1977 + _tmp1975;
-  const Scalar _tmp1979 = _tmp150 * _tmp735 - _tmp150 * _tmp741 - _tmp159 * _tmp185;
-  const Scalar _tmp1980 = -_tmp1536 + _tmp1538;
-  const Scalar _tmp1981 =
-      _tmp1912 * x(8, 0) + _tmp1913 * x(9, 0) + _tmp1914 * x(6, 0) + _tmp1915 * x(7, 0);
-  const Scalar _tmp1982 = _tmp149 * _tmp60;
-  const Scalar _tmp1983 = _tmp354 * _tmp713;
-  const Scalar _tmp1984 = _tmp354 * _tmp719;
-  const Scalar _tmp1985 = 4 * _tmp710;
-  const Scalar _tmp1986 = _tmp1985 * _tmp66;
-  const Scalar _tmp1987 = _tmp3 * p(0, 0);
-  const Scalar _tmp1988 = _tmp1986 * _tmp1987;
-  const Scalar _tmp1989 = _tmp135 * _tmp64;
-  const Scalar _tmp1990 = -_tmp1019 - _tmp650;
-  const Scalar _tmp1991 = _tmp1990 * x(3, 0);
-  const Scalar _tmp1992 = 4 * _tmp716;
-  const Scalar _tmp1993 = _tmp1992 * _tmp62;
-  const Scalar _tmp1994 = _tmp1987 * _tmp1993;
-  const Scalar _tmp1995 = _tmp1990 + _tmp354 * _tmp725 + _tmp354 * _tmp726;
-  const Scalar _tmp1996 = -_tmp1991 * _tmp58 + _tmp1995 - _tmp354 * _tmp58;
-  const Scalar _tmp1997 = _tmp354 * _tmp724;
-  const Scalar _tmp1998 = -_tmp1997 - _tmp354 * _tmp730 + _tmp355 * _tmp722;
-  const Scalar _tmp1999 = _tmp155 * _tmp60;
-  const Scalar _tmp2000 = _tmp354 * _tmp717;
-  const Scalar _tmp2001 = _tmp441 * _tmp690 - _tmp441 * _tmp914 - _tmp691 * _tmp733;
-  const Scalar _tmp2002 = _tmp441 * _tmp553 - _tmp445 * _tmp555;
-  const Scalar _tmp2003 = _tmp2002 * _tmp558;
-  const Scalar _tmp2004 = _tmp1796 * _tmp433;
-  const Scalar _tmp2005 = _tmp1019 * _tmp52;
-  const Scalar _tmp2006 = _tmp39 * _tmp42;
-  const Scalar _tmp2007 = _tmp298 * x(3, 0);
-  const Scalar _tmp2008 = _tmp2005 * x(5, 0) - _tmp2006 * _tmp2007 + _tmp217 * _tmp300 + _tmp858;
-  const Scalar _tmp2009 = _tmp11 * _tmp14;
-  const Scalar _tmp2010 = _tmp125 * _tmp429 + _tmp1896 * _tmp675 - _tmp2007 * _tmp2009 + _tmp607;
-  const Scalar _tmp2011 = _tmp27 * _tmp30;
-  const Scalar _tmp2012 = _tmp1382 * _tmp28;
-  const Scalar _tmp2013 =
-      _tmp113 * _tmp2012 * _tmp739 - _tmp2007 * _tmp2011 + _tmp252 * _tmp316 * x(3, 0);
-  const Scalar _tmp2014 =
-      _tmp2008 * x(3, 0) + _tmp2010 * x(5, 0) + _tmp2013 * x(4, 0) + _tmp294 + _tmp422;
-  const Scalar _tmp2015 = _tmp295 * _tmp57;
-  const Scalar _tmp2016 = 6 * _tmp113;
-  const Scalar _tmp2017 = _tmp2016 * _tmp21;
-  const Scalar _tmp2018 = _tmp427 * _tmp57;
-  const Scalar _tmp2019 = _tmp2016 * _tmp35;
-  const Scalar _tmp2020 = _tmp2019 * _tmp3;
-  const Scalar _tmp2021 = _tmp2017 * x(4, 0);
-  const Scalar _tmp2022 = 6 * _tmp7;
-  const Scalar _tmp2023 = _tmp113 * _tmp2022;
-  const Scalar _tmp2024 = _tmp2 * _tmp2023;
-  const Scalar _tmp2025 =
-      _tmp2020 * x(5, 0) + _tmp2021 * _tmp739 + _tmp2024 * x(3, 0) - _tmp299 - _tmp419;
-  const Scalar _tmp2026 = -_tmp2004 * _tmp50 + _tmp2013 - _tmp2014 * _tmp60 + _tmp2015 * _tmp439 -
-                          _tmp2017 * _tmp311 * _tmp739 + _tmp2018 * _tmp316 + _tmp2025 * _tmp315 +
-                          _tmp295 * _tmp718 - _tmp316 * _tmp434 + _tmp427 * _tmp669 -
-                          _tmp439 * _tmp944;
-  const Scalar _tmp2027 = _tmp2019 * x(3, 0);
-  const Scalar _tmp2028 = _tmp2027 * _tmp311;
-  const Scalar _tmp2029 = _tmp295 * _tmp52;
-  const Scalar _tmp2030 = _tmp1260 * _tmp427 - _tmp2004 * _tmp52 + _tmp2008 - _tmp2014 * _tmp58 +
-                          _tmp2015 * _tmp437 + _tmp2018 * _tmp299 + _tmp2025 * _tmp313 -
-                          _tmp2028 * x(5, 0) + _tmp2029 * _tmp712 - _tmp299 * _tmp434 -
-                          _tmp437 * _tmp944;
-  const Scalar _tmp2031 = _tmp2023 * x(5, 0);
-  const Scalar _tmp2032 = _tmp2031 * _tmp311;
-  const Scalar _tmp2033 = _tmp54 * _tmp668;
-  const Scalar _tmp2034 = _tmp1170 * _tmp295 - _tmp2004 * _tmp54 + _tmp2010 - _tmp2014 * _tmp64 +
-                          _tmp2015 * _tmp419 + _tmp2018 * _tmp310 + _tmp2025 * _tmp309 -
-                          _tmp2032 * x(3, 0) + _tmp2033 * _tmp427 - _tmp310 * _tmp434 -
-                          _tmp419 * _tmp944;
-  const Scalar _tmp2035 = _tmp435 * _tmp683;
-  const Scalar _tmp2036 = -_tmp1049 * _tmp318 - _tmp1176 * _tmp688 -
-                          _tmp153 * (_tmp135 * _tmp2034 + _tmp142 * _tmp2030 + _tmp149 * _tmp2026 +
-                                     _tmp2035 + _tmp314 * _tmp722 + _tmp440 * _tmp681) +
-                          _tmp441 * _tmp687 + _tmp75 * (-_tmp155 * _tmp2026 + _tmp157 * _tmp2030);
-  const Scalar _tmp2037 = _tmp1381 * _tmp50;
-  const Scalar _tmp2038 = -_tmp2037 * x(3, 0) - _tmp572;
-  const Scalar _tmp2039 = _tmp2038 * _tmp340;
-  const Scalar _tmp2040 = _tmp1168 * _tmp339;
-  const Scalar _tmp2041 = _tmp2038 * _tmp347;
-  const Scalar _tmp2042 = _tmp1171 * _tmp339;
-  const Scalar _tmp2043 = 4 * _tmp436;
-  const Scalar _tmp2044 = _tmp59 * p(0, 0);
-  const Scalar _tmp2045 = _tmp57 * x(4, 0);
-  const Scalar _tmp2046 = _tmp2043 * _tmp2044 * _tmp2045;
-  const Scalar _tmp2047 = _tmp1986 * _tmp577 * p(0, 0);
-  const Scalar _tmp2048 = _tmp1174 * _tmp339;
-  const Scalar _tmp2049 = _tmp1164 * _tmp339 - _tmp2038 * _tmp269 + _tmp2038 + _tmp339 * _tmp798;
-  const Scalar _tmp2050 = -_tmp1173 * _tmp339 + _tmp149 * _tmp2049 - _tmp2048 + _tmp440 * _tmp789;
-  const Scalar _tmp2051 = -_tmp155 * _tmp2049;
-  const Scalar _tmp2052 = _tmp339 * _tmp795;
-  const Scalar _tmp2053 = -_tmp1215 * _tmp441 + _tmp441 * _tmp784 - _tmp733 * _tmp785;
-  const Scalar _tmp2054 = _tmp441 * _tmp603;
-  const Scalar _tmp2055 = _tmp133 * _tmp723;
-  const Scalar _tmp2056 = _tmp1731 + _tmp1732 + _tmp1734;
-  const Scalar _tmp2057 =
-      _tmp131 * _tmp1741 + _tmp131 * _tmp672 + _tmp1739 + _tmp1740 - _tmp1743 - _tmp181 * _tmp2056;
-  const Scalar _tmp2058 = _tmp131 * _tmp1750 + _tmp131 * _tmp674 - _tmp132 * _tmp2056 - _tmp1747 -
-                          _tmp1748 + _tmp1749 + _tmp1751 - _tmp1753 + _tmp1755 + _tmp2056;
-  const Scalar _tmp2059 =
-      _tmp131 * _tmp1736 + _tmp131 * _tmp679 - _tmp1722 + _tmp1728 + _tmp1729 - _tmp179 * _tmp2056;
-  const Scalar _tmp2060 = -_tmp1049 * _tmp150 - _tmp1135 * _tmp441 + _tmp1136 * _tmp441 -
-                          _tmp153 * (_tmp135 * _tmp2058 + _tmp140 * _tmp722 + _tmp142 * _tmp2059 +
-                                     _tmp147 * _tmp729 + _tmp149 * _tmp2057 + _tmp2055) +
-                          _tmp75 * (-_tmp155 * _tmp2057 + _tmp157 * _tmp2059);
-  const Scalar _tmp2061 = _tmp1176 * _tmp566;
-  const Scalar _tmp2062 = _tmp2061 * _tmp448 - _tmp326 * p(18, 0);
-  const Scalar _tmp2063 = -_tmp1982;
-  const Scalar _tmp2064 = -_tmp1989;
-  const Scalar _tmp2065 = _tmp532 * _tmp75;
-  const Scalar _tmp2066 = 4 * _tmp1024;
-  const Scalar _tmp2067 = _tmp2066 * _tmp647;
-  const Scalar _tmp2068 = -_tmp1022 * _tmp60 + _tmp1040 - _tmp2067 + _tmp232 - _tmp368;
-  const Scalar _tmp2069 = _tmp652 * _tmp928;
-  const Scalar _tmp2070 = -_tmp1022 * _tmp58 + _tmp1033 - _tmp2069 + _tmp227 - _tmp365;
-  const Scalar _tmp2071 = _tmp2066 * _tmp662;
-  const Scalar _tmp2072 = -_tmp1022 * _tmp64 + _tmp1045 - _tmp2071 + _tmp239 - _tmp373;
-  const Scalar _tmp2073 = _tmp1237 * _tmp1723;
-  const Scalar _tmp2074 = _tmp113 * _tmp3;
-  const Scalar _tmp2075 = _tmp1400 * _tmp27;
-  const Scalar _tmp2076 = _tmp252 * _tmp394;
-  const Scalar _tmp2077 = _tmp287 - _tmp289;
-  const Scalar _tmp2078 = _tmp2012 * _tmp2074 - _tmp2075 * _tmp430 + _tmp2076 * _tmp430 + _tmp2077;
-  const Scalar _tmp2079 = _tmp125 * _tmp305;
-  const Scalar _tmp2080 = _tmp11 * _tmp1746;
-  const Scalar _tmp2081 = _tmp12 * _tmp1696;
-  const Scalar _tmp2082 = _tmp282 - _tmp387;
-  const Scalar _tmp2083 = _tmp2074 * _tmp2081 + _tmp2079 * _tmp430 - _tmp2080 * _tmp430 + _tmp2082;
-  const Scalar _tmp2084 = -_tmp1015 * _tmp39 - _tmp217 * _tmp432 + _tmp291 +
-                          std::pow(_tmp423, Scalar(2)) * _tmp900 + _tmp956;
-  const Scalar _tmp2085 = _tmp2078 * x(4, 0) + _tmp2083 * x(5, 0) + _tmp2084 * x(3, 0) +
-                          _tmp291 * _tmp418 - 2 * _tmp424 - _tmp896;
-  const Scalar _tmp2086 = 2 * _tmp427;
-  const Scalar _tmp2087 = _tmp1724 * std::pow(_tmp433, Scalar(2));
-  const Scalar _tmp2088 = -_tmp401;
-  const Scalar _tmp2089 = -_tmp310;
-  const Scalar _tmp2090 = _tmp2019 *
-                              [&]() {
-                                const Scalar base = x(3, 0);
-                                return base * base * base;
-                              }() +
-                          _tmp2021 * _tmp3 + _tmp2031 * _tmp3 + _tmp2088 + _tmp2089 - 6 * _tmp436;
-  const Scalar _tmp2091 = _tmp1167 * _tmp2086 + _tmp2018 * _tmp2043 - _tmp2020 * _tmp311 -
-                          _tmp2043 * _tmp434 + _tmp2073 + _tmp2084 - _tmp2085 * _tmp58 -
-                          _tmp2087 * _tmp52 + _tmp2090 * _tmp313;
-  const Scalar _tmp2092 = _tmp1723 * _tmp716;
-  const Scalar _tmp2093 = _tmp3 * _tmp311;
-  const Scalar _tmp2094 = 4 * _tmp434 * x(3, 0);
-  const Scalar _tmp2095 = _tmp427 * x(3, 0);
-  const Scalar _tmp2096 = _tmp1992 * _tmp2095 - _tmp2017 * _tmp2093 + _tmp2078 - _tmp2085 * _tmp60 +
-                          _tmp2086 * _tmp718 - _tmp2087 * _tmp50 + _tmp2090 * _tmp315 + _tmp2092 -
-                          _tmp2094 * _tmp394;
-  const Scalar _tmp2097 = std::pow(_tmp435, Scalar(2)) * _tmp588;
-  const Scalar _tmp2098 = _tmp1723 * _tmp710;
-  const Scalar _tmp2099 = _tmp1170 * _tmp2086 + _tmp1985 * _tmp2095 - _tmp2023 * _tmp2093 +
-                          _tmp2083 - _tmp2085 * _tmp64 - _tmp2087 * _tmp54 + _tmp2090 * _tmp309 -
-                          _tmp2094 * _tmp305 + _tmp2098;
-  const Scalar _tmp2100 = _tmp1725 * _tmp398;
-  const Scalar _tmp2101 = _tmp1432 * _tmp50;
-  const Scalar _tmp2102 = -_tmp2075 * _tmp820 + _tmp2101 * x(3, 0) + _tmp252 * _tmp428 + _tmp572;
-  const Scalar _tmp2103 =
-      _tmp113 * _tmp2081 * _tmp577 + _tmp125 * _tmp404 * x(3, 0) - _tmp2080 * _tmp820;
-  const Scalar _tmp2104 = _tmp1014 * _tmp39;
-  const Scalar _tmp2105 = _tmp2005 * x(4, 0) - _tmp2104 * _tmp820 + _tmp217 * _tmp392 + _tmp830;
-  const Scalar _tmp2106 =
-      _tmp2102 * x(4, 0) + _tmp2103 * x(5, 0) + _tmp2105 * x(3, 0) + _tmp382 + _tmp421;
-  const Scalar _tmp2107 = _tmp2017 * _tmp4;
-  const Scalar _tmp2108 =
-      _tmp2020 * x(4, 0) + _tmp2031 * _tmp577 + _tmp2107 * x(3, 0) - _tmp391 - _tmp439;
-  const Scalar _tmp2109 = _tmp1118 * _tmp437 + _tmp1167 * _tmp389 + _tmp1239 * _tmp427 +
-                          _tmp2018 * _tmp391 - _tmp2028 * x(4, 0) - _tmp2100 * _tmp52 + _tmp2105 -
-                          _tmp2106 * _tmp58 + _tmp2108 * _tmp313 - _tmp391 * _tmp434 -
-                          _tmp400 * _tmp437;
-  const Scalar _tmp2110 = _tmp389 * _tmp50;
-  const Scalar _tmp2111 = _tmp2021 * _tmp311;
-  const Scalar _tmp2112 = _tmp1118 * _tmp439 + _tmp2018 * _tmp401 - _tmp2100 * _tmp50 + _tmp2102 -
-                          _tmp2106 * _tmp60 + _tmp2108 * _tmp315 + _tmp2110 * _tmp712 -
-                          _tmp2111 * x(3, 0) - _tmp400 * _tmp439 - _tmp401 * _tmp434 +
-                          _tmp427 * _tmp799;
-  const Scalar _tmp2113 = _tmp389 * _tmp54;
-  const Scalar _tmp2114 = _tmp54 * _tmp793;
-  const Scalar _tmp2115 = _tmp398 * _tmp54;
-  const Scalar _tmp2116 = _tmp1118 * _tmp419 - _tmp1725 * _tmp2115 + _tmp2018 * _tmp404 -
-                          _tmp2023 * _tmp311 * _tmp577 + _tmp2103 - _tmp2106 * _tmp64 +
-                          _tmp2108 * _tmp309 + _tmp2113 * _tmp712 + _tmp2114 * _tmp427 -
-                          _tmp400 * _tmp419 - _tmp404 * _tmp434;
-  const Scalar _tmp2117 = _tmp405 * _tmp723;
-  const Scalar _tmp2118 = -_tmp1176 * _tmp812 -
-                          _tmp153 * (_tmp135 * _tmp2116 + _tmp142 * _tmp2109 + _tmp149 * _tmp2112 +
-                                     _tmp2117 + _tmp399 * _tmp722 + _tmp440 * _tmp805) +
-                          _tmp441 * _tmp810 - _tmp733 * _tmp811 +
-                          _tmp75 * (-_tmp155 * _tmp2112 + _tmp157 * _tmp2109);
-  const Scalar _tmp2119 = 4 * _tmp297;
-  const Scalar _tmp2120 = _tmp1938 * _tmp21 * _tmp2119;
-  const Scalar _tmp2121 = _tmp2120 * _tmp671;
-  const Scalar _tmp2122 = _tmp2119 * _tmp35;
-  const Scalar _tmp2123 = _tmp2044 * _tmp2122;
-  const Scalar _tmp2124 = _tmp2123 * _tmp671;
-  const Scalar _tmp2125 = _tmp483 * _tmp533;
-  const Scalar _tmp2126 =
-      -_tmp2125 * _tmp758 - _tmp2125 * _tmp760 - _tmp630 * _tmp762 - _tmp630 * _tmp763;
-  const Scalar _tmp2127 =
-      _tmp2125 * _tmp765 - _tmp2125 * _tmp766 - _tmp630 * _tmp767 + _tmp630 * _tmp768;
-  const Scalar _tmp2128 =
-      -_tmp2125 * _tmp762 + _tmp2125 * _tmp763 - _tmp630 * _tmp758 + _tmp630 * _tmp760;
-  const Scalar _tmp2129 =
-      -_tmp2125 * _tmp767 - _tmp2125 * _tmp768 + _tmp630 * _tmp765 + _tmp630 * _tmp766;
-  const Scalar _tmp2130 = -_tmp155 * _tmp672;
-  const Scalar _tmp2131 = _tmp330 * _tmp723;
-  const Scalar _tmp2132 = _tmp1750 + _tmp674;
-  const Scalar _tmp2133 = _tmp135 * _tmp2132 - _tmp1934 - _tmp1935 + _tmp2131;
-  const Scalar _tmp2134 = -_tmp333 * _tmp445 - _tmp441 * _tmp744 + _tmp441 * _tmp890;
-  const Scalar _tmp2135 =
-      _tmp2126 * x(9, 0) + _tmp2127 * x(8, 0) + _tmp2128 * x(6, 0) + _tmp2129 * x(7, 0);
-  const Scalar _tmp2136 = -_tmp1318 * _tmp60 + _tmp1321 + _tmp2067 - _tmp231 - _tmp232;
-  const Scalar _tmp2137 = -_tmp1318 * _tmp58 + _tmp1323 + _tmp2069 - _tmp223 - _tmp227;
-  const Scalar _tmp2138 = -_tmp1318 * _tmp64 + _tmp1325 + _tmp2071 - _tmp239 - _tmp241;
-  const Scalar _tmp2139 =
-      -_tmp363 * _tmp762 - _tmp363 * _tmp763 - _tmp522 * _tmp758 - _tmp522 * _tmp760;
-  const Scalar _tmp2140 =
-      -_tmp363 * _tmp767 + _tmp363 * _tmp768 + _tmp522 * _tmp765 - _tmp522 * _tmp766;
-  const Scalar _tmp2141 =
-      -_tmp363 * _tmp758 + _tmp363 * _tmp760 - _tmp522 * _tmp762 + _tmp522 * _tmp763;
-  const Scalar _tmp2142 =
-      _tmp363 * _tmp765 + _tmp363 * _tmp766 - _tmp522 * _tmp767 - _tmp522 * _tmp768;
-  const Scalar _tmp2143 = -_tmp1575 + _tmp1577;
-  const Scalar _tmp2144 = _tmp558 * (_tmp356 * _tmp553 - _tmp360 * _tmp555);
-  const Scalar _tmp2145 = _tmp1821 - _tmp1823;
-  const Scalar _tmp2146 = _tmp354 * _tmp787;
-  const Scalar _tmp2147 = -_tmp1215 * _tmp356 -
-                          _tmp153 * (-_tmp1226 * _tmp339 + _tmp2146 - _tmp354 * _tmp790) +
-                          _tmp350 * _tmp690 - _tmp698 * _tmp785;
-  const Scalar _tmp2148 = _tmp566 * _tmp691;
-  const Scalar _tmp2149 = _tmp1991 + _tmp354;
-  const Scalar _tmp2150 = _tmp1983 - _tmp2149 * _tmp64 + _tmp354 * _tmp711;
-  const Scalar _tmp2151 = _tmp1984 + _tmp2000 - _tmp2149 * _tmp60;
-  const Scalar _tmp2152 = _tmp1995 - _tmp2149 * _tmp58;
-  const Scalar _tmp2153 =
-      _tmp2139 * x(9, 0) + _tmp2140 * x(8, 0) + _tmp2141 * x(6, 0) + _tmp2142 * x(7, 0);
-  const Scalar _tmp2154 = _tmp80 * _tmp915;
-  const Scalar _tmp2155 = _tmp894 - _tmp906;
-  const Scalar _tmp2156 = -_tmp903 + _tmp904;
-  const Scalar _tmp2157 = -_tmp1288 - _tmp894;
-  const Scalar _tmp2158 = -_tmp1287 - _tmp904;
-  const Scalar _tmp2159 = _tmp354 * _tmp746;
-  const Scalar _tmp2160 = -_tmp153 * (_tmp1946 - _tmp1948 - _tmp2159) + _tmp331 * _tmp690 -
-                          _tmp331 * _tmp914 - _tmp335 * _tmp915;
-  const Scalar _tmp2161 = -_tmp1821 + _tmp1823;
-  const Scalar _tmp2162 = _tmp354 * _tmp753;
-  const Scalar _tmp2163 = -_tmp1825 - _tmp1826 - _tmp2162 - _tmp354 * _tmp750 + _tmp355 * _tmp751;
-  const Scalar _tmp2164 =
-      -_tmp1135 * _tmp356 + _tmp150 * _tmp690 - _tmp150 * _tmp914 + _tmp75 * (-_tmp1829 + _tmp1830);
-  const Scalar _tmp2165 = _tmp354 * _tmp798;
-  const Scalar _tmp2166 = _tmp354 * _tmp800;
-  const Scalar _tmp2167 = _tmp52 * _tmp900;
-  const Scalar _tmp2168 = -_tmp2167 * x(4, 0) - _tmp830;
-  const Scalar _tmp2169 = _tmp165 * _tmp2168;
-  const Scalar _tmp2170 = _tmp2165 + _tmp2166 - _tmp2169;
-  const Scalar _tmp2171 = _tmp354 * _tmp803;
-  const Scalar _tmp2172 = _tmp167 * _tmp2168;
-  const Scalar _tmp2173 = _tmp2171 - _tmp2172 + _tmp354 * _tmp802;
-  const Scalar _tmp2174 = _tmp354 * _tmp808;
-  const Scalar _tmp2175 = -_tmp163 * _tmp2168 + _tmp2168 + _tmp354 * _tmp794 + _tmp354 * _tmp795;
-  const Scalar _tmp2176 = _tmp1225 * _tmp399 + _tmp142 * _tmp2175 - _tmp2174 - _tmp354 * _tmp806;
-  const Scalar _tmp2177 = _tmp157 * _tmp2175;
-  const Scalar _tmp2178 = _tmp356 * _tmp810 - _tmp691 * _tmp812 - _tmp698 * _tmp811;
-  const Scalar _tmp2179 = _tmp1575 - _tmp1577;
-  const Scalar _tmp2180 = std::pow(_tmp354, Scalar(2));
-  const Scalar _tmp2181 = _tmp2180 * _tmp696;
-  const Scalar _tmp2182 = -_tmp163 * _tmp900 + _tmp900;
-  const Scalar _tmp2183 = _tmp66 * p(0, 0);
-  const Scalar _tmp2184 = 4 * _tmp2183;
-  const Scalar _tmp2185 = _tmp167 * _tmp899;
-  const Scalar _tmp2186 = -_tmp2167 * x(5, 0) - _tmp858;
-  const Scalar _tmp2187 = _tmp167 * _tmp2186;
-  const Scalar _tmp2188 = _tmp354 * _tmp676;
-  const Scalar _tmp2189 = -_tmp2187 + _tmp2188 + _tmp354 * _tmp674;
-  const Scalar _tmp2190 = _tmp165 * _tmp2186;
-  const Scalar _tmp2191 = _tmp354 * _tmp672;
-  const Scalar _tmp2192 = _tmp354 * _tmp670;
-  const Scalar _tmp2193 = -_tmp2190 + _tmp2191 + _tmp2192;
-  const Scalar _tmp2194 = -_tmp163 * _tmp2186 + _tmp2186 + _tmp354 * _tmp678 + _tmp354 * _tmp679;
-  const Scalar _tmp2195 = _tmp354 * _tmp684;
-  const Scalar _tmp2196 = _tmp1225 * _tmp314 + _tmp142 * _tmp2194 - _tmp2195 - _tmp354 * _tmp682;
-  const Scalar _tmp2197 = _tmp157 * _tmp2194;
-  const Scalar _tmp2198 = -_tmp318 * _tmp914 + _tmp356 * _tmp687 - _tmp688 * _tmp691;
-  const Scalar _tmp2199 = _tmp520 * _tmp75;
-  const Scalar _tmp2200 = _tmp554 * _tmp80;
-  const Scalar _tmp2201 = _tmp2200 * _tmp557;
-  const Scalar _tmp2202 = _tmp483 * _tmp514;
-  const Scalar _tmp2203 = -_tmp196 * _tmp762 - _tmp196 * _tmp763 - _tmp2202 * _tmp758 -
-                          _tmp2202 * _tmp760 + _tmp765 + _tmp766;
-  const Scalar _tmp2204 = -_tmp196 * _tmp767 + _tmp196 * _tmp768 + _tmp2202 * _tmp765 -
-                          _tmp2202 * _tmp766 + _tmp758 - _tmp760;
-  const Scalar _tmp2205 = _tmp196 * _tmp765 + _tmp196 * _tmp766 - _tmp2202 * _tmp767 -
-                          _tmp2202 * _tmp768 - _tmp762 - _tmp763;
-  const Scalar _tmp2206 = -_tmp196 * _tmp758 + _tmp196 * _tmp760 - _tmp2202 * _tmp762 +
-                          _tmp2202 * _tmp763 + _tmp767 - _tmp768;
-  const Scalar _tmp2207 = _tmp406 * _tmp603;
-  const Scalar _tmp2208 = _tmp509 * _tmp75;
-  const Scalar _tmp2209 = _tmp498 * _tmp75;
-  const Scalar _tmp2210 = _tmp1104 * _tmp332;
-  const Scalar _tmp2211 = _tmp150 * _tmp603;
-  const Scalar _tmp2212 = _tmp501 * _tmp75;
-  const Scalar _tmp2213 =
-      _tmp2203 * x(9, 0) + _tmp2204 * x(8, 0) + _tmp2205 * x(7, 0) + _tmp2206 * x(6, 0);
-  const Scalar _tmp2214 = _tmp350 * _tmp603;
-  const Scalar _tmp2215 = _tmp506 * _tmp75;
-  const Scalar _tmp2216 = _tmp318 * _tmp603;
-  const Scalar _tmp2217 = _tmp479 * _tmp75;
-  const Scalar _tmp2218 = _tmp318 * _tmp553 - _tmp322 * _tmp555;
-  const Scalar _tmp2219 = _tmp2218 * _tmp558;
-  const Scalar _tmp2220 = _tmp1724 * std::pow(_tmp308, Scalar(2));
-  const Scalar _tmp2221 = _tmp2 * _tmp311;
-  const Scalar _tmp2222 = _tmp113 * _tmp2;
-  const Scalar _tmp2223 = _tmp2012 * _tmp2222 - _tmp2075 * _tmp304 + _tmp2076 * _tmp304 + _tmp2077;
-  const Scalar _tmp2224 = _tmp1210 * _tmp900;
-  const Scalar _tmp2225 = _tmp217 * _tmp390;
-  const Scalar _tmp2226 = _tmp291 - _tmp293;
-  const Scalar _tmp2227 = -_tmp2104 * _tmp304 + _tmp2222 * _tmp2224 + _tmp2225 * _tmp304 + _tmp2226;
-  const Scalar _tmp2228 = -_tmp11 * _tmp1791 - _tmp125 * _tmp307 + _tmp1683 +
-                          _tmp1695 * std::pow(_tmp284, Scalar(2)) + _tmp282;
-  const Scalar _tmp2229 = -_tmp1783 + _tmp2223 * x(4, 0) + _tmp2227 * x(3, 0) + _tmp2228 * x(5, 0) +
-                          2 * _tmp283 - 2 * _tmp285;
-  const Scalar _tmp2230 = -_tmp437;
-  const Scalar _tmp2231 = _tmp2 * _tmp2021 + _tmp2 * _tmp2027 - _tmp2022 * _tmp297 +
-                          _tmp2023 *
-                              [&]() {
-                                const Scalar base = x(5, 0);
-                                return base * base * base;
-                              }() +
-                          _tmp2088 + _tmp2230;
-  const Scalar _tmp2232 = _tmp2015 * _tmp2122 - _tmp2019 * _tmp2221 + 2 * _tmp2029 * _tmp668 +
-                          _tmp2073 - _tmp2122 * _tmp944 - _tmp2220 * _tmp52 + _tmp2227 -
-                          _tmp2229 * _tmp58 + _tmp2231 * _tmp313;
-  const Scalar _tmp2233 = _tmp2119 * _tmp944;
-  const Scalar _tmp2234 = 2 * _tmp295;
-  const Scalar _tmp2235 = _tmp2015 * _tmp2119;
-  const Scalar _tmp2236 = -_tmp2017 * _tmp2221 + _tmp2092 - _tmp21 * _tmp2233 + _tmp21 * _tmp2235 -
-                          _tmp2220 * _tmp50 + _tmp2223 - _tmp2229 * _tmp60 + _tmp2231 * _tmp315 +
-                          _tmp2234 * _tmp669;
-  const Scalar _tmp2237 = -_tmp2024 * _tmp311 + _tmp2033 * _tmp2234 + _tmp2098 - _tmp2220 * _tmp54 +
-                          _tmp2228 - _tmp2229 * _tmp64 + _tmp2231 * _tmp309 - _tmp2233 * _tmp7 +
-                          _tmp2235 * _tmp7;
-  const Scalar _tmp2238 = 2 * std::pow(_tmp312, Scalar(2));
-  const Scalar _tmp2239 = _tmp1051 * _tmp318;
-  const Scalar _tmp2240 = _tmp1488 - _tmp2011 * _tmp302 + _tmp2101 * x(5, 0) + _tmp252 * _tmp303;
-  const Scalar _tmp2241 = _tmp1179 + _tmp1243 * _tmp1896 + _tmp125 * _tmp393 - _tmp2009 * _tmp302;
-  const Scalar _tmp2242 = _tmp113 * _tmp1181 * _tmp2224 + _tmp1262 * _tmp217 - _tmp2006 * _tmp302;
-  const Scalar _tmp2243 =
-      _tmp2240 * x(4, 0) + _tmp2241 * x(5, 0) + _tmp2242 * x(3, 0) + _tmp290 + _tmp388;
-  const Scalar _tmp2244 =
-      _tmp1181 * _tmp2027 + _tmp2024 * x(4, 0) + _tmp2107 * x(5, 0) - _tmp316 - _tmp404;
-  const Scalar _tmp2245 = _tmp1796 * _tmp398;
-  const Scalar _tmp2246 = _tmp1118 * _tmp316 + _tmp2015 * _tmp401 + _tmp2110 * _tmp668 -
-                          _tmp2111 * x(5, 0) + _tmp2240 - _tmp2243 * _tmp60 + _tmp2244 * _tmp315 -
-                          _tmp2245 * _tmp50 + _tmp295 * _tmp799 - _tmp316 * _tmp400 -
-                          _tmp401 * _tmp944;
-  const Scalar _tmp2247 = _tmp405 * _tmp683;
-  const Scalar _tmp2248 = _tmp1118 * _tmp310 - _tmp1796 * _tmp2115 + _tmp2015 * _tmp404 -
-                          _tmp2032 * x(4, 0) + _tmp2113 * _tmp668 + _tmp2114 * _tmp295 + _tmp2241 -
-                          _tmp2243 * _tmp64 + _tmp2244 * _tmp309 - _tmp310 * _tmp400 -
-                          _tmp404 * _tmp944;
-  const Scalar _tmp2249 = _tmp1118 * _tmp299 - _tmp1181 * _tmp2019 * _tmp311 + _tmp1260 * _tmp389 +
-                          _tmp2015 * _tmp391 + _tmp2029 * _tmp793 + _tmp2242 - _tmp2243 * _tmp58 +
-                          _tmp2244 * _tmp313 - _tmp2245 * _tmp52 - _tmp299 * _tmp400 -
-                          _tmp391 * _tmp944;
-  const Scalar _tmp2250 = -_tmp1254 * _tmp318 -
-                          _tmp153 * (_tmp1268 * _tmp399 + _tmp135 * _tmp2248 + _tmp142 * _tmp2249 +
-                                     _tmp149 * _tmp2246 + _tmp2247 + _tmp317 * _tmp805) +
-                          _tmp406 * _tmp687 - _tmp688 * _tmp811 +
-                          _tmp75 * (-_tmp155 * _tmp2246 + _tmp157 * _tmp2249);
-  const Scalar _tmp2251 = _tmp2 * _tmp928;
-  const Scalar _tmp2252 = _tmp1190 * _tmp2251;
-  const Scalar _tmp2253 = _tmp137 - _tmp1789 * _tmp58 + _tmp1806 - _tmp199 - _tmp2252;
-  const Scalar _tmp2254 = _tmp1186 * _tmp2251;
-  const Scalar _tmp2255 = _tmp145 - _tmp1789 * _tmp60 + _tmp1799 - _tmp201 - _tmp2254;
-  const Scalar _tmp2256 = _tmp2251 * _tmp609;
-  const Scalar _tmp2257 = _tmp119 - _tmp1789 * _tmp64 + _tmp1816 - _tmp197 * _tmp64 - _tmp2256;
-  const Scalar _tmp2258 = -_tmp1488 - _tmp2037 * x(5, 0);
-  const Scalar _tmp2259 = _tmp2258 * _tmp347;
-  const Scalar _tmp2260 = _tmp2119 * _tmp2183;
-  const Scalar _tmp2261 = _tmp2045 * _tmp7;
-  const Scalar _tmp2262 = _tmp2260 * _tmp2261;
-  const Scalar _tmp2263 = _tmp1261 * _tmp339;
-  const Scalar _tmp2264 = _tmp2045 * _tmp2123;
-  const Scalar _tmp2265 = _tmp2258 * _tmp340;
-  const Scalar _tmp2266 = _tmp1266 * _tmp339;
-  const Scalar _tmp2267 = _tmp1270 * _tmp339;
-  const Scalar _tmp2268 = _tmp1256 * _tmp339 + _tmp1257 * _tmp339 - _tmp2258 * _tmp269 + _tmp2258;
-  const Scalar _tmp2269 = -_tmp1269 * _tmp339 + _tmp149 * _tmp2268 - _tmp2267 + _tmp317 * _tmp789;
-  const Scalar _tmp2270 = _tmp1263 * _tmp339;
-  const Scalar _tmp2271 = -_tmp155 * _tmp2268;
-  const Scalar _tmp2272 = -_tmp1215 * _tmp318 + _tmp350 * _tmp687 - _tmp688 * _tmp785;
-  const Scalar _tmp2273 = _tmp1263 * _tmp157;
-  const Scalar _tmp2274 = _tmp2239 * _tmp325 - _tmp326 * p(20, 0);
-  const Scalar _tmp2275 = _tmp480 * _tmp483;
-  const Scalar _tmp2276 = _tmp157 * _tmp58;
-  const Scalar _tmp2277 = _tmp142 * _tmp58;
-  const Scalar _tmp2278 = -_tmp177 * _tmp64 - _tmp1898 * _tmp64 + _tmp1905;
-  const Scalar _tmp2279 = _tmp2 * p(0, 0);
-  const Scalar _tmp2280 = _tmp1237 * _tmp1942;
-  const Scalar _tmp2281 = _tmp2279 * _tmp2280;
-  const Scalar _tmp2282 = _tmp1993 * _tmp2279;
-  const Scalar _tmp2283 = _tmp671 * _tmp7;
-  const Scalar _tmp2284 = _tmp2260 * _tmp2283;
-  const Scalar _tmp2285 =
-      -_tmp2275 * _tmp758 - _tmp2275 * _tmp760 - _tmp563 * _tmp762 - _tmp563 * _tmp763;
-  const Scalar _tmp2286 =
-      _tmp2275 * _tmp765 - _tmp2275 * _tmp766 - _tmp563 * _tmp767 + _tmp563 * _tmp768;
-  const Scalar _tmp2287 =
-      -_tmp2275 * _tmp762 + _tmp2275 * _tmp763 - _tmp563 * _tmp758 + _tmp563 * _tmp760;
-  const Scalar _tmp2288 =
-      -_tmp2275 * _tmp767 - _tmp2275 * _tmp768 + _tmp563 * _tmp765 + _tmp563 * _tmp766;
-  const Scalar _tmp2289 = -_tmp2276;
-  const Scalar _tmp2290 = -_tmp2277;
-  const Scalar _tmp2291 = _tmp330 * _tmp683;
-  const Scalar _tmp2292 = _tmp1811 + _tmp1813 + _tmp714;
-  const Scalar _tmp2293 = _tmp135 * _tmp2292 - _tmp1908 - _tmp1909 + _tmp2291;
-  const Scalar _tmp2294 = -_tmp318 * _tmp744 - _tmp322 * _tmp333 + _tmp331 * _tmp687;
-  const Scalar _tmp2295 =
-      _tmp2285 * x(9, 0) + _tmp2286 * x(8, 0) + _tmp2287 * x(6, 0) + _tmp2288 * x(7, 0);
-  const Scalar _tmp2296 = _tmp1785 + _tmp1786 + _tmp1787 + _tmp1849;
-  const Scalar _tmp2297 = _tmp2296 * x(5, 0);
-  const Scalar _tmp2298 = _tmp131 * _tmp1794 + _tmp131 * _tmp1795 + _tmp1797 - _tmp1798;
-  const Scalar _tmp2299 = -_tmp143 - _tmp145 + _tmp2254 - _tmp2297 * _tmp60 + _tmp2298;
-  const Scalar _tmp2300 = _tmp131 * _tmp1811 + _tmp131 * _tmp1813 - _tmp1809 - _tmp1810 + _tmp1812 -
-                          _tmp1814 + _tmp1815 + _tmp2296;
-  const Scalar _tmp2301 = -_tmp119 - _tmp131 * _tmp64 + _tmp2256 - _tmp2297 * _tmp64 + _tmp2300;
-  const Scalar _tmp2302 = _tmp131 * _tmp1803 + _tmp131 * _tmp1805 - _tmp1802 + _tmp1804;
-  const Scalar _tmp2303 = -_tmp137 - _tmp139 + _tmp2252 - _tmp2297 * _tmp58 + _tmp2302;
-  const Scalar _tmp2304 = _tmp133 * _tmp683;
-  const Scalar _tmp2305 = _tmp147 * _tmp681 + _tmp2304 + _tmp314 * _tmp751;
-  const Scalar _tmp2306 = -_tmp1135 * _tmp318 + _tmp150 * _tmp687 - _tmp150 * _tmp921;
-  const Scalar _tmp2307 = _tmp150 * _tmp553 - _tmp159 * _tmp555;
-  const Scalar _tmp2308 = _tmp2307 * _tmp558;
-  const Scalar _tmp2309 = _tmp1193 * _tmp339;
-  const Scalar _tmp2310 = -_tmp1189 * _tmp339 + _tmp147 * _tmp789 - _tmp1871 - _tmp1873 - _tmp2309;
-  const Scalar _tmp2311 =
-      -_tmp1215 * _tmp150 + _tmp150 * _tmp784 + _tmp75 * (-_tmp1875 + _tmp1876) - _tmp755 * _tmp785;
-  const Scalar _tmp2312 = _tmp131 + _tmp2297;
-  const Scalar _tmp2313 = -_tmp121 + _tmp1791;
-  const Scalar _tmp2314 = _tmp1808 + _tmp2300 - _tmp2312 * _tmp64 + _tmp2313 * _tmp309;
-  const Scalar _tmp2315 = _tmp1793 + _tmp2298 - _tmp2312 * _tmp60 + _tmp2313 * _tmp315;
-  const Scalar _tmp2316 = _tmp1801 + _tmp2302 - _tmp2312 * _tmp58 + _tmp2313 * _tmp313;
-  const Scalar _tmp2317 = _tmp131 * _tmp574;
-  const Scalar _tmp2318 = -_tmp1714 * _tmp2317 + _tmp1717;
-  const Scalar _tmp2319 = -_tmp1706 * _tmp2317 + _tmp1711;
-  const Scalar _tmp2320 = -_tmp1089 * _tmp1837 + _tmp131 * _tmp1684 + _tmp1703;
-  const Scalar _tmp2321 = std::pow(_tmp133, Scalar(2)) * _tmp588;
-  const Scalar _tmp2322 =
-      -_tmp162 * _tmp767 + _tmp162 * _tmp768 + _tmp503 * _tmp765 - _tmp503 * _tmp766;
-  const Scalar _tmp2323 =
-      -_tmp162 * _tmp762 - _tmp162 * _tmp763 - _tmp503 * _tmp758 - _tmp503 * _tmp760;
-  const Scalar _tmp2324 =
-      -_tmp162 * _tmp758 + _tmp162 * _tmp760 - _tmp503 * _tmp762 + _tmp503 * _tmp763;
-  const Scalar _tmp2325 =
-      _tmp162 * _tmp765 + _tmp162 * _tmp766 - _tmp503 * _tmp767 - _tmp503 * _tmp768;
-  const Scalar _tmp2326 = _tmp330 * _tmp752;
-  const Scalar _tmp2327 = _tmp1840 - _tmp1841;
-  const Scalar _tmp2328 =
-      _tmp1136 * _tmp331 - _tmp150 * _tmp744 -
-      _tmp153 * (_tmp135 * _tmp2327 - _tmp1881 - _tmp1883 - _tmp1976 - _tmp1977 + _tmp2326) -
-      _tmp159 * _tmp333 + _tmp75 * (_tmp1886 - _tmp1887);
-  const Scalar _tmp2329 = _tmp1760 + _tmp1761 + _tmp1762;
-  const Scalar _tmp2330 =
-      _tmp1263 * _tmp131 + _tmp131 * _tmp1768 + _tmp1769 + _tmp1770 - _tmp1771 - _tmp179 * _tmp2329;
-  const Scalar _tmp2331 =
-      _tmp1256 * _tmp131 + _tmp131 * _tmp1764 + _tmp1758 - _tmp1759 + _tmp1766 - _tmp181 * _tmp2329;
-  const Scalar _tmp2332 = _tmp1265 * _tmp131 + _tmp131 * _tmp1777 - _tmp132 * _tmp2329 + _tmp1773 -
-                          _tmp1774 + _tmp1775 - _tmp1776 - _tmp1778 + _tmp1779 + _tmp2329;
-  const Scalar _tmp2333 = _tmp405 * _tmp752;
-  const Scalar _tmp2334 = -_tmp1254 * _tmp150 + _tmp150 * _tmp810 -
-                          _tmp153 * (_tmp135 * _tmp2332 + _tmp142 * _tmp2330 + _tmp147 * _tmp805 +
-                                     _tmp149 * _tmp2331 + _tmp2333 + _tmp399 * _tmp751) +
-                          _tmp75 * (-_tmp155 * _tmp2331 + _tmp157 * _tmp2330) - _tmp755 * _tmp811;
-  const Scalar _tmp2335 =
-      _tmp2322 * x(8, 0) + _tmp2323 * x(9, 0) + _tmp2324 * x(6, 0) + _tmp2325 * x(7, 0);
-  const Scalar _tmp2336 = -_tmp345 * _tmp555 + _tmp350 * _tmp553;
-  const Scalar _tmp2337 = _tmp2336 * _tmp558;
-  const Scalar _tmp2338 = -_tmp1419 - _tmp1668;
-  const Scalar _tmp2339 = -_tmp1408 - _tmp1665;
-  const Scalar _tmp2340 = _tmp1054 - _tmp1058;
-  const Scalar _tmp2341 = -_tmp1867 + _tmp1869;
-  const Scalar _tmp2342 = _tmp566 * _tmp785;
-  const Scalar _tmp2343 = -_tmp1155 - _tmp1432;
-  const Scalar _tmp2344 = _tmp2343 * x(4, 0);
-  const Scalar _tmp2345 = _tmp2344 + _tmp339;
-  const Scalar _tmp2346 = _tmp1240 * _tmp339;
-  const Scalar _tmp2347 = _tmp1238 * _tmp339;
-  const Scalar _tmp2348 = -_tmp2345 * _tmp58 + _tmp2346 + _tmp2347;
-  const Scalar _tmp2349 = _tmp1246 * _tmp339 + _tmp1247 * _tmp339 + _tmp2343;
-  const Scalar _tmp2350 = -_tmp2345 * _tmp60 + _tmp2349;
-  const Scalar _tmp2351 = _tmp1244 * _tmp339;
-  const Scalar _tmp2352 = _tmp1242 * _tmp339 - _tmp2345 * _tmp64 + _tmp2351;
-  const Scalar _tmp2353 = _tmp1251 * _tmp339;
-  const Scalar _tmp2354 = -_tmp1250 * _tmp339 - _tmp2353 + _tmp343 * _tmp805;
-  const Scalar _tmp2355 = _tmp350 * _tmp810 - _tmp783 * _tmp811 - _tmp785 * _tmp812;
-  const Scalar _tmp2356 = -_tmp2039 + _tmp2040 + _tmp2052;
-  const Scalar _tmp2357 = -_tmp2041 + _tmp2042 + _tmp339 * _tmp802;
-  const Scalar _tmp2358 = -_tmp1054 + _tmp1058;
-  const Scalar _tmp2359 = _tmp1419 - _tmp1421;
-  const Scalar _tmp2360 = _tmp1408 - _tmp1414;
-  const Scalar _tmp2361 =
-      _tmp353 * _tmp765 + _tmp353 * _tmp766 - _tmp508 * _tmp767 - _tmp508 * _tmp768;
-  const Scalar _tmp2362 =
-      -_tmp353 * _tmp758 + _tmp353 * _tmp760 - _tmp508 * _tmp762 + _tmp508 * _tmp763;
-  const Scalar _tmp2363 =
-      -_tmp353 * _tmp762 - _tmp353 * _tmp763 - _tmp508 * _tmp758 - _tmp508 * _tmp760;
-  const Scalar _tmp2364 =
-      -_tmp353 * _tmp767 + _tmp353 * _tmp768 + _tmp508 * _tmp765 - _tmp508 * _tmp766;
-  const Scalar _tmp2365 =
-      _tmp2361 * x(7, 0) + _tmp2362 * x(6, 0) + _tmp2363 * x(9, 0) + _tmp2364 * x(8, 0);
-  const Scalar _tmp2366 = _tmp1265 * _tmp339 - _tmp2259 + _tmp2266;
-  const Scalar _tmp2367 = _tmp2263 - _tmp2265 + _tmp2270;
-  const Scalar _tmp2368 = -_tmp1381 * _tmp269 + _tmp1381;
-  const Scalar _tmp2369 = std::pow(_tmp339, Scalar(2));
-  const Scalar _tmp2370 = _tmp1213 * _tmp2369;
-  const Scalar _tmp2371 = _tmp1380 * _tmp347;
-  const Scalar _tmp2372 = _tmp1233 * _tmp339;
-  const Scalar _tmp2373 = -_tmp153 * (_tmp1234 * _tmp339 - _tmp1952 - _tmp2372) +
-                          _tmp331 * _tmp784 - _tmp333 * _tmp345 - _tmp350 * _tmp744;
-  const Scalar _tmp2374 = _tmp1867 - _tmp1869;
-  const Scalar _tmp2375 = -_tmp548 * (_tmp97 - _tmp98);
-  const Scalar _tmp2376 = _tmp327 * _tmp414;
-  const Scalar _tmp2377 = (Scalar(1) / Scalar(2)) * x(10, 0) * x(7, 0) +
-                          (Scalar(1) / Scalar(2)) * x(11, 0) * x(8, 0) +
-                          (Scalar(1) / Scalar(2)) * x(12, 0) * x(9, 0);
-  const Scalar _tmp2378 = -_tmp548 * (-_tmp101 - _tmp103);
-  const Scalar _tmp2379 = -Scalar(1) / Scalar(2) * x(10, 0) * x(8, 0) +
-                          (Scalar(1) / Scalar(2)) * x(11, 0) * x(7, 0) +
-                          (Scalar(1) / Scalar(2)) * x(12, 0) * x(6, 0);
-  const Scalar _tmp2380 = _tmp558 * (_tmp331 * _tmp553 - _tmp335 * _tmp555);
-  const Scalar _tmp2381 = _tmp1263 + _tmp1768;
-  const Scalar _tmp2382 = _tmp1256 + _tmp1764;
-  const Scalar _tmp2383 = _tmp405 * _tmp745;
-  const Scalar _tmp2384 = _tmp1265 + _tmp1777;
-  const Scalar _tmp2385 = _tmp135 * _tmp2384 - _tmp1965 - _tmp1966 + _tmp2383;
-  const Scalar _tmp2386 = -_tmp1133 * _tmp335 + _tmp331 * _tmp810 - _tmp333 * _tmp410;
-  const Scalar _tmp2387 = _tmp859 - _tmp862;
-  const Scalar _tmp2388 = -_tmp859 + _tmp862;
-  const Scalar _tmp2389 = _tmp1741 + _tmp672;
-  const Scalar _tmp2390 = _tmp1736 + _tmp679;
-  const Scalar _tmp2391 = _tmp1051 * _tmp331;
-  const Scalar _tmp2392 = _tmp483 * _tmp499;
-  const Scalar _tmp2393 =
-      -_tmp1681 * _tmp762 - _tmp1681 * _tmp763 - _tmp2392 * _tmp758 - _tmp2392 * _tmp760;
-  const Scalar _tmp2394 =
-      -_tmp1681 * _tmp767 + _tmp1681 * _tmp768 + _tmp2392 * _tmp765 - _tmp2392 * _tmp766;
-  const Scalar _tmp2395 =
-      -_tmp1681 * _tmp758 + _tmp1681 * _tmp760 - _tmp2392 * _tmp762 + _tmp2392 * _tmp763;
-  const Scalar _tmp2396 =
-      _tmp1681 * _tmp765 + _tmp1681 * _tmp766 - _tmp2392 * _tmp767 - _tmp2392 * _tmp768;
-  const Scalar _tmp2397 =
-      _tmp2393 * x(9, 0) + _tmp2394 * x(8, 0) + _tmp2395 * x(6, 0) + _tmp2396 * x(7, 0);
-  const Scalar _tmp2398 = -_tmp1486 + _tmp1489;
-  const Scalar _tmp2399 = std::pow(_tmp330, Scalar(2)) * _tmp588;
-  const Scalar _tmp2400 = _tmp1486 - _tmp1489;
-  const Scalar _tmp2401 = _tmp1803 + _tmp1805 + _tmp727;
-  const Scalar _tmp2402 = _tmp1794 + _tmp1795 + _tmp720;
-  const Scalar _tmp2403 = _tmp1395 * _tmp1428;
-  const Scalar _tmp2404 = -_tmp1620 * _tmp60 + _tmp1622 + _tmp2403 - _tmp264 - _tmp459 * _tmp60;
-  const Scalar _tmp2405 = _tmp4 * _tmp928;
-  const Scalar _tmp2406 = _tmp2405 * _tmp580;
-  const Scalar _tmp2407 = -_tmp1620 * _tmp58 + _tmp1624 + _tmp2406 - _tmp257 - _tmp460;
-  const Scalar _tmp2408 = _tmp2405 * _tmp585;
-  const Scalar _tmp2409 = -_tmp1620 * _tmp64 + _tmp1626 + _tmp2408 - _tmp274 - _tmp467;
-  const Scalar _tmp2410 = _tmp2045 * _tmp2120;
-  const Scalar _tmp2411 = _tmp483 * _tmp510;
-  const Scalar _tmp2412 =
-      _tmp2411 * _tmp765 - _tmp2411 * _tmp766 - _tmp767 * _tmp781 + _tmp768 * _tmp781;
-  const Scalar _tmp2413 =
-      -_tmp2411 * _tmp758 - _tmp2411 * _tmp760 - _tmp762 * _tmp781 - _tmp763 * _tmp781;
-  const Scalar _tmp2414 =
-      -_tmp2411 * _tmp767 - _tmp2411 * _tmp768 + _tmp765 * _tmp781 + _tmp766 * _tmp781;
-  const Scalar _tmp2415 =
-      -_tmp2411 * _tmp762 + _tmp2411 * _tmp763 - _tmp758 * _tmp781 + _tmp760 * _tmp781;
-  const Scalar _tmp2416 = _tmp406 * _tmp553 - _tmp410 * _tmp555;
-  const Scalar _tmp2417 = _tmp2416 * _tmp558;
-  const Scalar _tmp2418 = -_tmp2344 * _tmp60 + _tmp2349 - _tmp339 * _tmp60;
-  const Scalar _tmp2419 = _tmp4 * p(0, 0);
-  const Scalar _tmp2420 = _tmp1986 * _tmp2419;
-  const Scalar _tmp2421 = _tmp2280 * _tmp2419;
-  const Scalar _tmp2422 = _tmp394 * x(4, 0);
-  const Scalar _tmp2423 = _tmp1939 * _tmp2422 * _tmp671;
-  const Scalar _tmp2424 =
-      _tmp2412 * x(8, 0) + _tmp2413 * x(9, 0) + _tmp2414 * x(7, 0) + _tmp2415 * x(6, 0);
-  const Scalar _tmp2425 = _tmp566 * _tmp811;
-  const Scalar _tmp2426 = _tmp2425 * _tmp415 - _tmp326 * p(19, 0);
-  const Scalar _tmp2427 = -_tmp1437 * _tmp58 + _tmp1451 - _tmp2406 - _tmp256 + _tmp257;
-  const Scalar _tmp2428 = -_tmp1437 * _tmp64 + _tmp1457 - _tmp2408 + _tmp274 - _tmp276;
-  const Scalar _tmp2429 = -_tmp1437 * _tmp60 + _tmp1444 - _tmp2403 - _tmp255 * _tmp60 + _tmp264;
-  const Scalar _tmp2430 = 4 * _tmp1118;
-  const Scalar _tmp2431 = _tmp1724 * std::pow(_tmp398, Scalar(2));
-  const Scalar _tmp2432 = _tmp2017 *
-                              [&]() {
-                                const Scalar base = x(4, 0);
-                                return base * base * base;
-                              }() +
-                          _tmp2027 * _tmp4 + _tmp2031 * _tmp4 + _tmp2089 + _tmp2230 - 6 * _tmp2422;
-  const Scalar _tmp2433 = 2 * _tmp793;
-  const Scalar _tmp2434 = 4 * _tmp400;
-  const Scalar _tmp2435 = _tmp113 * _tmp4;
-  const Scalar _tmp2436 = _tmp2079 * _tmp395 - _tmp2080 * _tmp395 + _tmp2081 * _tmp2435 + _tmp2082;
-  const Scalar _tmp2437 = -_tmp2104 * _tmp395 + _tmp2224 * _tmp2435 + _tmp2225 * _tmp395 + _tmp2226;
-  const Scalar _tmp2438 = _tmp1381 * std::pow(_tmp383, Scalar(2)) - _tmp1430 * _tmp27 + _tmp1527 -
-                          _tmp252 * _tmp397 + _tmp287;
-  const Scalar _tmp2439 = _tmp2436 * x(5, 0) + _tmp2437 * x(3, 0) + _tmp2438 * x(4, 0) +
-                          _tmp287 * _tmp301 - 2 * _tmp31 - 2 * _tmp384;
-  const Scalar _tmp2440 = _tmp2092 - _tmp2107 * _tmp311 + _tmp2110 * _tmp2433 +
-                          _tmp2422 * _tmp2430 - _tmp2422 * _tmp2434 - _tmp2431 * _tmp50 +
-                          _tmp2432 * _tmp315 + _tmp2438 - _tmp2439 * _tmp60;
-  const Scalar _tmp2441 = _tmp2430 * x(4, 0);
-  const Scalar _tmp2442 = _tmp311 * _tmp4;
-  const Scalar _tmp2443 = _tmp2434 * x(4, 0);
-  const Scalar _tmp2444 = 2 * _tmp1239 * _tmp389 - _tmp2019 * _tmp2442 + _tmp2073 -
-                          _tmp2431 * _tmp52 + _tmp2432 * _tmp313 + _tmp2437 - _tmp2439 * _tmp58 +
-                          _tmp2441 * _tmp390 - _tmp2443 * _tmp390;
-  const Scalar _tmp2445 = -_tmp2023 * _tmp2442 + _tmp2098 + _tmp2113 * _tmp2433 -
-                          _tmp2431 * _tmp54 + _tmp2432 * _tmp309 + _tmp2436 - _tmp2439 * _tmp64 +
-                          _tmp2441 * _tmp305 - _tmp2443 * _tmp305;
-  const Scalar _tmp2446 = std::pow(_tmp405, Scalar(2)) * _tmp588;
-  const Scalar _tmp2447 = _tmp1673 * x(8, 0);
-  const Scalar _tmp2448 = (Scalar(1) / Scalar(2)) * x(10, 0) * x(9, 0) +
-                          (Scalar(1) / Scalar(2)) * x(11, 0) * x(6, 0) -
-                          Scalar(1) / Scalar(2) * x(12, 0) * x(7, 0);
-  const Scalar _tmp2449 =
-      _tmp1199 * r(13, 0) +
-      _tmp1680 * (-_tmp1674 * _tmp563 + _tmp1675 - _tmp1677 * x(6, 0) + _tmp1679 * x(9, 0) -
-                  _tmp773 * _tmp99) +
-      _tmp1681 * r(14, 0) -
-      _tmp2377 * (-_tmp1676 * _tmp413 + _tmp2375 + _tmp2376 * _tmp630 - _tmp773 * _tmp96) +
-      _tmp2379 * (-_tmp107 * _tmp773 + _tmp1678 * _tmp413 + _tmp2376 * _tmp781 + _tmp2378) +
-      _tmp2448 * (-_tmp104 * _tmp773 - _tmp107 * _tmp548 + _tmp1677 * x(9, 0) + _tmp1679 * x(6, 0) -
-                  _tmp2447 * _tmp563) +
-      _tmp328 *
-          (-_tmp1067 * _tmp2218 + _tmp1335 * _tmp666 + _tmp1574 * _tmp602 + _tmp162 +
-           _tmp1654 * _tmp645 +
-           _tmp176 *
-               (-_tmp153 * (_tmp135 * _tmp676 + _tmp149 * _tmp670 + _tmp2121 + _tmp2284 + _tmp685) +
-                _tmp689 + _tmp75 * (-_tmp155 * _tmp670 + _tmp2130 + _tmp686)) +
-           _tmp2036 * _tmp450 - _tmp2216 * _tmp571 + _tmp2217 * _tmp571 - _tmp2218 * _tmp569 -
-           _tmp2219 * _tmp552 - _tmp2219 * _tmp560 - _tmp2219 * _tmp561 - _tmp2219 * _tmp562 -
-           _tmp2219 * _tmp605 - _tmp2219 * _tmp632 - _tmp2219 * _tmp633 - _tmp2219 * _tmp667 -
-           _tmp2219 * _tmp709 - _tmp2219 * _tmp776 - _tmp2219 * _tmp777 - _tmp2219 * _tmp778 -
-           _tmp2219 * _tmp779 - _tmp2219 * _tmp780 + _tmp2239 * _tmp631 + _tmp2239 * _tmp782 +
-           _tmp2250 * _tmp417 + _tmp2274 * _tmp563 - _tmp2275 * _tmp774 - _tmp2295 * _tmp773 +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp2237 + _tmp142 * _tmp2232 + _tmp149 * _tmp2236 +
-                                  _tmp2238 + std::pow(_tmp314, Scalar(2)) * _tmp588 +
-                                  std::pow(_tmp317, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp318, Scalar(2)) * _tmp596 - _tmp318 * _tmp688 +
-                      _tmp75 * (-_tmp155 * _tmp2236 + _tmp157 * _tmp2232)) +
-           _tmp338 * (-_tmp153 * (_tmp142 * _tmp1803 + _tmp149 * _tmp1794 + _tmp2063 + _tmp2281 +
-                                  _tmp2282 + _tmp2290 + _tmp2293) +
-                      _tmp2294 +
-                      _tmp75 * (-_tmp155 * _tmp1794 - _tmp155 * _tmp1795 + _tmp157 * _tmp1803 +
-                                _tmp157 * _tmp1805 + _tmp1999 + _tmp2289)) +
-           _tmp458 * (_tmp1272 -
-                      _tmp153 * (_tmp1261 * _tmp142 + _tmp1266 * _tmp135 + _tmp1271 + _tmp2262 +
-                                 _tmp2264) +
-                      _tmp75 * (_tmp1259 + _tmp1261 * _tmp157 + _tmp2273)) -
-           _tmp548 *
-               (_tmp2285 * x(8, 0) - _tmp2286 * x(9, 0) + _tmp2287 * x(7, 0) - _tmp2288 * x(6, 0)) +
-           _tmp629 * (-_tmp153 * (_tmp135 * _tmp2257 + _tmp142 * _tmp2253 + _tmp149 * _tmp2255 +
-                                  _tmp1819) +
-                      _tmp1820 + _tmp75 * (-_tmp155 * _tmp2255 + _tmp157 * _tmp2253)) +
-           _tmp700 * (-_tmp153 * (-_tmp135 * _tmp2187 + _tmp135 * _tmp2188 - _tmp149 * _tmp2190 +
-                                  _tmp149 * _tmp2192 + _tmp2121 * _tmp354 + _tmp2196 +
-                                  _tmp2284 * _tmp354) +
-                      _tmp2198 +
-                      _tmp75 * (_tmp155 * _tmp2190 - _tmp155 * _tmp2191 - _tmp155 * _tmp2192 +
-                                _tmp2197)) +
-           _tmp708 * _tmp955 +
-           _tmp743 * (-_tmp153 * (_tmp135 * _tmp2278 + _tmp142 * _tmp1903 + _tmp149 * _tmp1895 -
-                                  _tmp177 * _tmp1982 - _tmp177 * _tmp2277 + _tmp177 * _tmp2281 +
-                                  _tmp177 * _tmp2282 - _tmp1898 * _tmp1982 - _tmp1898 * _tmp2277 +
-                                  _tmp1910) +
-                      _tmp1911 +
-                      _tmp75 * (-_tmp155 * _tmp1895 - _tmp155 * _tmp1900 + _tmp157 * _tmp1902 +
-                                _tmp157 * _tmp1903 + _tmp177 * _tmp1999 - _tmp177 * _tmp2276 +
-                                _tmp1898 * _tmp1999 - _tmp1898 * _tmp2276)) +
-           _tmp757 * (-_tmp153 * (_tmp135 * _tmp2301 + _tmp142 * _tmp2303 + _tmp149 * _tmp2299 +
-                                  _tmp2305) +
-                      _tmp2306 + _tmp75 * (-_tmp155 * _tmp2299 + _tmp157 * _tmp2303)) +
-           _tmp792 * (-_tmp153 * (-_tmp135 * _tmp2259 + _tmp135 * _tmp2266 + _tmp142 * _tmp2263 -
-                                  _tmp142 * _tmp2265 + _tmp2262 * _tmp339 + _tmp2264 * _tmp339 +
-                                  _tmp2269) +
-                      _tmp2272 +
-                      _tmp75 * (_tmp157 * _tmp2263 - _tmp157 * _tmp2265 + _tmp157 * _tmp2270 +
-                                _tmp2271))) +
-      _tmp416 *
-          (_tmp1134 * _tmp708 + _tmp1357 * _tmp666 +
-           _tmp176 *
-               (-_tmp153 * (_tmp135 * _tmp803 + _tmp149 * _tmp800 + _tmp2047 + _tmp2423 + _tmp809) +
-                _tmp75 * (-_tmp155 * _tmp798 - _tmp155 * _tmp800 + _tmp797) + _tmp813) +
-           _tmp1782 * _tmp629 + _tmp2118 * _tmp450 - _tmp2207 * _tmp571 + _tmp2208 * _tmp571 +
-           _tmp2250 * _tmp329 + _tmp2334 * _tmp757 - _tmp2411 * _tmp774 - _tmp2416 * _tmp569 -
-           _tmp2417 * _tmp552 - _tmp2417 * _tmp560 - _tmp2417 * _tmp561 - _tmp2417 * _tmp562 -
-           _tmp2417 * _tmp605 - _tmp2417 * _tmp606 - _tmp2417 * _tmp632 - _tmp2417 * _tmp633 -
-           _tmp2417 * _tmp667 - _tmp2417 * _tmp709 - _tmp2417 * _tmp776 - _tmp2417 * _tmp777 -
-           _tmp2417 * _tmp778 - _tmp2417 * _tmp779 - _tmp2417 * _tmp780 - _tmp2424 * _tmp773 +
-           _tmp2425 * _tmp564 + _tmp2425 * _tmp631 + _tmp2426 * _tmp781 +
-           _tmp338 * (-_tmp153 * (_tmp142 * _tmp1768 + _tmp149 * _tmp1764 + _tmp2264 + _tmp2385 +
-                                  _tmp2410) +
-                      _tmp2386 +
-                      _tmp75 * (-_tmp1256 * _tmp155 - _tmp155 * _tmp1764 + _tmp157 * _tmp1768 +
-                                _tmp2273)) +
-           _tmp417 * (-_tmp153 * (_tmp135 * _tmp2445 + _tmp142 * _tmp2444 + _tmp149 * _tmp2440 +
-                                  _tmp2446 + std::pow(_tmp399, Scalar(2)) * _tmp588 +
-                                  2 * std::pow(_tmp402, Scalar(2))) +
-                      std::pow(_tmp406, Scalar(2)) * _tmp596 - _tmp406 * _tmp812 +
-                      _tmp75 * (-_tmp155 * _tmp2440 + _tmp157 * _tmp2444)) +
-           _tmp458 * (_tmp1255 -
-                      _tmp153 * (_tmp1240 * _tmp142 + _tmp1244 * _tmp135 + _tmp1252 + _tmp2064 +
-                                 _tmp2290 + _tmp2420 + _tmp2421) +
-                      _tmp75 * (_tmp1238 * _tmp157 + _tmp1240 * _tmp157 + _tmp1253 + _tmp2289)) +
-           _tmp472 -
-           _tmp548 * (-_tmp2412 * x(9, 0) + _tmp2413 * x(8, 0) - _tmp2414 * x(6, 0) +
-                      _tmp2415 * x(7, 0)) +
-           _tmp602 * (_tmp1461 -
-                      _tmp153 * (_tmp135 * _tmp2428 + _tmp142 * _tmp2427 + _tmp1460 +
-                                 _tmp149 * _tmp2429) +
-                      _tmp75 * (-_tmp155 * _tmp2429 + _tmp157 * _tmp2427)) +
-           _tmp645 * (-_tmp153 * (_tmp135 * _tmp2409 + _tmp142 * _tmp2407 + _tmp149 * _tmp2404 +
-                                  _tmp1629) +
-                      _tmp1630 + _tmp75 * (-_tmp155 * _tmp2404 + _tmp157 * _tmp2407)) +
-           _tmp700 * (-_tmp153 * (_tmp135 * _tmp2171 - _tmp135 * _tmp2172 + _tmp149 * _tmp2166 -
-                                  _tmp149 * _tmp2169 + _tmp2047 * _tmp354 + _tmp2176 +
-                                  _tmp2423 * _tmp354) +
-                      _tmp2178 +
-                      _tmp75 * (-_tmp155 * _tmp2165 - _tmp155 * _tmp2166 + _tmp155 * _tmp2169 +
-                                _tmp2177)) +
-           _tmp743 * (-_tmp153 * (_tmp142 * _tmp1960 - _tmp142 * _tmp1961 - _tmp149 * _tmp1955 +
-                                  _tmp149 * _tmp1957 + _tmp177 * _tmp2264 + _tmp177 * _tmp2410 +
-                                  _tmp1967) +
-                      _tmp1968 +
-                      _tmp75 * (_tmp155 * _tmp1955 - _tmp155 * _tmp1956 - _tmp155 * _tmp1957 +
-                                _tmp157 * _tmp1959 + _tmp157 * _tmp1960 - _tmp157 * _tmp1961)) +
-           _tmp792 * (-_tmp153 * (_tmp135 * _tmp2351 + _tmp142 * _tmp2346 + _tmp149 * _tmp2418 -
-                                  _tmp1989 * _tmp2344 - _tmp1989 * _tmp339 - _tmp2277 * _tmp2344 -
-                                  _tmp2277 * _tmp339 + _tmp2354 + _tmp2420 * _tmp339 +
-                                  _tmp2421 * _tmp339) +
-                      _tmp2355 +
-                      _tmp75 * (-_tmp155 * _tmp2418 + _tmp157 * _tmp2346 + _tmp157 * _tmp2347 -
-                                _tmp2276 * _tmp2344 - _tmp2276 * _tmp339))) +
-      _tmp449 *
-          (_tmp1407 * _tmp602 + _tmp1637 * _tmp645 + _tmp1757 * _tmp629 +
-           _tmp176 *
-               (-_tmp153 * (_tmp135 * _tmp713 + _tmp149 * _tmp719 + _tmp1988 + _tmp1994 + _tmp2063 +
-                            _tmp2064 + _tmp731) +
-                _tmp734 + _tmp75 * (-_tmp155 * _tmp717 - _tmp155 * _tmp719 + _tmp1999 + _tmp732)) -
-           _tmp2002 * _tmp569 - _tmp2003 * _tmp552 - _tmp2003 * _tmp560 - _tmp2003 * _tmp561 -
-           _tmp2003 * _tmp562 - _tmp2003 * _tmp605 - _tmp2003 * _tmp606 - _tmp2003 * _tmp632 -
-           _tmp2003 * _tmp633 - _tmp2003 * _tmp667 - _tmp2003 * _tmp709 - _tmp2003 * _tmp776 -
-           _tmp2003 * _tmp777 - _tmp2003 * _tmp778 - _tmp2003 * _tmp779 - _tmp2003 * _tmp780 +
-           _tmp2036 * _tmp329 - _tmp2054 * _tmp571 + _tmp2060 * _tmp757 + _tmp2061 * _tmp564 +
-           _tmp2061 * _tmp782 + _tmp2062 * _tmp630 + _tmp2065 * _tmp571 + _tmp2118 * _tmp417 -
-           _tmp2125 * _tmp774 - _tmp2135 * _tmp773 + _tmp248 +
-           _tmp338 * (-_tmp153 * (_tmp142 * _tmp1736 + _tmp149 * _tmp1741 + _tmp2121 + _tmp2124 +
-                                  _tmp2133) +
-                      _tmp2134 +
-                      _tmp75 * (-_tmp155 * _tmp1741 + _tmp157 * _tmp1736 + _tmp157 * _tmp679 +
-                                _tmp2130)) +
-           _tmp450 * (-_tmp153 * (_tmp135 * _tmp2099 + _tmp142 * _tmp2091 + _tmp149 * _tmp2096 +
-                                  _tmp2097 + 2 * std::pow(_tmp438, Scalar(2)) +
-                                  std::pow(_tmp440, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp441, Scalar(2)) * _tmp596 - _tmp441 * _tmp733 +
-                      _tmp75 * (-_tmp155 * _tmp2096 + _tmp157 * _tmp2091)) +
-           _tmp458 * (_tmp1177 -
-                      _tmp153 * (_tmp1168 * _tmp142 + _tmp1171 * _tmp135 + _tmp1175 + _tmp2046 +
-                                 _tmp2047) +
-                      _tmp75 * (_tmp1166 + _tmp1168 * _tmp157 + _tmp157 * _tmp795)) -
-           _tmp548 *
-               (_tmp2126 * x(8, 0) - _tmp2127 * x(9, 0) + _tmp2128 * x(7, 0) - _tmp2129 * x(6, 0)) +
-           _tmp666 * (_tmp1329 -
-                      _tmp153 * (_tmp1328 + _tmp135 * _tmp2138 + _tmp142 * _tmp2137 +
-                                 _tmp149 * _tmp2136) +
-                      _tmp75 * (-_tmp155 * _tmp2136 + _tmp157 * _tmp2137)) +
-           _tmp700 * (-_tmp153 * (_tmp135 * _tmp1983 + _tmp142 * _tmp1996 + _tmp149 * _tmp1984 -
-                                  _tmp1982 * _tmp1991 - _tmp1982 * _tmp354 + _tmp1988 * _tmp354 -
-                                  _tmp1989 * _tmp1991 - _tmp1989 * _tmp354 + _tmp1994 * _tmp354 +
-                                  _tmp1998) +
-                      _tmp2001 +
-                      _tmp75 * (-_tmp155 * _tmp1984 - _tmp155 * _tmp2000 + _tmp157 * _tmp1996 +
-                                _tmp1991 * _tmp1999 + _tmp1999 * _tmp354)) +
-           _tmp708 * (_tmp1050 -
-                      _tmp153 * (_tmp1048 + _tmp135 * _tmp2072 + _tmp142 * _tmp2070 +
-                                 _tmp149 * _tmp2068) +
-                      _tmp75 * (-_tmp155 * _tmp2068 + _tmp157 * _tmp2070)) +
-           _tmp743 * (-_tmp153 * (-_tmp142 * _tmp1928 + _tmp142 * _tmp1929 - _tmp149 * _tmp1925 +
-                                  _tmp149 * _tmp1926 + _tmp177 * _tmp2121 + _tmp177 * _tmp2124 +
-                                  _tmp1936) +
-                      _tmp1937 +
-                      _tmp75 * (-_tmp155 * _tmp1923 + _tmp155 * _tmp1925 - _tmp155 * _tmp1926 -
-                                _tmp157 * _tmp1928 + _tmp157 * _tmp1929 + _tmp157 * _tmp1930)) +
-           _tmp792 * (-_tmp153 * (-_tmp135 * _tmp2041 + _tmp135 * _tmp2042 - _tmp142 * _tmp2039 +
-                                  _tmp142 * _tmp2040 + _tmp2046 * _tmp339 + _tmp2047 * _tmp339 +
-                                  _tmp2050) +
-                      _tmp2053 +
-                      _tmp75 * (-_tmp157 * _tmp2039 + _tmp157 * _tmp2040 + _tmp157 * _tmp2052 +
-                                _tmp2051))) +
-      _tmp761 * r(12, 0) +
-      r(10, 0) *
-          (-_tmp1148 * _tmp552 - _tmp1148 * _tmp560 - _tmp1148 * _tmp561 - _tmp1148 * _tmp562 -
-           _tmp1148 * _tmp568 - _tmp1148 * _tmp605 - _tmp1148 * _tmp606 - _tmp1148 * _tmp632 -
-           _tmp1148 * _tmp633 - _tmp1148 * _tmp667 - _tmp1148 * _tmp709 - _tmp1148 * _tmp776 -
-           _tmp1148 * _tmp777 - _tmp1148 * _tmp778 - _tmp1148 * _tmp779 - _tmp1148 * _tmp780 +
-           _tmp1163 * _tmp645 + _tmp1178 * _tmp571 - _tmp1204 * _tmp773 + _tmp1216 * _tmp792 +
-           _tmp1223 * _tmp564 + _tmp1223 * _tmp631 + _tmp1223 * _tmp782 + _tmp1227 * _tmp700 +
-           _tmp1232 * _tmp602 + _tmp1236 * _tmp338 + _tmp1275 * _tmp743 - _tmp1277 * _tmp571 +
-           _tmp176 * _tmp817 +
-           _tmp329 * (_tmp1272 - _tmp153 * (_tmp1264 * _tmp142 + _tmp1267 * _tmp135 + _tmp1271) +
-                      _tmp75 * (_tmp1259 + _tmp1264 * _tmp157)) +
-           _tmp353 +
-           _tmp417 * (_tmp1255 - _tmp153 * (_tmp1241 * _tmp142 + _tmp1245 * _tmp135 + _tmp1252) +
-                      _tmp75 * (_tmp1241 * _tmp157 + _tmp1253)) +
-           _tmp450 * (_tmp1177 - _tmp153 * (_tmp1169 * _tmp142 + _tmp1172 * _tmp135 + _tmp1175) +
-                      _tmp75 * (_tmp1166 + _tmp1169 * _tmp157)) +
-           _tmp458 * (-_tmp153 * (_tmp1212 + _tmp1213 + std::pow(_tmp451, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp452, Scalar(2)) * _tmp596 - _tmp452 * _tmp816) -
-           _tmp527 * _tmp775 -
-           _tmp548 *
-               (_tmp1200 * x(7, 0) - _tmp1201 * x(6, 0) - _tmp1202 * x(9, 0) + _tmp1203 * x(8, 0)) +
-           _tmp629 * (_tmp1209 - _tmp153 * (_tmp1205 * _tmp135 + _tmp1208)) +
-           _tmp666 * (_tmp1222 - _tmp153 * (_tmp1217 * _tmp142 + _tmp1221) +
-                      _tmp75 * (_tmp1217 * _tmp157 + _tmp996)) +
-           _tmp708 * (_tmp1000 - _tmp153 * (_tmp1276 * _tmp142 + _tmp994) +
-                      _tmp75 * (_tmp1276 * _tmp157 + _tmp997)) +
-           _tmp757 * (_tmp1197 - _tmp153 * (_tmp1184 * _tmp135 + _tmp1194))) +
-      r(11, 0) *
-          (_tmp1236 * _tmp458 + _tmp176 * _tmp747 + _tmp1888 * _tmp629 + _tmp1921 * _tmp743 +
-           _tmp194 + _tmp2160 * _tmp700 + _tmp2209 * _tmp571 - _tmp2210 * _tmp571 +
-           _tmp2328 * _tmp757 + _tmp2373 * _tmp792 - _tmp2380 * _tmp552 - _tmp2380 * _tmp560 -
-           _tmp2380 * _tmp561 - _tmp2380 * _tmp562 - _tmp2380 * _tmp568 - _tmp2380 * _tmp605 -
-           _tmp2380 * _tmp606 - _tmp2380 * _tmp632 - _tmp2380 * _tmp633 - _tmp2380 * _tmp667 -
-           _tmp2380 * _tmp709 - _tmp2380 * _tmp776 - _tmp2380 * _tmp777 - _tmp2380 * _tmp778 -
-           _tmp2380 * _tmp779 - _tmp2380 * _tmp780 + _tmp2391 * _tmp564 + _tmp2391 * _tmp631 +
-           _tmp2391 * _tmp782 - _tmp2397 * _tmp773 +
-           _tmp329 * (-_tmp153 * (_tmp142 * _tmp2401 + _tmp149 * _tmp2402 + _tmp2293) + _tmp2294 +
-                      _tmp75 * (-_tmp155 * _tmp2402 + _tmp157 * _tmp2401)) +
-           _tmp338 * (-_tmp153 * (_tmp1918 + _tmp1919 + _tmp2399) +
-                      std::pow(_tmp331, Scalar(2)) * _tmp596 - _tmp332 * _tmp335) +
-           _tmp417 * (-_tmp153 * (_tmp142 * _tmp2381 + _tmp149 * _tmp2382 + _tmp2385) + _tmp2386 +
-                      _tmp75 * (-_tmp155 * _tmp2382 + _tmp157 * _tmp2381)) +
-           _tmp450 * (-_tmp153 * (_tmp142 * _tmp2390 + _tmp149 * _tmp2389 + _tmp2133) + _tmp2134 +
-                      _tmp75 * (-_tmp155 * _tmp2389 + _tmp157 * _tmp2390)) -
-           _tmp499 * _tmp775 -
-           _tmp548 *
-               (_tmp2393 * x(8, 0) - _tmp2394 * x(9, 0) + _tmp2395 * x(7, 0) - _tmp2396 * x(6, 0)) +
-           _tmp602 * (_tmp1502 - _tmp153 * (_tmp149 * _tmp2400 + _tmp1498) +
-                      _tmp75 * (_tmp1499 - _tmp155 * _tmp2400)) +
-           _tmp645 * (-_tmp153 * (_tmp149 * _tmp2398 + _tmp1647) + _tmp1648 +
-                      _tmp75 * (-_tmp155 * _tmp2398 + _tmp1643)) +
-           _tmp666 * (_tmp1360 - _tmp153 * (_tmp1359 + _tmp142 * _tmp2387) +
-                      _tmp75 * (_tmp157 * _tmp2387 + _tmp877)) +
-           _tmp708 * (-_tmp153 * (_tmp142 * _tmp2388 + _tmp886) +
-                      _tmp75 * (_tmp157 * _tmp2388 + _tmp888) + _tmp891)) +
-      r(16, 0) *
-          (_tmp151 * _tmp481 * _tmp557 * _tmp74 * r(16, 0) + _tmp176 * (_tmp570 - _tmp604) +
-           _tmp2201 * _tmp552 + _tmp2201 * _tmp560 + _tmp2201 * _tmp561 + _tmp2201 * _tmp562 +
-           _tmp2201 * _tmp568 + _tmp2201 * _tmp605 + _tmp2201 * _tmp606 + _tmp2201 * _tmp632 +
-           _tmp2201 * _tmp633 + _tmp2201 * _tmp667 + _tmp2201 * _tmp709 + _tmp2201 * _tmp776 +
-           _tmp2201 * _tmp777 + _tmp2201 * _tmp778 + _tmp2201 * _tmp780 - _tmp2213 * _tmp773 +
-           _tmp329 * (-_tmp2216 + _tmp2217) + _tmp338 * (_tmp2209 - _tmp2210) +
-           _tmp417 * (-_tmp2207 + _tmp2208) + _tmp450 * (-_tmp2054 + _tmp2065) +
-           _tmp458 * (_tmp1178 - _tmp1277) + _tmp513 * _tmp571 * _tmp75 - _tmp514 * _tmp775 -
-           _tmp548 *
-               (_tmp2203 * x(8, 0) - _tmp2204 * x(9, 0) - _tmp2205 * x(6, 0) + _tmp2206 * x(7, 0)) +
-           _tmp602 * (-_tmp1372 + _tmp1462) + _tmp629 * (-_tmp1845 + _tmp1879) +
-           _tmp645 * (-_tmp1631 + _tmp1655) + _tmp666 * (_tmp1285 - _tmp1346) +
-           _tmp700 * (-_tmp2154 + _tmp2199) + _tmp708 * (-_tmp1105 + _tmp892) +
-           _tmp743 * (-_tmp1922 + _tmp1950) + _tmp757 * (-_tmp2211 + _tmp2212) +
-           _tmp792 * (-_tmp2214 + _tmp2215)) +
-      r(17, 0) * (_tmp196 - _tmp211) +
-      r(3, 0) *
-          (_tmp1013 * _tmp602 + _tmp1052 * _tmp564 + _tmp1052 * _tmp631 + _tmp1052 * _tmp782 -
-           _tmp1053 * _tmp773 - _tmp1067 * _tmp857 + _tmp1095 * _tmp629 + _tmp1103 * _tmp666 -
-           _tmp1105 * _tmp571 + _tmp1134 * _tmp417 + _tmp1147 * _tmp757 + _tmp176 * _tmp707 +
-           _tmp329 * _tmp955 +
-           _tmp338 * (-_tmp153 * (-_tmp883 + _tmp884 + _tmp886) +
-                      _tmp75 * (_tmp887 + _tmp888 - _tmp889) + _tmp891) +
-           _tmp450 * (_tmp1050 -
-                      _tmp153 * (_tmp1034 * _tmp142 + _tmp1041 * _tmp149 + _tmp1046 * _tmp135 +
-                                 _tmp1048) +
-                      _tmp75 * (_tmp1034 * _tmp157 - _tmp1041 * _tmp155)) +
-           _tmp458 * (_tmp1000 - _tmp153 * (-_tmp988 + _tmp989 + _tmp994) +
-                      _tmp75 * (_tmp995 + _tmp997 - _tmp998)) -
-           _tmp492 * _tmp774 -
-           _tmp548 *
-               (-_tmp917 * x(6, 0) + _tmp918 * x(7, 0) - _tmp919 * x(9, 0) + _tmp920 * x(8, 0)) -
-           _tmp552 * _tmp882 - _tmp560 * _tmp882 - _tmp561 * _tmp882 - _tmp562 * _tmp882 -
-           _tmp569 * _tmp857 + _tmp571 * _tmp892 - _tmp605 * _tmp882 - _tmp632 * _tmp882 -
-           _tmp633 * _tmp882 + _tmp645 * _tmp856 - _tmp667 * _tmp882 +
-           _tmp700 *
-               (-_tmp153 * (-_tmp135 * _tmp906 - _tmp149 * _tmp903 + _tmp895 + _tmp905 + _tmp911) +
-                _tmp75 * (_tmp155 * _tmp903 + _tmp912 - _tmp913) + _tmp916) +
-           _tmp708 * (-_tmp153 * (_tmp135 * _tmp987 + _tmp142 * _tmp974 + _tmp149 * _tmp981 +
-                                  std::pow(_tmp366, Scalar(2)) * _tmp588 +
-                                  std::pow(_tmp369, Scalar(2)) * _tmp588 + _tmp982) -
-                      _tmp371 * _tmp376 + std::pow(_tmp375, Scalar(2)) * _tmp596 +
-                      _tmp75 * (-_tmp155 * _tmp981 + _tmp157 * _tmp974)) -
-           _tmp709 * _tmp882 +
-           _tmp743 * (-_tmp153 * (-_tmp861 + _tmp864 + _tmp875) +
-                      _tmp75 * (_tmp876 + _tmp879 - _tmp880) + _tmp881) -
-           _tmp776 * _tmp882 - _tmp777 * _tmp882 - _tmp778 * _tmp882 - _tmp779 * _tmp882 -
-           _tmp780 * _tmp882 +
-           _tmp792 * (_tmp1066 - _tmp153 * (-_tmp1060 + _tmp1061 + _tmp1065) +
-                      _tmp75 * (_tmp1055 + _tmp1057 - _tmp1059))) +
-      r(4, 0) *
-          (_tmp1013 * _tmp708 + _tmp1232 * _tmp458 + _tmp1306 * x(3, 0) - _tmp1367 * _tmp552 -
-           _tmp1367 * _tmp560 - _tmp1367 * _tmp561 - _tmp1367 * _tmp562 - _tmp1367 * _tmp568 -
-           _tmp1367 * _tmp605 - _tmp1367 * _tmp606 - _tmp1367 * _tmp632 - _tmp1367 * _tmp633 -
-           _tmp1367 * _tmp667 - _tmp1367 * _tmp709 - _tmp1367 * _tmp776 - _tmp1367 * _tmp777 -
-           _tmp1367 * _tmp778 - _tmp1367 * _tmp779 - _tmp1367 * _tmp780 - _tmp1372 * _tmp571 +
-           _tmp1407 * _tmp450 + _tmp1426 * _tmp564 + _tmp1426 * _tmp631 + _tmp1426 * _tmp782 -
-           _tmp1427 * _tmp773 + _tmp1462 * _tmp571 + _tmp1485 * _tmp645 + _tmp1522 * _tmp757 +
-           _tmp1574 * _tmp329 + _tmp1598 * _tmp629 +
-           _tmp176 * (-_tmp153 * (_tmp1548 - _tmp1549 + _tmp595) + _tmp601 +
-                      _tmp75 * (-_tmp1550 + _tmp1551 + _tmp584)) +
-           _tmp338 * (_tmp1502 - _tmp153 * (_tmp1487 - _tmp1490 + _tmp1498) +
-                      _tmp75 * (_tmp1499 - _tmp1500 + _tmp1501)) +
-           _tmp417 * (_tmp1461 -
-                      _tmp153 * (_tmp135 * _tmp1458 + _tmp142 * _tmp1452 + _tmp1445 * _tmp149 +
-                                 _tmp1460) +
-                      _tmp75 * (-_tmp1445 * _tmp155 + _tmp1452 * _tmp157)) -
-           _tmp525 * _tmp774 -
-           _tmp548 * (-_tmp1368 * x(9, 0) + _tmp1369 * x(8, 0) + _tmp1370 * x(7, 0) -
-                      _tmp1371 * x(6, 0)) +
-           _tmp602 * (-_tmp153 * (_tmp135 * _tmp1535 + _tmp142 * _tmp1526 + _tmp149 * _tmp1531 +
-                                  _tmp1532 + std::pow(_tmp259, Scalar(2)) * _tmp588 +
-                                  std::pow(_tmp270, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp278, Scalar(2)) * _tmp596 - _tmp278 * _tmp598 +
-                      _tmp75 * (_tmp1526 * _tmp157 - _tmp1531 * _tmp155)) +
-           _tmp700 * (-_tmp153 * (_tmp1580 - _tmp1581 + _tmp1585) + _tmp1586 +
-                      _tmp75 * (-_tmp1576 + _tmp1578 + _tmp1579)) +
-           _tmp743 * (-_tmp153 * (_tmp1537 - _tmp1539 + _tmp1543) + _tmp1547 +
-                      _tmp75 * (-_tmp1544 + _tmp1545 + _tmp1546)) +
-           _tmp792 * (_tmp1425 -
-                      _tmp153 * (-_tmp135 * _tmp1421 - _tmp1414 * _tmp142 + _tmp1420 + _tmp1422 +
-                                 _tmp1424) +
-                      _tmp75 * (_tmp1409 - _tmp1414 * _tmp157 + _tmp1418))) +
-      r(5, 0) *
-          (_tmp1095 * _tmp708 + _tmp1307 * _tmp203 + _tmp1313 * _tmp203 + _tmp1344 * _tmp666 +
-           _tmp1345 * _tmp203 + _tmp1598 * _tmp602 + _tmp1642 * _tmp645 - _tmp1719 * _tmp552 -
-           _tmp1719 * _tmp560 - _tmp1719 * _tmp561 - _tmp1719 * _tmp562 - _tmp1719 * _tmp568 -
-           _tmp1719 * _tmp605 - _tmp1719 * _tmp606 - _tmp1719 * _tmp632 - _tmp1719 * _tmp633 -
-           _tmp1719 * _tmp667 - _tmp1719 * _tmp709 - _tmp1719 * _tmp776 - _tmp1719 * _tmp777 -
-           _tmp1719 * _tmp778 - _tmp1719 * _tmp779 - _tmp1719 * _tmp780 + _tmp1757 * _tmp450 +
-           _tmp176 * (-_tmp153 * (-_tmp1889 + _tmp1890 + _tmp623) + _tmp628) + _tmp1782 * _tmp417 +
-           _tmp1844 * _tmp757 - _tmp1845 * _tmp571 - _tmp1878 * _tmp773 + _tmp1879 * _tmp571 +
-           _tmp1888 * _tmp338 +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp1817 + _tmp142 * _tmp1807 + _tmp149 * _tmp1800 +
-                                  _tmp1819) +
-                      _tmp1820 + _tmp75 * (-_tmp155 * _tmp1800 + _tmp157 * _tmp1807)) +
-           _tmp458 * (_tmp1209 - _tmp153 * (_tmp1208 - _tmp1865 + _tmp1866)) - _tmp517 * _tmp774 -
-           _tmp548 *
-               (_tmp1832 * x(8, 0) - _tmp1833 * x(9, 0) + _tmp1834 * x(7, 0) - _tmp1835 * x(6, 0)) +
-           _tmp629 * (-_tmp153 * (_tmp135 * _tmp1704 + _tmp142 * _tmp1712 + _tmp149 * _tmp1718 +
-                                  _tmp1713 + std::pow(_tmp200, Scalar(2)) * _tmp588 +
-                                  std::pow(_tmp202, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp203, Scalar(2)) * _tmp596 - _tmp203 * _tmp624 +
-                      _tmp75 * (-_tmp155 * _tmp1718 + _tmp157 * _tmp1712)) +
-           _tmp700 * (-_tmp153 * (_tmp1822 - _tmp1824 + _tmp1828) + _tmp1831) +
-           _tmp743 * (-_tmp153 * (-_tmp142 * _tmp1851 - _tmp149 * _tmp1854 + _tmp1848 + _tmp1853 +
-                                  _tmp1861) +
-                      _tmp1864 +
-                      _tmp75 * (_tmp155 * _tmp1854 - _tmp157 * _tmp1851 - _tmp1862 + _tmp1863)) +
-           _tmp792 * (-_tmp153 * (_tmp1868 - _tmp1870 + _tmp1874) + _tmp1877)) +
-      r(6, 0) *
-          (_tmp1227 * _tmp458 + _tmp176 * _tmp699 + _tmp1949 * _tmp743 - _tmp2144 * _tmp552 -
-           _tmp2144 * _tmp560 - _tmp2144 * _tmp561 - _tmp2144 * _tmp562 - _tmp2144 * _tmp568 -
-           _tmp2144 * _tmp605 - _tmp2144 * _tmp606 - _tmp2144 * _tmp632 - _tmp2144 * _tmp633 -
-           _tmp2144 * _tmp667 - _tmp2144 * _tmp709 - _tmp2144 * _tmp776 - _tmp2144 * _tmp777 -
-           _tmp2144 * _tmp778 - _tmp2144 * _tmp779 - _tmp2144 * _tmp780 + _tmp2147 * _tmp792 +
-           _tmp2148 * _tmp564 + _tmp2148 * _tmp631 + _tmp2148 * _tmp782 - _tmp2153 * _tmp773 -
-           _tmp2154 * _tmp571 + _tmp2160 * _tmp338 + _tmp2199 * _tmp571 +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp2189 + _tmp149 * _tmp2193 + _tmp2196) + _tmp2198 +
-                      _tmp75 * (-_tmp155 * _tmp2193 + _tmp2197)) +
-           _tmp380 +
-           _tmp417 * (-_tmp153 * (_tmp135 * _tmp2173 + _tmp149 * _tmp2170 + _tmp2176) + _tmp2178 +
-                      _tmp75 * (-_tmp155 * _tmp2170 + _tmp2177)) +
-           _tmp450 * (-_tmp153 * (_tmp135 * _tmp2150 + _tmp142 * _tmp2152 + _tmp149 * _tmp2151 +
-                                  _tmp1998) +
-                      _tmp2001 + _tmp75 * (-_tmp155 * _tmp2151 + _tmp157 * _tmp2152)) -
-           _tmp522 * _tmp774 -
-           _tmp548 *
-               (_tmp2139 * x(8, 0) - _tmp2140 * x(9, 0) + _tmp2141 * x(7, 0) - _tmp2142 * x(6, 0)) +
-           _tmp602 * (-_tmp153 * (_tmp149 * _tmp2179 + _tmp1585) + _tmp1586 +
-                      _tmp75 * (-_tmp155 * _tmp2179 + _tmp1579)) +
-           _tmp629 * (-_tmp153 * (_tmp135 * _tmp2145 + _tmp1828) + _tmp1831) +
-           _tmp645 * (-_tmp153 * (_tmp149 * _tmp2143 + _tmp1662) + _tmp1663 +
-                      _tmp75 * (-_tmp155 * _tmp2143 + _tmp1660)) +
-           _tmp666 * (_tmp1293 - _tmp153 * (_tmp1291 + _tmp135 * _tmp2157 + _tmp149 * _tmp2158) +
-                      _tmp75 * (_tmp1292 - _tmp155 * _tmp2158)) +
-           _tmp700 * (-_tmp153 * (_tmp142 * _tmp2182 - _tmp165 * _tmp1939 * _tmp899 +
-                                  _tmp2180 * _tmp694 + _tmp2181 - _tmp2184 * _tmp2185 +
-                                  std::pow(_tmp355, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp356, Scalar(2)) * _tmp596 - _tmp356 * _tmp698 +
-                      _tmp75 * (_tmp157 * _tmp2182 + _tmp172 * _tmp900)) +
-           _tmp708 * (-_tmp153 * (_tmp135 * _tmp2155 + _tmp149 * _tmp2156 + _tmp911) +
-                      _tmp75 * (-_tmp155 * _tmp2156 + _tmp912) + _tmp916) +
-           _tmp757 * (-_tmp153 * (_tmp135 * _tmp2161 + _tmp2163) + _tmp2164)) +
-      r(7, 0) *
-          (-_tmp1067 * _tmp2336 + _tmp1216 * _tmp458 + _tmp176 * _tmp791 + _tmp1953 * _tmp743 +
-           _tmp2147 * _tmp700 - _tmp2214 * _tmp571 + _tmp2215 * _tmp571 - _tmp2336 * _tmp569 -
-           _tmp2337 * _tmp552 - _tmp2337 * _tmp560 - _tmp2337 * _tmp561 - _tmp2337 * _tmp562 -
-           _tmp2337 * _tmp605 - _tmp2337 * _tmp632 - _tmp2337 * _tmp633 - _tmp2337 * _tmp667 -
-           _tmp2337 * _tmp709 - _tmp2337 * _tmp776 - _tmp2337 * _tmp777 - _tmp2337 * _tmp778 -
-           _tmp2337 * _tmp779 - _tmp2337 * _tmp780 + _tmp2342 * _tmp564 + _tmp2342 * _tmp631 +
-           _tmp2342 * _tmp782 - _tmp2365 * _tmp773 + _tmp2373 * _tmp338 + _tmp281 +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp2366 + _tmp142 * _tmp2367 + _tmp2269) + _tmp2272 +
-                      _tmp75 * (_tmp157 * _tmp2367 + _tmp2271)) +
-           _tmp417 * (-_tmp153 * (_tmp135 * _tmp2352 + _tmp142 * _tmp2348 + _tmp149 * _tmp2350 +
-                                  _tmp2354) +
-                      _tmp2355 + _tmp75 * (-_tmp155 * _tmp2350 + _tmp157 * _tmp2348)) +
-           _tmp450 * (-_tmp153 * (_tmp135 * _tmp2357 + _tmp142 * _tmp2356 + _tmp2050) + _tmp2053 +
-                      _tmp75 * (_tmp157 * _tmp2356 + _tmp2051)) -
-           _tmp508 * _tmp774 -
-           _tmp548 * (-_tmp2361 * x(6, 0) + _tmp2362 * x(7, 0) + _tmp2363 * x(8, 0) -
-                      _tmp2364 * x(9, 0)) +
-           _tmp602 * (_tmp1425 - _tmp153 * (_tmp135 * _tmp2359 + _tmp142 * _tmp2360 + _tmp1424) +
-                      _tmp75 * (_tmp1418 + _tmp157 * _tmp2360)) +
-           _tmp629 * (-_tmp153 * (_tmp135 * _tmp2374 + _tmp1874) + _tmp1877) +
-           _tmp645 * (-_tmp153 * (_tmp135 * _tmp2338 + _tmp142 * _tmp2339 + _tmp1670) + _tmp1671 +
-                      _tmp75 * (_tmp157 * _tmp2339 + _tmp1667)) +
-           _tmp666 * (_tmp1316 - _tmp153 * (_tmp1315 + _tmp142 * _tmp2358) +
-                      _tmp75 * (_tmp1056 + _tmp157 * _tmp2358)) +
-           _tmp708 * (_tmp1066 - _tmp153 * (_tmp1065 + _tmp142 * _tmp2340) +
-                      _tmp75 * (_tmp1057 + _tmp157 * _tmp2340)) +
-           _tmp757 * (-_tmp153 * (_tmp135 * _tmp2341 + _tmp2310) + _tmp2311) +
-           _tmp792 * (-_tmp153 * (_tmp1212 * _tmp2369 - _tmp1380 * _tmp1943 * _tmp340 +
-                                  _tmp149 * _tmp2368 - _tmp2184 * _tmp2371 + _tmp2370 +
-                                  std::pow(_tmp343, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp350, Scalar(2)) * _tmp596 - _tmp350 * _tmp783 +
-                      _tmp75 * (-_tmp1381 * _tmp341 - _tmp155 * _tmp2368))) +
-      r(8, 0) *
-          (-_tmp1067 * _tmp1892 + _tmp1275 * _tmp458 + _tmp1307 * _tmp183 + _tmp1313 * _tmp183 +
-           _tmp1345 * _tmp183 + _tmp176 * _tmp742 - _tmp1892 * _tmp569 - _tmp1893 * _tmp552 -
-           _tmp1893 * _tmp560 - _tmp1893 * _tmp561 - _tmp1893 * _tmp562 - _tmp1893 * _tmp605 -
-           _tmp1893 * _tmp632 - _tmp1893 * _tmp633 - _tmp1893 * _tmp667 - _tmp1893 * _tmp709 -
-           _tmp1893 * _tmp776 - _tmp1893 * _tmp777 - _tmp1893 * _tmp778 - _tmp1893 * _tmp779 -
-           _tmp1893 * _tmp780 + _tmp1921 * _tmp338 - _tmp1922 * _tmp571 + _tmp1949 * _tmp700 +
-           _tmp1950 * _tmp571 + _tmp1953 * _tmp792 - _tmp1981 * _tmp773 + _tmp210 +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp1906 + _tmp142 * _tmp1904 + _tmp149 * _tmp1901 +
-                                  _tmp1910) +
-                      _tmp1911 + _tmp75 * (-_tmp155 * _tmp1901 + _tmp157 * _tmp1904)) +
-           _tmp417 * (-_tmp153 * (_tmp142 * _tmp1962 + _tmp149 * _tmp1958 + _tmp1967) + _tmp1968 +
-                      _tmp75 * (-_tmp155 * _tmp1958 + _tmp157 * _tmp1962)) +
-           _tmp450 * (-_tmp153 * (_tmp142 * _tmp1931 + _tmp149 * _tmp1927 + _tmp1936) + _tmp1937 +
-                      _tmp75 * (-_tmp155 * _tmp1927 + _tmp157 * _tmp1931)) -
-           _tmp497 * _tmp774 -
-           _tmp548 * (-_tmp1912 * x(9, 0) + _tmp1913 * x(8, 0) + _tmp1914 * x(7, 0) -
-                      _tmp1915 * x(6, 0)) +
-           _tmp602 * (-_tmp153 * (_tmp149 * _tmp1945 + _tmp1543) + _tmp1547 +
-                      _tmp75 * (_tmp1545 - _tmp155 * _tmp1945)) +
-           _tmp629 * (-_tmp153 * (_tmp142 * _tmp1916 + _tmp149 * _tmp1917 + _tmp1861) + _tmp1864 +
-                      _tmp75 * (-_tmp155 * _tmp1917 + _tmp157 * _tmp1916)) +
-           _tmp645 * (-_tmp153 * (_tmp149 * _tmp1980 + _tmp1657) + _tmp1659 +
-                      _tmp75 * (-_tmp155 * _tmp1980 + _tmp1658)) +
-           _tmp666 * (_tmp1284 - _tmp153 * (_tmp1283 + _tmp142 * _tmp1891) +
-                      _tmp75 * (_tmp157 * _tmp1891 + _tmp878)) +
-           _tmp708 * (-_tmp153 * (_tmp142 * _tmp1894 + _tmp875) +
-                      _tmp75 * (_tmp157 * _tmp1894 + _tmp879) + _tmp881) +
-           _tmp743 * (-_tmp153 * (_tmp135 * _tmp1941 - _tmp1694 * _tmp179 * _tmp1943 -
-                                  _tmp1694 * _tmp181 * _tmp1939 + _tmp1918 * _tmp1940 +
-                                  _tmp1919 * _tmp1940 + _tmp1944) +
-                      std::pow(_tmp183, Scalar(2)) * _tmp596 - _tmp184 * _tmp191 +
-                      _tmp75 * (-_tmp1695 * _tmp187 + _tmp1695 * _tmp189)) +
-           _tmp757 * (-_tmp153 * (_tmp142 * _tmp1971 + _tmp149 * _tmp1973 + _tmp1978) + _tmp1979 +
-                      _tmp75 * (-_tmp155 * _tmp1973 + _tmp157 * _tmp1971))) +
-      r(9, 0) *
-          (_tmp176 * (-_tmp153 * (std::pow(_tmp164, Scalar(2)) * _tmp588 + _tmp694 + _tmp696) +
-                      std::pow(_tmp169, Scalar(2)) * _tmp596 - _tmp169 * _tmp599) +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp677 + _tmp149 * _tmp673 + _tmp685) + _tmp689 +
-                      _tmp75 * (-_tmp155 * _tmp673 + _tmp686)) +
-           _tmp338 * _tmp747 + _tmp363 +
-           _tmp417 * (-_tmp153 * (_tmp135 * _tmp804 + _tmp149 * _tmp801 + _tmp809) +
-                      _tmp75 * (-_tmp155 * _tmp801 + _tmp797) + _tmp813) +
-           _tmp450 * (-_tmp153 * (_tmp135 * _tmp715 + _tmp149 * _tmp721 + _tmp731) + _tmp734 +
-                      _tmp75 * (-_tmp155 * _tmp721 + _tmp732)) +
-           _tmp458 * _tmp817 - _tmp530 * _tmp775 -
-           _tmp548 *
-               (_tmp764 * x(8, 0) - _tmp769 * x(9, 0) - _tmp770 * x(6, 0) + _tmp771 * x(7, 0)) -
-           _tmp552 * _tmp559 - _tmp556 * _tmp569 - _tmp559 * _tmp560 - _tmp559 * _tmp561 -
-           _tmp559 * _tmp562 - _tmp559 * _tmp605 - _tmp559 * _tmp606 - _tmp559 * _tmp632 -
-           _tmp559 * _tmp633 - _tmp559 * _tmp667 - _tmp559 * _tmp709 - _tmp559 * _tmp776 -
-           _tmp559 * _tmp777 - _tmp559 * _tmp778 - _tmp559 * _tmp779 - _tmp559 * _tmp780 +
-           _tmp564 * _tmp567 + _tmp567 * _tmp631 + _tmp567 * _tmp782 + _tmp570 * _tmp571 -
-           _tmp571 * _tmp604 +
-           _tmp602 * (-_tmp153 * (_tmp149 * _tmp579 + _tmp595) + _tmp601 +
-                      _tmp75 * (-_tmp155 * _tmp579 + _tmp584)) +
-           _tmp629 * (-_tmp153 * (_tmp135 * _tmp612 + _tmp623) + _tmp628) +
-           _tmp645 * (-_tmp153 * (_tmp149 * _tmp634 + _tmp639) + _tmp644 +
-                      _tmp75 * (-_tmp155 * _tmp634 + _tmp640)) +
-           _tmp665 * _tmp666 + _tmp699 * _tmp700 + _tmp707 * _tmp708 + _tmp742 * _tmp743 +
-           _tmp757 * (-_tmp153 * (_tmp135 * _tmp748 + _tmp754) + _tmp756) - _tmp772 * _tmp773 +
-           _tmp791 * _tmp792) +
-      x(3, 0) *
-          (_tmp1103 * _tmp708 - _tmp1278 * _tmp569 - _tmp1279 * _tmp552 - _tmp1279 * _tmp560 -
-           _tmp1279 * _tmp561 - _tmp1279 * _tmp562 - _tmp1279 * _tmp605 - _tmp1279 * _tmp606 -
-           _tmp1279 * _tmp632 - _tmp1279 * _tmp633 - _tmp1279 * _tmp667 - _tmp1279 * _tmp709 -
-           _tmp1279 * _tmp776 - _tmp1279 * _tmp777 - _tmp1279 * _tmp778 - _tmp1279 * _tmp779 -
-           _tmp1279 * _tmp780 + _tmp1285 * _tmp571 + _tmp1306 * r(4, 0) + _tmp1307 * _tmp243 +
-           _tmp1312 * _tmp645 + _tmp1313 * _tmp243 + _tmp1335 * _tmp329 + _tmp1344 * _tmp629 +
-           _tmp1345 * _tmp243 - _tmp1346 * _tmp571 + _tmp1357 * _tmp417 + _tmp1365 * _tmp757 -
-           _tmp1366 * _tmp773 + _tmp176 * _tmp665 +
-           _tmp338 * (_tmp1360 - _tmp153 * (_tmp1359 + _tmp883 - _tmp884) +
-                      _tmp75 * (_tmp877 - _tmp887 + _tmp889)) +
-           _tmp450 * (_tmp1329 -
-                      _tmp153 * (_tmp1322 * _tmp149 + _tmp1324 * _tmp142 + _tmp1326 * _tmp135 +
-                                 _tmp1328) +
-                      _tmp75 * (-_tmp1322 * _tmp155 + _tmp1324 * _tmp157)) +
-           _tmp458 * (_tmp1222 - _tmp153 * (_tmp1221 + _tmp988 - _tmp989) +
-                      _tmp75 * (-_tmp995 + _tmp996 + _tmp998)) -
-           _tmp489 * _tmp774 -
-           _tmp548 * (-_tmp1347 * x(6, 0) + _tmp1348 * x(7, 0) + _tmp1349 * x(8, 0) -
-                      _tmp1350 * x(9, 0)) +
-           _tmp666 * (-_tmp153 * (_tmp1294 * _tmp142 + _tmp1295 * _tmp149 + _tmp1296 +
-                                  _tmp1297 * _tmp135 + std::pow(_tmp229, Scalar(2)) * _tmp588 +
-                                  std::pow(_tmp234, Scalar(2)) * _tmp588) -
-                      _tmp236 * _tmp244 + std::pow(_tmp243, Scalar(2)) * _tmp596 +
-                      _tmp75 * (_tmp1294 * _tmp157 - _tmp1295 * _tmp155)) +
-           _tmp700 * (_tmp1293 -
-                      _tmp153 * (-_tmp1287 * _tmp149 - _tmp1288 * _tmp135 + _tmp1291 - _tmp895 -
-                                 _tmp905) +
-                      _tmp75 * (_tmp1287 * _tmp155 + _tmp1292 + _tmp913)) +
-           _tmp743 * (_tmp1284 - _tmp153 * (_tmp1283 + _tmp861 - _tmp864) +
-                      _tmp75 * (-_tmp876 + _tmp878 + _tmp880)) +
-           _tmp792 * (_tmp1316 - _tmp153 * (_tmp1060 - _tmp1061 + _tmp1315) +
-                      _tmp75 * (-_tmp1055 + _tmp1056 + _tmp1059))) +
-      x(4, 0) *
-          (_tmp1163 * _tmp458 + _tmp1307 * _tmp469 + _tmp1312 * _tmp666 + _tmp1313 * _tmp469 +
-           _tmp1345 * _tmp469 + _tmp1485 * _tmp602 - _tmp1603 * _tmp569 - _tmp1604 * _tmp552 -
-           _tmp1604 * _tmp560 - _tmp1604 * _tmp561 - _tmp1604 * _tmp562 - _tmp1604 * _tmp605 -
-           _tmp1604 * _tmp606 - _tmp1604 * _tmp632 - _tmp1604 * _tmp633 - _tmp1604 * _tmp667 -
-           _tmp1604 * _tmp709 - _tmp1604 * _tmp776 - _tmp1604 * _tmp777 - _tmp1604 * _tmp778 -
-           _tmp1604 * _tmp779 - _tmp1604 * _tmp780 + _tmp1613 * _tmp757 - _tmp1631 * _tmp571 +
-           _tmp1637 * _tmp450 + _tmp1642 * _tmp629 + _tmp1654 * _tmp329 + _tmp1655 * _tmp571 -
-           _tmp1672 * _tmp773 +
-           _tmp176 * (-_tmp153 * (-_tmp1548 + _tmp1549 + _tmp639) + _tmp644 +
-                      _tmp75 * (_tmp1550 - _tmp1551 + _tmp640)) +
-           _tmp338 * (-_tmp153 * (-_tmp1487 + _tmp1490 + _tmp1647) + _tmp1648 +
-                      _tmp75 * (_tmp1500 - _tmp1501 + _tmp1643)) +
-           _tmp417 * (-_tmp153 * (_tmp135 * _tmp1627 + _tmp142 * _tmp1625 + _tmp149 * _tmp1623 +
-                                  _tmp1629) +
-                      _tmp1630 + _tmp75 * (-_tmp155 * _tmp1623 + _tmp157 * _tmp1625)) -
-           _tmp537 * _tmp774 -
-           _tmp548 * (-_tmp1614 * x(9, 0) + _tmp1615 * x(8, 0) + _tmp1616 * x(7, 0) -
-                      _tmp1617 * x(6, 0)) +
-           _tmp645 * (-_tmp153 * (_tmp135 * _tmp1602 + _tmp142 * _tmp1599 + _tmp149 * _tmp1600 +
-                                  _tmp1601 + std::pow(_tmp461, Scalar(2)) * _tmp588 +
-                                  std::pow(_tmp463, Scalar(2)) * _tmp588) +
-                      std::pow(_tmp469, Scalar(2)) * _tmp596 - _tmp469 * _tmp642 +
-                      _tmp75 * (-_tmp155 * _tmp1600 + _tmp157 * _tmp1599)) +
-           _tmp700 * (-_tmp153 * (-_tmp1580 + _tmp1581 + _tmp1662) + _tmp1663 +
-                      _tmp75 * (_tmp1576 - _tmp1578 + _tmp1660)) +
-           _tmp708 * _tmp856 +
-           _tmp743 * (-_tmp153 * (-_tmp1537 + _tmp1539 + _tmp1657) + _tmp1659 +
-                      _tmp75 * (_tmp1544 - _tmp1546 + _tmp1658)) +
-           _tmp792 * (-_tmp153 * (-_tmp135 * _tmp1668 - _tmp142 * _tmp1665 - _tmp1420 - _tmp1422 +
-                                  _tmp1670) +
-                      _tmp1671 + _tmp75 * (-_tmp1409 - _tmp157 * _tmp1665 + _tmp1667))) +
-      x(5, 0) *
-          (-_tmp1067 * _tmp2307 + _tmp1147 * _tmp708 + _tmp1307 * _tmp150 + _tmp1313 * _tmp150 +
-           _tmp1345 * _tmp150 + _tmp1365 * _tmp666 + _tmp1522 * _tmp602 + _tmp1613 * _tmp645 +
-           _tmp176 * (-_tmp153 * (_tmp1889 - _tmp1890 + _tmp754) + _tmp756) + _tmp1844 * _tmp629 +
-           _tmp2060 * _tmp450 - _tmp2211 * _tmp571 + _tmp2212 * _tmp571 - _tmp2307 * _tmp569 -
-           _tmp2308 * _tmp552 - _tmp2308 * _tmp560 - _tmp2308 * _tmp561 - _tmp2308 * _tmp562 -
-           _tmp2308 * _tmp605 - _tmp2308 * _tmp632 - _tmp2308 * _tmp633 - _tmp2308 * _tmp667 -
-           _tmp2308 * _tmp709 - _tmp2308 * _tmp776 - _tmp2308 * _tmp777 - _tmp2308 * _tmp778 -
-           _tmp2308 * _tmp779 - _tmp2308 * _tmp780 + _tmp2328 * _tmp338 + _tmp2334 * _tmp417 -
-           _tmp2335 * _tmp773 +
-           _tmp329 * (-_tmp153 * (_tmp135 * _tmp2314 + _tmp142 * _tmp2316 + _tmp149 * _tmp2315 +
-                                  _tmp2305) +
-                      _tmp2306 + _tmp75 * (-_tmp155 * _tmp2315 + _tmp157 * _tmp2316)) +
-           _tmp458 * (_tmp1197 - _tmp153 * (_tmp1194 + _tmp1865 - _tmp1866)) - _tmp503 * _tmp774 -
-           _tmp548 * (-_tmp2322 * x(9, 0) + _tmp2323 * x(8, 0) + _tmp2324 * x(7, 0) -
-                      _tmp2325 * x(6, 0)) +
-           _tmp700 * (-_tmp153 * (-_tmp1822 + _tmp1824 + _tmp2163) + _tmp2164) +
-           _tmp743 * (-_tmp153 * (-_tmp142 * _tmp1970 - _tmp149 * _tmp1972 - _tmp1848 - _tmp1853 +
-                                  _tmp1978) +
-                      _tmp1979 +
-                      _tmp75 * (_tmp155 * _tmp1972 - _tmp157 * _tmp1970 + _tmp1862 - _tmp1863)) +
-           _tmp757 * (std::pow(_tmp150, Scalar(2)) * _tmp596 - _tmp150 * _tmp755 -
-                      _tmp153 * (_tmp135 * _tmp2320 + std::pow(_tmp140, Scalar(2)) * _tmp588 +
-                                 _tmp142 * _tmp2319 + std::pow(_tmp147, Scalar(2)) * _tmp588 +
-                                 _tmp149 * _tmp2318 + _tmp2321) +
-                      _tmp75 * (-_tmp155 * _tmp2318 + _tmp157 * _tmp2319)) +
-           _tmp792 * (-_tmp153 * (-_tmp1868 + _tmp1870 + _tmp2310) + _tmp2311));
-  const Scalar _tmp2450 = _tmp2411 * _tmp415;
-  const Scalar _tmp2451 = std::pow(_tmp482, Scalar(-2));
-  const Scalar _tmp2452 = std::pow(_tmp66, Scalar(-3));
-  const Scalar _tmp2453 = _tmp2452 * _tmp481;
-  const Scalar _tmp2454 = 2 * _tmp80;
-  const Scalar _tmp2455 = _tmp2454 * _tmp477;
-  const Scalar _tmp2456 = _tmp2451 * (-2 * _tmp2453 * _tmp312 + _tmp2455 * _tmp479);
-  const Scalar _tmp2457 = _tmp502 * x(5, 0);
-  const Scalar _tmp2458 = _tmp496 * r(8, 0);
-  const Scalar _tmp2459 = _tmp521 * r(6, 0);
-  const Scalar _tmp2460 = _tmp155 * _tmp58;
-  const Scalar _tmp2461 = -_tmp2460;
-  const Scalar _tmp2462 = _tmp157 * _tmp60;
-  const Scalar _tmp2463 = -_tmp2462;
-  const Scalar _tmp2464 = _tmp330 * _tmp485;
-  const Scalar _tmp2465 = _tmp2452 * _tmp80;
-  const Scalar _tmp2466 =
-      _tmp2291 * _tmp2465 - _tmp2292 * _tmp486 - _tmp2464 * _tmp479 - _tmp478 * _tmp498;
-  const Scalar _tmp2467 = _tmp81 * (-_tmp320 + _tmp321);
-  const Scalar _tmp2468 = _tmp478 * _tmp513;
-  const Scalar _tmp2469 = _tmp242 * _tmp485;
-  const Scalar _tmp2470 = _tmp1333 * _tmp2465 - _tmp1334 * _tmp486 - _tmp2469 * _tmp479 -
-                          _tmp478 * _tmp487 + _tmp81 * (_tmp1331 * _tmp157 + _tmp1332 * _tmp155);
-  const Scalar _tmp2471 = _tmp483 * x(3, 0);
-  const Scalar _tmp2472 = _tmp416 * _tmp510;
-  const Scalar _tmp2473 = _tmp148 * _tmp477;
-  const Scalar _tmp2474 = _tmp2473 * _tmp80;
-  const Scalar _tmp2475 = _tmp2474 * _tmp297;
-  const Scalar _tmp2476 = _tmp2283 * _tmp2475;
-  const Scalar _tmp2477 = _tmp155 * _tmp2194;
-  const Scalar _tmp2478 = _tmp479 * _tmp485;
-  const Scalar _tmp2479 = _tmp167 * _tmp2478;
-  const Scalar _tmp2480 = -_tmp2195 * _tmp2465 + _tmp2479 * _tmp354 - _tmp478 * _tmp520;
-  const Scalar _tmp2481 = _tmp483 * r(6, 0);
-  const Scalar _tmp2482 = _tmp514 * r(16, 0);
-  const Scalar _tmp2483 = _tmp507 * r(7, 0);
-  const Scalar _tmp2484 = _tmp527 * r(10, 0);
-  const Scalar _tmp2485 = _tmp198 * _tmp485;
-  const Scalar _tmp2486 = _tmp1818 * _tmp2465 - _tmp2485 * _tmp479 - _tmp478 * _tmp515;
-  const Scalar _tmp2487 = _tmp483 * r(5, 0);
-  const Scalar _tmp2488 = _tmp1258 * _tmp157;
-  const Scalar _tmp2489 = _tmp1263 * _tmp155;
-  const Scalar _tmp2490 = _tmp2261 * _tmp2475;
-  const Scalar _tmp2491 = _tmp2478 * _tmp347;
-  const Scalar _tmp2492 = -_tmp1270 * _tmp2465 + _tmp2491 - _tmp478 * _tmp526;
-  const Scalar _tmp2493 = _tmp178 * _tmp485;
-  const Scalar _tmp2494 = _tmp1907 * _tmp2465 - _tmp2493 * _tmp479 - _tmp478 * _tmp495;
-  const Scalar _tmp2495 = _tmp483 * r(8, 0);
-  const Scalar _tmp2496 = _tmp405 * _tmp485;
-  const Scalar _tmp2497 = _tmp2247 * _tmp2465 - _tmp2248 * _tmp486 - _tmp2496 * _tmp479 -
-                          _tmp478 * _tmp509 + _tmp81 * (_tmp155 * _tmp2249 + _tmp157 * _tmp2246);
-  const Scalar _tmp2498 = _tmp277 * _tmp485;
-  const Scalar _tmp2499 = -_tmp1568 * _tmp486 + _tmp1573 * _tmp2465 - _tmp2498 * _tmp479 -
-                          _tmp478 * _tmp523 + _tmp81 * (_tmp155 * _tmp1572 + _tmp1562 * _tmp157);
-  const Scalar _tmp2500 = _tmp483 * r(4, 0);
-  const Scalar _tmp2501 = _tmp468 * _tmp485;
-  const Scalar _tmp2502 = -_tmp1651 * _tmp486 + _tmp1653 * _tmp2465 - _tmp2501 * _tmp479 -
-                          _tmp478 * _tmp535 + _tmp81 * (_tmp155 * _tmp1652 + _tmp157 * _tmp1650);
-  const Scalar _tmp2503 = _tmp483 * x(4, 0);
-  const Scalar _tmp2504 = _tmp491 * r(3, 0);
-  const Scalar _tmp2505 = _tmp328 * _tmp480;
-  const Scalar _tmp2506 = _tmp524 * r(4, 0);
-  const Scalar _tmp2507 = _tmp449 * _tmp533;
-  const Scalar _tmp2508 = _tmp155 * _tmp680;
-  const Scalar _tmp2509 = _tmp157 * _tmp672;
-  const Scalar _tmp2510 = -_tmp2465 * _tmp684 + _tmp2479 - _tmp478 * _tmp529;
-  const Scalar _tmp2511 = _tmp374 * _tmp485;
-  const Scalar _tmp2512 = _tmp2465 * _tmp949 - _tmp2511 * _tmp479 - _tmp478 * _tmp490 -
-                          _tmp486 * _tmp954 + _tmp81 * (_tmp155 * _tmp948 + _tmp157 * _tmp937);
-  const Scalar _tmp2513 = _tmp483 * r(3, 0);
-  const Scalar _tmp2514 = _tmp488 * x(3, 0);
-  const Scalar _tmp2515 = _tmp516 * r(5, 0);
-  const Scalar _tmp2516 = _tmp435 * _tmp485;
-  const Scalar _tmp2517 =
-      _tmp483 * (-_tmp2034 * _tmp486 + _tmp2035 * _tmp2465 - _tmp2516 * _tmp479 -
-                 _tmp478 * _tmp532 + _tmp81 * (_tmp155 * _tmp2030 + _tmp157 * _tmp2026));
-  const Scalar _tmp2518 = _tmp499 * r(11, 0);
-  const Scalar _tmp2519 = _tmp133 * _tmp485;
-  const Scalar _tmp2520 = _tmp2304 * _tmp2465 - _tmp2519 * _tmp479 - _tmp478 * _tmp501;
-  const Scalar _tmp2521 = _tmp483 * x(5, 0);
-  const Scalar _tmp2522 = _tmp2125 * _tmp448;
-  const Scalar _tmp2523 = _tmp536 * x(4, 0);
-  const Scalar _tmp2524 = _tmp157 * _tmp2268;
-  const Scalar _tmp2525 = -_tmp2267 * _tmp2465 + _tmp2491 * _tmp339 - _tmp478 * _tmp506;
-  const Scalar _tmp2526 = _tmp483 * r(7, 0);
-  const Scalar _tmp2527 = _tmp530 * r(9, 0);
-  const Scalar _tmp2528 =
-      _tmp2239 * _tmp2450 + _tmp2239 * _tmp2522 + _tmp2274 * _tmp2275 - _tmp2456 * _tmp2457 -
-      _tmp2456 * _tmp2458 - _tmp2456 * _tmp2459 - _tmp2456 * _tmp2472 - _tmp2456 * _tmp2482 -
-      _tmp2456 * _tmp2483 - _tmp2456 * _tmp2484 - _tmp2456 * _tmp2504 - _tmp2456 * _tmp2505 -
-      _tmp2456 * _tmp2506 - _tmp2456 * _tmp2507 - _tmp2456 * _tmp2514 - _tmp2456 * _tmp2515 -
-      _tmp2456 * _tmp2518 - _tmp2456 * _tmp2523 - _tmp2456 * _tmp2527 + _tmp2467 * _tmp512 -
-      _tmp2468 * _tmp512 + _tmp2470 * _tmp2471 +
-      _tmp2481 *
-          (_tmp2187 * _tmp486 - _tmp2188 * _tmp486 - _tmp2476 * _tmp354 + _tmp2480 +
-           _tmp81 * (-_tmp157 * _tmp2190 + _tmp157 * _tmp2191 + _tmp157 * _tmp2192 + _tmp2477)) +
-      _tmp2487 *
-          (-_tmp2257 * _tmp486 + _tmp2486 + _tmp81 * (_tmp155 * _tmp2253 + _tmp157 * _tmp2255)) +
-      _tmp2495 * (-_tmp2278 * _tmp486 + _tmp2494 +
-                  _tmp81 * (_tmp155 * _tmp1902 + _tmp155 * _tmp1903 + _tmp157 * _tmp1895 +
-                            _tmp157 * _tmp1900 - _tmp177 * _tmp2460 - _tmp177 * _tmp2462 -
-                            _tmp1898 * _tmp2460 - _tmp1898 * _tmp2462)) +
-      _tmp2497 * _tmp511 + _tmp2499 * _tmp2500 + _tmp2502 * _tmp2503 + _tmp2512 * _tmp2513 +
-      _tmp2517 * _tmp449 +
-      _tmp2521 *
-          (-_tmp2301 * _tmp486 + _tmp2520 + _tmp81 * (_tmp155 * _tmp2303 + _tmp157 * _tmp2299)) +
-      _tmp2526 *
-          (_tmp2259 * _tmp486 - _tmp2266 * _tmp486 - _tmp2490 * _tmp339 + _tmp2525 +
-           _tmp81 * (_tmp155 * _tmp2263 - _tmp155 * _tmp2265 + _tmp155 * _tmp2270 + _tmp2524)) +
-      _tmp484 * (-_tmp2237 * _tmp486 + _tmp2238 * _tmp2465 - 2 * _tmp478 * _tmp479 +
-                 _tmp81 * (_tmp155 * _tmp2232 + _tmp157 * _tmp2236)) +
-      _tmp500 * (_tmp2466 + _tmp81 * (_tmp155 * _tmp1803 + _tmp155 * _tmp1805 + _tmp157 * _tmp1794 +
-                                      _tmp157 * _tmp1795 + _tmp2461 + _tmp2463)) +
-      _tmp503 +
-      _tmp528 * (-_tmp1266 * _tmp486 - _tmp2490 + _tmp2492 +
-                 _tmp81 * (_tmp1261 * _tmp155 + _tmp2488 + _tmp2489)) +
-      _tmp531 * (-_tmp2476 + _tmp2510 - _tmp486 * _tmp676 +
-                 _tmp81 * (_tmp157 * _tmp670 + _tmp2508 + _tmp2509));
-  const Scalar _tmp2529 = _tmp546 * p(13, 0);
-  const Scalar _tmp2530 = _tmp212 * _tmp76;
-  const Scalar _tmp2531 = _tmp483 * _tmp76;
-  const Scalar _tmp2532 = _tmp212 * _tmp2531;
-  const Scalar _tmp2533 = _tmp485 * _tmp498;
-  const Scalar _tmp2534 =
-      _tmp2383 * _tmp2465 - _tmp2384 * _tmp486 - _tmp2464 * _tmp509 - _tmp2533 * _tmp405;
-  const Scalar _tmp2535 = _tmp148 * _tmp2453;
-  const Scalar _tmp2536 = _tmp2451 * (_tmp2455 * _tmp498 - _tmp2535 * _tmp330);
-  const Scalar _tmp2537 = _tmp485 * _tmp532;
-  const Scalar _tmp2538 =
-      _tmp2131 * _tmp2465 - _tmp2132 * _tmp486 - _tmp2533 * _tmp435 - _tmp2537 * _tmp330;
-  const Scalar _tmp2539 = _tmp167 * _tmp2533;
-  const Scalar _tmp2540 = _tmp485 * _tmp520;
-  const Scalar _tmp2541 = -_tmp2159 * _tmp2465 + _tmp2539 * _tmp354 - _tmp2540 * _tmp330;
-  const Scalar _tmp2542 = _tmp81 * (_tmp187 - _tmp189);
-  const Scalar _tmp2543 = _tmp2275 * _tmp325;
-  const Scalar _tmp2544 = _tmp1492 * _tmp155;
-  const Scalar _tmp2545 = -_tmp2544;
-  const Scalar _tmp2546 = _tmp1495 * _tmp486;
-  const Scalar _tmp2547 = _tmp1644 * _tmp2465 - _tmp2464 * _tmp535 - _tmp2533 * _tmp468 + _tmp2546;
-  const Scalar _tmp2548 = _tmp485 * _tmp526;
-  const Scalar _tmp2549 = _tmp2533 * _tmp347;
-  const Scalar _tmp2550 = -_tmp1233 * _tmp2465 - _tmp2548 * _tmp330 + _tmp2549;
-  const Scalar _tmp2551 = _tmp157 * _tmp1880;
-  const Scalar _tmp2552 = _tmp155 * _tmp1882;
-  const Scalar _tmp2553 = _tmp1884 * _tmp2465 - _tmp1885 * _tmp486 - _tmp198 * _tmp2533 -
-                          _tmp2464 * _tmp515 + _tmp81 * (_tmp2551 + _tmp2552);
-  const Scalar _tmp2554 = _tmp485 * _tmp506;
-  const Scalar _tmp2555 = -_tmp2372 * _tmp2465 + _tmp2549 * _tmp339 - _tmp2554 * _tmp330;
-  const Scalar _tmp2556 = _tmp157 * _tmp872;
-  const Scalar _tmp2557 = _tmp486 * _tmp867;
-  const Scalar _tmp2558 = -_tmp2464 * _tmp490 + _tmp2465 * _tmp885 - _tmp2533 * _tmp374 - _tmp2557;
-  const Scalar _tmp2559 = _tmp1920 * _tmp2465 - _tmp2464 * _tmp495 - _tmp2493 * _tmp498;
-  const Scalar _tmp2560 = _tmp485 * _tmp501;
-  const Scalar _tmp2561 = -_tmp133 * _tmp2533 + _tmp2326 * _tmp2465 - _tmp2327 * _tmp486 -
-                          _tmp2560 * _tmp330 + _tmp81 * (-_tmp2551 - _tmp2552);
-  const Scalar _tmp2562 = -_tmp2464 * _tmp529 - _tmp2465 * _tmp746 + _tmp2539;
-  const Scalar _tmp2563 = _tmp1494 * _tmp2465 - _tmp2464 * _tmp523 - _tmp2533 * _tmp277 - _tmp2546;
-  const Scalar _tmp2564 = _tmp485 * _tmp513;
-  const Scalar _tmp2565 = _tmp2564 * _tmp330;
-  const Scalar _tmp2566 = -_tmp2556;
-  const Scalar _tmp2567 = _tmp1358 * _tmp2465 - _tmp242 * _tmp2533 - _tmp2464 * _tmp487 + _tmp2557;
-  const Scalar _tmp2568 =
-      _tmp2391 * _tmp2450 + _tmp2391 * _tmp2522 + _tmp2391 * _tmp2543 - _tmp2457 * _tmp2536 -
-      _tmp2458 * _tmp2536 - _tmp2459 * _tmp2536 +
-      _tmp2471 * (_tmp2567 + _tmp81 * (_tmp155 * _tmp2387 + _tmp2566)) - _tmp2472 * _tmp2536 +
-      _tmp2481 * _tmp2541 - _tmp2482 * _tmp2536 - _tmp2483 * _tmp2536 - _tmp2484 * _tmp2536 +
-      _tmp2487 * _tmp2553 + _tmp2495 * _tmp2559 +
-      _tmp2500 * (_tmp2563 + _tmp81 * (_tmp157 * _tmp2400 + _tmp2544)) +
-      _tmp2503 * (_tmp2547 + _tmp81 * (_tmp157 * _tmp2398 + _tmp2545)) - _tmp2504 * _tmp2536 -
-      _tmp2505 * _tmp2536 - _tmp2506 * _tmp2536 - _tmp2507 * _tmp2536 +
-      _tmp2513 * (_tmp2558 + _tmp81 * (_tmp155 * _tmp2388 + _tmp2556)) - _tmp2514 * _tmp2536 -
-      _tmp2515 * _tmp2536 - _tmp2518 * _tmp2536 + _tmp2521 * _tmp2561 - _tmp2523 * _tmp2536 +
-      _tmp2526 * _tmp2555 - _tmp2527 * _tmp2536 + _tmp2542 * _tmp512 + _tmp2550 * _tmp528 +
-      _tmp2562 * _tmp531 - _tmp2565 * _tmp512 +
-      _tmp484 * (_tmp2466 + _tmp81 * (_tmp155 * _tmp2401 + _tmp157 * _tmp2402)) + _tmp497 +
-      _tmp500 * (_tmp2399 * _tmp2465 - _tmp2473 * _tmp330 * _tmp498) +
-      _tmp511 * (_tmp2534 + _tmp81 * (_tmp155 * _tmp2381 + _tmp157 * _tmp2382)) +
-      _tmp534 * (_tmp2538 + _tmp81 * (_tmp155 * _tmp2390 + _tmp157 * _tmp2389));
-  const Scalar _tmp2569 = _tmp1180 * _tmp486;
-  const Scalar _tmp2570 = _tmp1183 * _tmp486;
-  const Scalar _tmp2571 = _tmp1191 * _tmp155;
-  const Scalar _tmp2572 = _tmp1187 * _tmp157;
-  const Scalar _tmp2573 = _tmp2560 * _tmp347;
-  const Scalar _tmp2574 =
-      -_tmp1193 * _tmp2465 - _tmp133 * _tmp2548 + _tmp2573 + _tmp81 * (-_tmp2571 - _tmp2572);
-  const Scalar _tmp2575 = _tmp2451 * (-_tmp133 * _tmp2535 + _tmp2455 * _tmp501);
-  const Scalar _tmp2576 = _tmp1867 * _tmp486;
-  const Scalar _tmp2577 = _tmp1869 * _tmp486;
-  const Scalar _tmp2578 = _tmp2571 * _tmp339;
-  const Scalar _tmp2579 = _tmp2572 * _tmp339;
-  const Scalar _tmp2580 = -_tmp133 * _tmp2554 - _tmp2309 * _tmp2465 + _tmp2573 * _tmp339 +
-                          _tmp81 * (-_tmp2578 - _tmp2579);
-  const Scalar _tmp2581 = -_tmp1509 * _tmp486 + _tmp1510 * _tmp2465 - _tmp2519 * _tmp523 -
-                          _tmp2560 * _tmp277 + _tmp81 * (_tmp1517 * _tmp157 + _tmp1521 * _tmp155);
-  const Scalar _tmp2582 = -_tmp1611 * _tmp486 + _tmp1612 * _tmp2465 - _tmp2519 * _tmp535 -
-                          _tmp2560 * _tmp468 + _tmp81 * (_tmp155 * _tmp1608 + _tmp157 * _tmp1606);
-  const Scalar _tmp2583 = _tmp133 * _tmp2564;
-  const Scalar _tmp2584 = -_tmp2332 * _tmp486 + _tmp2333 * _tmp2465 - _tmp2519 * _tmp509 -
-                          _tmp2560 * _tmp405 + _tmp81 * (_tmp155 * _tmp2330 + _tmp157 * _tmp2331);
-  const Scalar _tmp2585 = _tmp1051 * _tmp2543;
-  const Scalar _tmp2586 = _tmp486 * _tmp608;
-  const Scalar _tmp2587 = _tmp486 * _tmp611;
-  const Scalar _tmp2588 = _tmp167 * _tmp2560;
-  const Scalar _tmp2589 = _tmp155 * _tmp617;
-  const Scalar _tmp2590 = _tmp157 * _tmp619;
-  const Scalar _tmp2591 =
-      -_tmp2465 * _tmp753 - _tmp2519 * _tmp529 + _tmp2588 + _tmp81 * (-_tmp2589 - _tmp2590);
-  const Scalar _tmp2592 = _tmp1051 * _tmp2522;
-  const Scalar _tmp2593 = -_tmp133 * _tmp2537 + _tmp2055 * _tmp2465 - _tmp2058 * _tmp486 -
-                          _tmp2560 * _tmp435 + _tmp81 * (_tmp155 * _tmp2059 + _tmp157 * _tmp2057);
-  const Scalar _tmp2594 = _tmp157 * _tmp1852;
-  const Scalar _tmp2595 = _tmp155 * _tmp1847;
-  const Scalar _tmp2596 =
-      -_tmp1974 * _tmp486 + _tmp1975 * _tmp2465 - _tmp2493 * _tmp501 - _tmp2519 * _tmp495;
-  const Scalar _tmp2597 = -_tmp1139 * _tmp486 + _tmp1146 * _tmp2465 - _tmp2519 * _tmp490 -
-                          _tmp2560 * _tmp374 + _tmp81 * (_tmp1143 * _tmp155 + _tmp1145 * _tmp157);
-  const Scalar _tmp2598 = -_tmp1842 * _tmp486 + _tmp1843 * _tmp2465 - _tmp2485 * _tmp501 -
-                          _tmp2519 * _tmp515 + _tmp81 * (_tmp155 * _tmp1839 + _tmp157 * _tmp1838);
-  const Scalar _tmp2599 = _tmp81 * (_tmp156 - _tmp158);
-  const Scalar _tmp2600 = -_tmp1361 * _tmp486 + _tmp1364 * _tmp2465 - _tmp242 * _tmp2560 -
-                          _tmp2519 * _tmp487 + _tmp81 * (_tmp1362 * _tmp155 + _tmp1363 * _tmp157);
-  const Scalar _tmp2601 = _tmp1823 * _tmp486;
-  const Scalar _tmp2602 = _tmp1821 * _tmp486;
-  const Scalar _tmp2603 = _tmp2589 * _tmp354;
-  const Scalar _tmp2604 = _tmp2590 * _tmp354;
-  const Scalar _tmp2605 = -_tmp133 * _tmp2540 - _tmp2162 * _tmp2465 + _tmp2588 * _tmp354 +
-                          _tmp81 * (-_tmp2603 - _tmp2604);
-  const Scalar _tmp2606 = _tmp1051 * _tmp2450;
-  const Scalar _tmp2607 =
-      _tmp150 * _tmp2585 + _tmp150 * _tmp2592 + _tmp150 * _tmp2606 - _tmp2457 * _tmp2575 -
-      _tmp2458 * _tmp2575 - _tmp2459 * _tmp2575 + _tmp2471 * _tmp2600 - _tmp2472 * _tmp2575 +
-      _tmp2481 * (-_tmp2601 + _tmp2602 + _tmp2605) - _tmp2482 * _tmp2575 - _tmp2483 * _tmp2575 -
-      _tmp2484 * _tmp2575 + _tmp2487 * _tmp2598 +
-      _tmp2495 *
-          (_tmp2596 + _tmp81 * (-_tmp155 * _tmp1970 - _tmp157 * _tmp1972 - _tmp2594 - _tmp2595)) +
-      _tmp2500 * _tmp2581 + _tmp2503 * _tmp2582 - _tmp2504 * _tmp2575 - _tmp2505 * _tmp2575 -
-      _tmp2506 * _tmp2575 - _tmp2507 * _tmp2575 + _tmp2513 * _tmp2597 - _tmp2514 * _tmp2575 -
-      _tmp2515 * _tmp2575 - _tmp2518 * _tmp2575 +
-      _tmp2521 * (-_tmp133 * _tmp2473 * _tmp501 - _tmp2320 * _tmp486 + _tmp2321 * _tmp2465 +
-                  _tmp81 * (_tmp155 * _tmp2319 + _tmp157 * _tmp2318)) -
-      _tmp2523 * _tmp2575 + _tmp2526 * (_tmp2576 - _tmp2577 + _tmp2580) - _tmp2527 * _tmp2575 +
-      _tmp2561 * _tmp500 - _tmp2583 * _tmp512 + _tmp2584 * _tmp511 + _tmp2593 * _tmp534 +
-      _tmp2599 * _tmp512 +
-      _tmp484 *
-          (-_tmp2314 * _tmp486 + _tmp2520 + _tmp81 * (_tmp155 * _tmp2316 + _tmp157 * _tmp2315)) +
-      _tmp528 * (-_tmp2569 + _tmp2570 + _tmp2574) + _tmp531 * (-_tmp2586 + _tmp2587 + _tmp2591);
-  const Scalar _tmp2608 = _tmp483 * _tmp539;
-  const Scalar _tmp2609 = _tmp2608 * _tmp527;
-  const Scalar _tmp2610 = -_tmp548 * (-_tmp105 + _tmp106);
-  const Scalar _tmp2611 = _tmp2411 * _tmp327;
-  const Scalar _tmp2612 = 2 * _tmp2611;
-  const Scalar _tmp2613 = _tmp2125 * _tmp327;
-  const Scalar _tmp2614 = 2 * _tmp2613;
-  const Scalar _tmp2615 = -_tmp1674 * _tmp2275 - _tmp2612 * x(6, 0) + _tmp2614 * x(9, 0);
-  const Scalar _tmp2616 = _tmp347 * _tmp485;
-  const Scalar _tmp2617 = _tmp2616 * _tmp515;
-  const Scalar _tmp2618 =
-      -_tmp1207 * _tmp2465 - _tmp198 * _tmp2548 + _tmp2617 + _tmp81 * (_tmp2571 + _tmp2572);
-  const Scalar _tmp2619 = _tmp2451 * (-_tmp198 * _tmp2535 + _tmp2455 * _tmp515);
-  const Scalar _tmp2620 = _tmp167 * _tmp485;
-  const Scalar _tmp2621 = _tmp2620 * _tmp515;
-  const Scalar _tmp2622 = -_tmp1827 * _tmp2465 - _tmp198 * _tmp2540 + _tmp2621 * _tmp354 +
-                          _tmp81 * (_tmp2603 + _tmp2604);
-  const Scalar _tmp2623 = _tmp2485 * _tmp513;
-  const Scalar _tmp2624 = -_tmp1780 * _tmp486 + _tmp1781 * _tmp2465 - _tmp2485 * _tmp509 -
-                          _tmp2496 * _tmp515 + _tmp81 * (_tmp155 * _tmp1772 + _tmp157 * _tmp1767);
-  const Scalar _tmp2625 =
-      _tmp483 * (-_tmp1596 * _tmp486 + _tmp1597 * _tmp2465 - _tmp2485 * _tmp523 -
-                 _tmp2498 * _tmp515 + _tmp81 * (_tmp155 * _tmp1593 + _tmp157 * _tmp1590));
-  const Scalar _tmp2626 = -_tmp1092 * _tmp486 + _tmp1093 * _tmp2465 - _tmp2485 * _tmp490 -
-                          _tmp2511 * _tmp515 + _tmp81 * (_tmp1073 * _tmp157 + _tmp1082 * _tmp155);
-  const Scalar _tmp2627 = -_tmp1342 * _tmp486 + _tmp1343 * _tmp2465 - _tmp2469 * _tmp515 -
-                          _tmp2485 * _tmp487 + _tmp81 * (_tmp1337 * _tmp157 + _tmp1339 * _tmp155);
-  const Scalar _tmp2628 = -_tmp1638 * _tmp486 + _tmp1639 * _tmp2465 - _tmp2485 * _tmp535 -
-                          _tmp2501 * _tmp515 + _tmp81 * (_tmp155 * _tmp1641 + _tmp157 * _tmp1640);
-  const Scalar _tmp2629 =
-      -_tmp2465 * _tmp622 - _tmp2485 * _tmp529 + _tmp2621 + _tmp81 * (_tmp2589 + _tmp2590);
-  const Scalar _tmp2630 = -_tmp1872 * _tmp2465 - _tmp2485 * _tmp506 + _tmp2617 * _tmp339 +
-                          _tmp81 * (_tmp2578 + _tmp2579);
-  const Scalar _tmp2631 = _tmp81 * (_tmp205 - _tmp206);
-  const Scalar _tmp2632 = _tmp1745 * _tmp2465 - _tmp1756 * _tmp486 - _tmp2485 * _tmp532 -
-                          _tmp2516 * _tmp515 + _tmp81 * (_tmp155 * _tmp1737 + _tmp157 * _tmp1744);
-  const Scalar _tmp2633 =
-      -_tmp1857 * _tmp486 + _tmp1858 * _tmp2465 - _tmp2485 * _tmp495 - _tmp2493 * _tmp515;
-  const Scalar _tmp2634 =
-      _tmp203 * _tmp2585 + _tmp203 * _tmp2592 + _tmp203 * _tmp2606 - _tmp2457 * _tmp2619 -
-      _tmp2458 * _tmp2619 - _tmp2459 * _tmp2619 + _tmp2471 * _tmp2627 - _tmp2472 * _tmp2619 +
-      _tmp2481 * (_tmp2601 - _tmp2602 + _tmp2622) - _tmp2482 * _tmp2619 - _tmp2483 * _tmp2619 -
-      _tmp2484 * _tmp2619 +
-      _tmp2487 * (-_tmp1704 * _tmp486 + _tmp1713 * _tmp2465 - _tmp198 * _tmp2473 * _tmp515 +
-                  _tmp81 * (_tmp155 * _tmp1712 + _tmp157 * _tmp1718)) +
-      _tmp2495 *
-          (_tmp2633 + _tmp81 * (-_tmp155 * _tmp1851 - _tmp157 * _tmp1854 + _tmp2594 + _tmp2595)) +
-      _tmp2503 * _tmp2628 - _tmp2504 * _tmp2619 - _tmp2505 * _tmp2619 - _tmp2506 * _tmp2619 -
-      _tmp2507 * _tmp2619 + _tmp2513 * _tmp2626 - _tmp2514 * _tmp2619 - _tmp2515 * _tmp2619 -
-      _tmp2518 * _tmp2619 + _tmp2521 * _tmp2598 - _tmp2523 * _tmp2619 +
-      _tmp2526 * (-_tmp2576 + _tmp2577 + _tmp2630) - _tmp2527 * _tmp2619 + _tmp2553 * _tmp500 -
-      _tmp2623 * _tmp512 + _tmp2624 * _tmp511 + _tmp2625 * r(4, 0) + _tmp2631 * _tmp512 +
-      _tmp2632 * _tmp534 +
-      _tmp484 *
-          (-_tmp1817 * _tmp486 + _tmp2486 + _tmp81 * (_tmp155 * _tmp1807 + _tmp157 * _tmp1800)) +
-      _tmp528 * (_tmp2569 - _tmp2570 + _tmp2618) + _tmp531 * (_tmp2586 - _tmp2587 + _tmp2629);
-  const Scalar _tmp2635 = _tmp2451 * (-_tmp242 * _tmp2535 + _tmp2455 * _tmp487);
-  const Scalar _tmp2636 = _tmp1289 * _tmp155;
-  const Scalar _tmp2637 = _tmp157 * _tmp904;
-  const Scalar _tmp2638 = _tmp486 * _tmp894;
-  const Scalar _tmp2639 = _tmp2620 * _tmp487;
-  const Scalar _tmp2640 = -_tmp1290 * _tmp2465 - _tmp242 * _tmp2540 + _tmp2639 * _tmp354;
-  const Scalar _tmp2641 = _tmp485 * _tmp509;
-  const Scalar _tmp2642 = _tmp1353 * _tmp2465 - _tmp1356 * _tmp486 - _tmp242 * _tmp2641 -
-                          _tmp2496 * _tmp487 + _tmp81 * (_tmp1352 * _tmp155 + _tmp1355 * _tmp157);
-  const Scalar _tmp2643 = _tmp155 * _tmp834;
-  const Scalar _tmp2644 = _tmp157 * _tmp845;
-  const Scalar _tmp2645 = -_tmp2644;
-  const Scalar _tmp2646 = _tmp155 * _tmp831;
-  const Scalar _tmp2647 = _tmp486 * _tmp826;
-  const Scalar _tmp2648 = _tmp2616 * _tmp487;
-  const Scalar _tmp2649 = -_tmp1218 * _tmp2465 - _tmp242 * _tmp2548 + _tmp2647 + _tmp2648;
-  const Scalar _tmp2650 = _tmp177 * _tmp2556;
-  const Scalar _tmp2651 = -_tmp2650;
-  const Scalar _tmp2652 = _tmp155 * _tmp863;
-  const Scalar _tmp2653 = _tmp155 * _tmp860;
-  const Scalar _tmp2654 = _tmp177 * _tmp2557;
-  const Scalar _tmp2655 = _tmp1281 * _tmp2465 - _tmp2469 * _tmp495 - _tmp2493 * _tmp487 + _tmp2654;
-  const Scalar _tmp2656 = -_tmp1299 * _tmp486 + _tmp1305 * _tmp2465 - _tmp2469 * _tmp523 -
-                          _tmp2498 * _tmp487 + _tmp81 * (_tmp1301 * _tmp155 + _tmp1304 * _tmp157);
-  const Scalar _tmp2657 = _tmp81 * (-_tmp230 + _tmp235);
-  const Scalar _tmp2658 = -_tmp1308 * _tmp486 + _tmp1311 * _tmp2465 - _tmp2469 * _tmp535 -
-                          _tmp2501 * _tmp487 + _tmp81 * (_tmp1309 * _tmp155 + _tmp1310 * _tmp157);
-  const Scalar _tmp2659 = _tmp486 * _tmp663;
-  const Scalar _tmp2660 = _tmp485 * _tmp529;
-  const Scalar _tmp2661 = _tmp157 * _tmp648;
-  const Scalar _tmp2662 = -_tmp242 * _tmp2660 - _tmp2465 * _tmp661 + _tmp2639 + _tmp2659 +
-                          _tmp81 * (_tmp155 * _tmp654 - _tmp2661);
-  const Scalar _tmp2663 = _tmp1096 * _tmp2465 - _tmp1101 * _tmp486 - _tmp2469 * _tmp490 -
-                          _tmp2511 * _tmp487 + _tmp81 * (_tmp1098 * _tmp155 + _tmp1100 * _tmp157);
-  const Scalar _tmp2664 = _tmp1054 * _tmp155;
-  const Scalar _tmp2665 = _tmp2644 * _tmp339;
-  const Scalar _tmp2666 = -_tmp2665;
-  const Scalar _tmp2667 = _tmp1058 * _tmp155;
-  const Scalar _tmp2668 = _tmp2647 * _tmp339;
-  const Scalar _tmp2669 = -_tmp1314 * _tmp2465 - _tmp242 * _tmp2554 + _tmp2648 * _tmp339 + _tmp2668;
-  const Scalar _tmp2670 = _tmp1327 * _tmp2465 - _tmp242 * _tmp2537 - _tmp2516 * _tmp487;
-  const Scalar _tmp2671 = _tmp242 * _tmp2564;
-  const Scalar _tmp2672 = _tmp155 * _tmp862;
-  const Scalar _tmp2673 = _tmp155 * _tmp859;
-  const Scalar _tmp2674 =
-      _tmp243 * _tmp2585 + _tmp243 * _tmp2592 + _tmp243 * _tmp2606 - _tmp2457 * _tmp2635 -
-      _tmp2458 * _tmp2635 - _tmp2459 * _tmp2635 + _tmp2470 * _tmp484 +
-      _tmp2471 * (_tmp1296 * _tmp2465 - _tmp1297 * _tmp486 - _tmp242 * _tmp2473 * _tmp487 +
-                  _tmp81 * (_tmp1294 * _tmp155 + _tmp1295 * _tmp157)) -
-      _tmp2472 * _tmp2635 +
-      _tmp2481 * (_tmp1288 * _tmp486 + _tmp2638 + _tmp2640 +
-                  _tmp81 * (-_tmp1287 * _tmp157 + _tmp2636 - _tmp2637)) -
-      _tmp2482 * _tmp2635 - _tmp2483 * _tmp2635 - _tmp2484 * _tmp2635 + _tmp2487 * _tmp2627 +
-      _tmp2495 * (_tmp2655 + _tmp81 * (_tmp2651 - _tmp2652 + _tmp2653)) + _tmp2500 * _tmp2656 +
-      _tmp2503 * _tmp2658 - _tmp2504 * _tmp2635 - _tmp2505 * _tmp2635 - _tmp2506 * _tmp2635 -
-      _tmp2507 * _tmp2635 + _tmp2513 * _tmp2663 - _tmp2514 * _tmp2635 - _tmp2515 * _tmp2635 -
-      _tmp2518 * _tmp2635 + _tmp2521 * _tmp2600 - _tmp2523 * _tmp2635 +
-      _tmp2526 * (_tmp2669 + _tmp81 * (-_tmp2664 + _tmp2666 + _tmp2667)) - _tmp2527 * _tmp2635 +
-      _tmp2642 * _tmp511 + _tmp2657 * _tmp512 + _tmp2662 * _tmp531 - _tmp2671 * _tmp512 +
-      _tmp500 * (_tmp2567 + _tmp81 * (_tmp2566 - _tmp2672 + _tmp2673)) +
-      _tmp528 * (_tmp2649 + _tmp81 * (-_tmp2643 + _tmp2645 + _tmp2646)) +
-      _tmp534 *
-          (-_tmp1326 * _tmp486 + _tmp2670 + _tmp81 * (_tmp1322 * _tmp157 + _tmp1324 * _tmp155));
-  const Scalar _tmp2675 = _tmp167 * _tmp2548;
-  const Scalar _tmp2676 = _tmp2660 * _tmp347;
-  const Scalar _tmp2677 = _tmp2465 * _tmp786 + _tmp2675 + _tmp2676;
-  const Scalar _tmp2678 = _tmp477 * _tmp529;
-  const Scalar _tmp2679 = _tmp2451 * (_tmp167 * _tmp2535 + _tmp2454 * _tmp2678);
-  const Scalar _tmp2680 = _tmp2620 * _tmp490;
-  const Scalar _tmp2681 = -_tmp2465 * _tmp706 - _tmp2659 - _tmp2660 * _tmp374 + _tmp2680 +
-                          _tmp81 * (_tmp155 * _tmp701 + _tmp2661);
-  const Scalar _tmp2682 = _tmp167 * _tmp354;
-  const Scalar _tmp2683 = _tmp167 * _tmp2540 + _tmp2465 * _tmp697 + _tmp2660 * _tmp2682;
-  const Scalar _tmp2684 = _tmp2620 * _tmp495;
-  const Scalar _tmp2685 = -_tmp2465 * _tmp738 - _tmp2493 * _tmp529 + _tmp2684;
-  const Scalar _tmp2686 = _tmp2450 * _tmp566;
-  const Scalar _tmp2687 = _tmp81 * (-_tmp171 - _tmp172);
-  const Scalar _tmp2688 = _tmp155 * _tmp796;
-  const Scalar _tmp2689 = _tmp167 * _tmp2641;
-  const Scalar _tmp2690 = -_tmp2465 * _tmp808 - _tmp2496 * _tmp529 + _tmp2689;
-  const Scalar _tmp2691 = _tmp155 * _tmp583;
-  const Scalar _tmp2692 = _tmp486 * _tmp586;
-  const Scalar _tmp2693 = _tmp2620 * _tmp523;
-  const Scalar _tmp2694 = -_tmp2465 * _tmp590 - _tmp2498 * _tmp529 - _tmp2692 + _tmp2693;
-  const Scalar _tmp2695 = _tmp167 * _tmp2554;
-  const Scalar _tmp2696 = _tmp2465 * _tmp787 + _tmp2676 * _tmp339 + _tmp2695;
-  const Scalar _tmp2697 = _tmp2564 * _tmp64 * r(16, 0);
-  const Scalar _tmp2698 = _tmp2471 * _tmp2697;
-  const Scalar _tmp2699 = -_tmp2691;
-  const Scalar _tmp2700 = _tmp2620 * _tmp535;
-  const Scalar _tmp2701 = -_tmp2465 * _tmp636 - _tmp2501 * _tmp529 + _tmp2692 + _tmp2700;
-  const Scalar _tmp2702 = _tmp155 * _tmp728;
-  const Scalar _tmp2703 = _tmp167 * _tmp2537;
-  const Scalar _tmp2704 = -_tmp2465 * _tmp724 - _tmp2516 * _tmp529 + _tmp2703;
-  const Scalar _tmp2705 =
-      -_tmp2457 * _tmp2679 - _tmp2458 * _tmp2679 - _tmp2459 * _tmp2679 + _tmp2471 * _tmp2662 -
-      _tmp2472 * _tmp2679 + _tmp2481 * _tmp2683 - _tmp2482 * _tmp2679 - _tmp2483 * _tmp2679 -
-      _tmp2484 * _tmp2679 + _tmp2487 * (_tmp2629 - _tmp486 * _tmp612) + _tmp2495 * _tmp2685 +
-      _tmp2500 * (_tmp2694 + _tmp81 * (_tmp157 * _tmp579 + _tmp2691)) +
-      _tmp2503 * (_tmp2701 + _tmp81 * (_tmp157 * _tmp634 + _tmp2699)) - _tmp2504 * _tmp2679 -
-      _tmp2505 * _tmp2679 - _tmp2506 * _tmp2679 - _tmp2507 * _tmp2679 + _tmp2513 * _tmp2681 -
-      _tmp2514 * _tmp2679 - _tmp2515 * _tmp2679 - _tmp2518 * _tmp2679 +
-      _tmp2521 * (_tmp2591 - _tmp486 * _tmp748) + _tmp2522 * _tmp567 - _tmp2523 * _tmp2679 +
-      _tmp2526 * _tmp2696 - _tmp2527 * _tmp2679 + _tmp2543 * _tmp567 + _tmp2562 * _tmp500 +
-      _tmp2677 * _tmp528 + _tmp2686 * _tmp565 + _tmp2687 * _tmp512 + _tmp2698 +
-      _tmp484 * (_tmp2510 - _tmp486 * _tmp677 + _tmp81 * (_tmp157 * _tmp673 + _tmp2508)) +
-      _tmp511 * (_tmp2690 - _tmp486 * _tmp804 + _tmp81 * (_tmp157 * _tmp801 + _tmp2688)) + _tmp522 +
-      _tmp531 * (_tmp148 * _tmp167 * _tmp2678 + _tmp2465 * _tmp696) +
-      _tmp534 * (_tmp2704 - _tmp486 * _tmp715 + _tmp81 * (_tmp157 * _tmp721 + _tmp2702));
-  const Scalar _tmp2706 = _tmp772 * p(13, 0);
-  const Scalar _tmp2707 = _tmp2531 * _tmp514;
-  const Scalar _tmp2708 = _tmp2451 * _tmp2455 * _tmp513;
-  const Scalar _tmp2709 = _tmp2564 * _tmp435;
-  const Scalar _tmp2710 = _tmp81 * (_tmp443 - _tmp444);
-  const Scalar _tmp2711 = _tmp2493 * _tmp513;
-  const Scalar _tmp2712 = _tmp81 * (_tmp188 - _tmp190);
-  const Scalar _tmp2713 = _tmp167 * _tmp2564;
-  const Scalar _tmp2714 = _tmp81 * (-_tmp358 - _tmp359);
-  const Scalar _tmp2715 = _tmp81 * (-_tmp367 + _tmp370);
-  const Scalar _tmp2716 = _tmp2564 * _tmp374;
-  const Scalar _tmp2717 = _tmp81 * (_tmp341 + _tmp454);
-  const Scalar _tmp2718 = _tmp2564 * _tmp347;
-  const Scalar _tmp2719 = _tmp2564 * _tmp277;
-  const Scalar _tmp2720 = _tmp81 * (-_tmp260 + _tmp271);
-  const Scalar _tmp2721 = _tmp2564 * _tmp405;
-  const Scalar _tmp2722 = _tmp81 * (-_tmp408 + _tmp409);
-  const Scalar _tmp2723 = _tmp2564 * _tmp468;
-  const Scalar _tmp2724 = _tmp81 * (-_tmp462 + _tmp464);
-  const Scalar _tmp2725 = _tmp81 * (_tmp342 + _tmp344);
-  const Scalar _tmp2726 =
-      -_tmp2451 * _tmp2452 * _tmp2454 * std::pow(_tmp513, Scalar(2)) * r(16, 0) -
-      _tmp2457 * _tmp2708 - _tmp2458 * _tmp2708 - _tmp2459 * _tmp2708 +
-      _tmp2471 * (_tmp2657 - _tmp2671) - _tmp2472 * _tmp2708 +
-      _tmp2481 * (_tmp2713 * _tmp354 + _tmp2714) - _tmp2483 * _tmp2708 - _tmp2484 * _tmp2708 +
-      _tmp2487 * (-_tmp2623 + _tmp2631) + _tmp2495 * (-_tmp2711 + _tmp2712) +
-      _tmp2500 * (-_tmp2719 + _tmp2720) + _tmp2503 * (-_tmp2723 + _tmp2724) - _tmp2504 * _tmp2708 -
-      _tmp2505 * _tmp2708 - _tmp2506 * _tmp2708 - _tmp2507 * _tmp2708 +
-      _tmp2513 * (_tmp2715 - _tmp2716) - _tmp2514 * _tmp2708 - _tmp2515 * _tmp2708 -
-      _tmp2518 * _tmp2708 + _tmp2521 * (-_tmp2583 + _tmp2599) - _tmp2523 * _tmp2708 +
-      _tmp2526 * (_tmp2718 * _tmp339 + _tmp2725) - _tmp2527 * _tmp2708 +
-      _tmp484 * (_tmp2467 - _tmp2468) + _tmp500 * (_tmp2542 - _tmp2565) +
-      _tmp511 * (-_tmp2721 + _tmp2722) + _tmp512 * _tmp81 * (-_tmp78 - _tmp79) +
-      _tmp528 * (_tmp2717 + _tmp2718) + _tmp531 * (_tmp2687 + _tmp2713) +
-      _tmp534 * (-_tmp2709 + _tmp2710);
-  const Scalar _tmp2727 = _tmp2451 * (_tmp2455 * _tmp520 + _tmp2535 * _tmp2682);
-  const Scalar _tmp2728 = -_tmp1997 * _tmp2465 - _tmp2540 * _tmp435 + _tmp2703 * _tmp354;
-  const Scalar _tmp2729 = _tmp2691 * _tmp354;
-  const Scalar _tmp2730 = _tmp2692 * _tmp354;
-  const Scalar _tmp2731 = -_tmp1583 * _tmp2465 - _tmp2540 * _tmp277 + _tmp2693 * _tmp354 - _tmp2730;
-  const Scalar _tmp2732 = -_tmp1947 * _tmp2465 - _tmp2493 * _tmp520 + _tmp2684 * _tmp354;
-  const Scalar _tmp2733 = _tmp155 * _tmp2175;
-  const Scalar _tmp2734 = -_tmp2174 * _tmp2465 - _tmp2540 * _tmp405 + _tmp2689 * _tmp354;
-  const Scalar _tmp2735 = _tmp155 * _tmp909;
-  const Scalar _tmp2736 = -_tmp2465 * _tmp910 - _tmp2540 * _tmp374 + _tmp2680 * _tmp354;
-  const Scalar _tmp2737 = _tmp2540 * _tmp347;
-  const Scalar _tmp2738 = _tmp1224 * _tmp2465 + _tmp2675 * _tmp354 + _tmp2737;
-  const Scalar _tmp2739 = -_tmp2729;
-  const Scalar _tmp2740 = -_tmp1661 * _tmp2465 - _tmp2540 * _tmp468 + _tmp2700 * _tmp354 + _tmp2730;
-  const Scalar _tmp2741 = _tmp2146 * _tmp2465 + _tmp2695 * _tmp354 + _tmp2737 * _tmp339;
-  const Scalar _tmp2742 =
-      _tmp2148 * _tmp2522 + _tmp2148 * _tmp2543 - _tmp2457 * _tmp2727 - _tmp2458 * _tmp2727 -
-      _tmp2459 * _tmp2727 +
-      _tmp2471 * (-_tmp2157 * _tmp486 + _tmp2640 + _tmp81 * (_tmp157 * _tmp2158 + _tmp2636)) -
-      _tmp2472 * _tmp2727 +
-      _tmp2481 * (_tmp2181 * _tmp2465 + _tmp2185 * _tmp2474 + _tmp2473 * _tmp2682 * _tmp520 +
-                  _tmp81 * (_tmp155 * _tmp2182 - _tmp519 * _tmp900)) -
-      _tmp2482 * _tmp2727 - _tmp2483 * _tmp2727 - _tmp2484 * _tmp2727 +
-      _tmp2487 * (-_tmp2145 * _tmp486 + _tmp2622) + _tmp2495 * _tmp2732 +
-      _tmp2500 * (_tmp2731 + _tmp81 * (_tmp157 * _tmp2179 + _tmp2729)) +
-      _tmp2503 * (_tmp2740 + _tmp81 * (_tmp157 * _tmp2143 + _tmp2739)) - _tmp2504 * _tmp2727 -
-      _tmp2505 * _tmp2727 - _tmp2506 * _tmp2727 - _tmp2507 * _tmp2727 +
-      _tmp2513 * (-_tmp2155 * _tmp486 + _tmp2736 + _tmp81 * (_tmp157 * _tmp2156 + _tmp2735)) -
-      _tmp2514 * _tmp2727 - _tmp2515 * _tmp2727 - _tmp2518 * _tmp2727 +
-      _tmp2521 * (-_tmp2161 * _tmp486 + _tmp2605) - _tmp2523 * _tmp2727 + _tmp2526 * _tmp2741 -
-      _tmp2527 * _tmp2727 + _tmp2541 * _tmp500 + _tmp2683 * _tmp531 + _tmp2686 * _tmp691 +
-      _tmp2698 * _tmp354 + _tmp2714 * _tmp512 + _tmp2738 * _tmp528 +
-      _tmp484 * (-_tmp2189 * _tmp486 + _tmp2480 + _tmp81 * (_tmp157 * _tmp2193 + _tmp2477)) +
-      _tmp492 +
-      _tmp511 * (-_tmp2173 * _tmp486 + _tmp2734 + _tmp81 * (_tmp157 * _tmp2170 + _tmp2733)) +
-      _tmp534 *
-          (-_tmp2150 * _tmp486 + _tmp2728 + _tmp81 * (_tmp155 * _tmp2152 + _tmp157 * _tmp2151));
-  const Scalar _tmp2743 = _tmp2608 * _tmp514;
-  const Scalar _tmp2744 = _tmp2616 * _tmp495;
-  const Scalar _tmp2745 = -_tmp1273 * _tmp2465 - _tmp2493 * _tmp526 + _tmp2744;
-  const Scalar _tmp2746 = -_tmp1951 * _tmp2465 - _tmp2493 * _tmp506 + _tmp2744 * _tmp339;
-  const Scalar _tmp2747 = _tmp2451 * (-_tmp178 * _tmp2535 + _tmp2455 * _tmp495);
-  const Scalar _tmp2748 = _tmp177 * _tmp2544;
-  const Scalar _tmp2749 = -_tmp2748;
-  const Scalar _tmp2750 = _tmp177 * _tmp2546;
-  const Scalar _tmp2751 = _tmp1656 * _tmp2465 - _tmp2493 * _tmp535 - _tmp2501 * _tmp495 + _tmp2750;
-  const Scalar _tmp2752 = _tmp2465 * _tmp870 - _tmp2493 * _tmp490 - _tmp2511 * _tmp495 - _tmp2654;
-  const Scalar _tmp2753 =
-      _tmp1963 * _tmp2465 - _tmp1964 * _tmp486 - _tmp2493 * _tmp509 - _tmp2496 * _tmp495;
-  const Scalar _tmp2754 = _tmp1542 * _tmp2465 - _tmp2493 * _tmp523 - _tmp2498 * _tmp495 - _tmp2750;
-  const Scalar _tmp2755 =
-      -_tmp1932 * _tmp486 + _tmp1933 * _tmp2465 - _tmp2493 * _tmp532 - _tmp2516 * _tmp495;
-  const Scalar _tmp2756 =
-      _tmp183 * _tmp2585 + _tmp183 * _tmp2592 + _tmp183 * _tmp2606 - _tmp2457 * _tmp2747 -
-      _tmp2458 * _tmp2747 - _tmp2459 * _tmp2747 +
-      _tmp2471 * (_tmp2655 + _tmp81 * (_tmp155 * _tmp1891 + _tmp2651)) - _tmp2472 * _tmp2747 +
-      _tmp2481 * _tmp2732 - _tmp2482 * _tmp2747 - _tmp2483 * _tmp2747 - _tmp2484 * _tmp2747 +
-      _tmp2487 * (_tmp2633 + _tmp81 * (_tmp155 * _tmp1916 + _tmp157 * _tmp1917)) +
-      _tmp2495 * (-_tmp178 * _tmp2473 * _tmp495 - _tmp1941 * _tmp486 + _tmp1944 * _tmp2465 +
-                  _tmp81 * (-_tmp1695 * _tmp493 - _tmp1695 * _tmp494)) +
-      _tmp2500 * (_tmp2754 + _tmp81 * (_tmp157 * _tmp1945 + _tmp2748)) +
-      _tmp2503 * (_tmp2751 + _tmp81 * (_tmp157 * _tmp1980 + _tmp2749)) - _tmp2504 * _tmp2747 -
-      _tmp2505 * _tmp2747 - _tmp2506 * _tmp2747 - _tmp2507 * _tmp2747 +
-      _tmp2513 * (_tmp2752 + _tmp81 * (_tmp155 * _tmp1894 + _tmp2650)) - _tmp2514 * _tmp2747 -
-      _tmp2515 * _tmp2747 - _tmp2518 * _tmp2747 +
-      _tmp2521 * (_tmp2596 + _tmp81 * (_tmp155 * _tmp1971 + _tmp157 * _tmp1973)) -
-      _tmp2523 * _tmp2747 + _tmp2526 * _tmp2746 - _tmp2527 * _tmp2747 + _tmp2559 * _tmp500 +
-      _tmp2685 * _tmp531 - _tmp2711 * _tmp512 + _tmp2712 * _tmp512 + _tmp2745 * _tmp528 +
-      _tmp484 *
-          (-_tmp1906 * _tmp486 + _tmp2494 + _tmp81 * (_tmp155 * _tmp1904 + _tmp157 * _tmp1901)) +
-      _tmp511 * (_tmp2753 + _tmp81 * (_tmp155 * _tmp1962 + _tmp157 * _tmp1958)) + _tmp517 +
-      _tmp534 * (_tmp2755 + _tmp81 * (_tmp155 * _tmp1931 + _tmp157 * _tmp1927));
-  const Scalar _tmp2757 = _tmp2451 * (_tmp2455 * _tmp532 - _tmp2535 * _tmp435);
-  const Scalar _tmp2758 = _tmp1635 * _tmp2465 - _tmp1636 * _tmp486 - _tmp2516 * _tmp535 -
-                          _tmp2537 * _tmp468 + _tmp81 * (_tmp155 * _tmp1634 + _tmp157 * _tmp1633);
-  const Scalar _tmp2759 = -_tmp2116 * _tmp486 + _tmp2117 * _tmp2465 - _tmp2516 * _tmp509 -
-                          _tmp2537 * _tmp405 + _tmp81 * (_tmp155 * _tmp2109 + _tmp157 * _tmp2112);
-  const Scalar _tmp2760 = _tmp1373 * _tmp2465 - _tmp1389 * _tmp486 - _tmp2516 * _tmp523 -
-                          _tmp2537 * _tmp277 + _tmp81 * (_tmp1394 * _tmp155 + _tmp1406 * _tmp157);
-  const Scalar _tmp2761 = _tmp2474 * _tmp710;
-  const Scalar _tmp2762 = _tmp2761 * _tmp3;
-  const Scalar _tmp2763 = _tmp486 * _tmp64;
-  const Scalar _tmp2764 = _tmp2761 * _tmp577;
-  const Scalar _tmp2765 = -_tmp2764;
-  const Scalar _tmp2766 = _tmp1165 * _tmp157;
-  const Scalar _tmp2767 = _tmp2537 * _tmp347;
-  const Scalar _tmp2768 = -_tmp1174 * _tmp2465 - _tmp2548 * _tmp435 + _tmp2767;
-  const Scalar _tmp2769 = _tmp1047 * _tmp2465 - _tmp2516 * _tmp490 - _tmp2537 * _tmp374;
-  const Scalar _tmp2770 = _tmp157 * _tmp2049;
-  const Scalar _tmp2771 = -_tmp2048 * _tmp2465 - _tmp2554 * _tmp435 + _tmp2767 * _tmp339;
-  const Scalar _tmp2772 =
-      _tmp2061 * _tmp2450 + _tmp2061 * _tmp2543 + _tmp2062 * _tmp2125 - _tmp2457 * _tmp2757 -
-      _tmp2458 * _tmp2757 - _tmp2459 * _tmp2757 +
-      _tmp2471 *
-          (-_tmp2138 * _tmp486 + _tmp2670 + _tmp81 * (_tmp155 * _tmp2137 + _tmp157 * _tmp2136)) -
-      _tmp2472 * _tmp2757 +
-      _tmp2481 * (-_tmp1983 * _tmp486 + _tmp1991 * _tmp2763 + _tmp2728 - _tmp2762 * _tmp354 +
-                  _tmp2763 * _tmp354 +
-                  _tmp81 * (_tmp155 * _tmp1996 + _tmp157 * _tmp1984 + _tmp157 * _tmp2000 -
-                            _tmp1991 * _tmp2462 - _tmp2462 * _tmp354)) -
-      _tmp2482 * _tmp2757 - _tmp2483 * _tmp2757 - _tmp2484 * _tmp2757 + _tmp2487 * _tmp2632 +
-      _tmp2495 *
-          (_tmp2755 + _tmp81 * (-_tmp155 * _tmp1928 + _tmp155 * _tmp1929 + _tmp155 * _tmp1930 +
-                                _tmp157 * _tmp1923 - _tmp157 * _tmp1925 + _tmp157 * _tmp1926)) +
-      _tmp2500 * _tmp2760 + _tmp2503 * _tmp2758 - _tmp2504 * _tmp2757 - _tmp2505 * _tmp2757 -
-      _tmp2506 * _tmp2757 - _tmp2507 * _tmp2757 +
-      _tmp2513 *
-          (-_tmp2072 * _tmp486 + _tmp2769 + _tmp81 * (_tmp155 * _tmp2070 + _tmp157 * _tmp2068)) -
-      _tmp2514 * _tmp2757 - _tmp2515 * _tmp2757 + _tmp2517 * _tmp328 - _tmp2518 * _tmp2757 +
-      _tmp2521 * _tmp2593 - _tmp2523 * _tmp2757 +
-      _tmp2526 *
-          (_tmp2041 * _tmp486 - _tmp2042 * _tmp486 - _tmp2764 * _tmp339 + _tmp2771 +
-           _tmp81 * (-_tmp155 * _tmp2039 + _tmp155 * _tmp2040 + _tmp155 * _tmp2052 + _tmp2770)) -
-      _tmp2527 * _tmp2757 - _tmp2709 * _tmp512 + _tmp2710 * _tmp512 + _tmp2759 * _tmp511 + _tmp489 +
-      _tmp500 * (_tmp2538 + _tmp81 * (_tmp155 * _tmp1736 + _tmp155 * _tmp679 + _tmp157 * _tmp1741 +
-                                      _tmp2509)) +
-      _tmp528 * (-_tmp1171 * _tmp486 + _tmp2765 + _tmp2768 +
-                 _tmp81 * (_tmp1168 * _tmp155 + _tmp155 * _tmp795 + _tmp2766)) +
-      _tmp531 * (_tmp2704 - _tmp2762 + _tmp2763 - _tmp486 * _tmp713 +
-                 _tmp81 * (_tmp157 * _tmp717 + _tmp157 * _tmp719 + _tmp2463 + _tmp2702)) +
-      _tmp534 * (_tmp2097 * _tmp2465 - _tmp2099 * _tmp486 - _tmp2473 * _tmp435 * _tmp532 +
-                 _tmp81 * (_tmp155 * _tmp2091 + _tmp157 * _tmp2096));
-  const Scalar _tmp2773 = _tmp339 * _tmp347;
-  const Scalar _tmp2774 = _tmp2451 * (_tmp2455 * _tmp506 + _tmp2535 * _tmp2773);
-  const Scalar _tmp2775 = _tmp157 * _tmp1666;
-  const Scalar _tmp2776 = _tmp2616 * _tmp535;
-  const Scalar _tmp2777 = -_tmp1669 * _tmp2465 - _tmp2554 * _tmp468 + _tmp2776 * _tmp339;
-  const Scalar _tmp2778 = _tmp2503 * _tmp2697;
-  const Scalar _tmp2779 = _tmp2616 * _tmp490;
-  const Scalar _tmp2780 = -_tmp1063 * _tmp2465 - _tmp2554 * _tmp374 - _tmp2668 + _tmp2779 * _tmp339;
-  const Scalar _tmp2781 = _tmp2641 * _tmp347;
-  const Scalar _tmp2782 = -_tmp2353 * _tmp2465 - _tmp2554 * _tmp405 + _tmp2781 * _tmp339;
-  const Scalar _tmp2783 = _tmp1214 * _tmp2465 + _tmp2548 * _tmp2773 + _tmp2554 * _tmp347;
-  const Scalar _tmp2784 = _tmp1417 * _tmp157;
-  const Scalar _tmp2785 = _tmp2616 * _tmp523;
-  const Scalar _tmp2786 = -_tmp1423 * _tmp2465 - _tmp2554 * _tmp277 + _tmp2785 * _tmp339;
-  const Scalar _tmp2787 =
-      _tmp2342 * _tmp2522 + _tmp2342 * _tmp2543 - _tmp2457 * _tmp2774 - _tmp2458 * _tmp2774 -
-      _tmp2459 * _tmp2774 + _tmp2471 * (_tmp2669 + _tmp81 * (_tmp155 * _tmp2358 + _tmp2666)) -
-      _tmp2472 * _tmp2774 + _tmp2481 * _tmp2741 - _tmp2482 * _tmp2774 - _tmp2483 * _tmp2774 -
-      _tmp2484 * _tmp2774 + _tmp2487 * (-_tmp2374 * _tmp486 + _tmp2630) + _tmp2495 * _tmp2746 +
-      _tmp2500 * (-_tmp2359 * _tmp486 + _tmp2786 + _tmp81 * (_tmp155 * _tmp2360 + _tmp2784)) +
-      _tmp2503 * (-_tmp2338 * _tmp486 + _tmp2777 + _tmp81 * (_tmp155 * _tmp2339 + _tmp2775)) -
-      _tmp2504 * _tmp2774 - _tmp2505 * _tmp2774 - _tmp2506 * _tmp2774 - _tmp2507 * _tmp2774 +
-      _tmp2513 * (_tmp2780 + _tmp81 * (_tmp155 * _tmp2340 + _tmp2665)) - _tmp2514 * _tmp2774 -
-      _tmp2515 * _tmp2774 - _tmp2518 * _tmp2774 + _tmp2521 * (-_tmp2341 * _tmp486 + _tmp2580) -
-      _tmp2523 * _tmp2774 +
-      _tmp2526 * (_tmp2370 * _tmp2465 + _tmp2371 * _tmp2474 + _tmp2473 * _tmp2773 * _tmp506 +
-                  _tmp81 * (-_tmp1381 * _tmp505 + _tmp157 * _tmp2368)) -
-      _tmp2527 * _tmp2774 + _tmp2555 * _tmp500 + _tmp2686 * _tmp785 + _tmp2696 * _tmp531 +
-      _tmp2725 * _tmp512 + _tmp2778 * _tmp339 + _tmp2783 * _tmp528 +
-      _tmp484 * (-_tmp2366 * _tmp486 + _tmp2525 + _tmp81 * (_tmp155 * _tmp2367 + _tmp2524)) +
-      _tmp511 *
-          (-_tmp2352 * _tmp486 + _tmp2782 + _tmp81 * (_tmp155 * _tmp2348 + _tmp157 * _tmp2350)) +
-      _tmp525 +
-      _tmp534 * (-_tmp2357 * _tmp486 + _tmp2771 + _tmp81 * (_tmp155 * _tmp2356 + _tmp2770));
-  const Scalar _tmp2788 = _tmp530 * r(12, 0);
-  const Scalar _tmp2789 = _tmp2376 * _tmp2411 + _tmp2613 * _tmp413;
-  const Scalar _tmp2790 = _tmp2451 * (_tmp2455 * _tmp523 - _tmp2535 * _tmp277);
-  const Scalar _tmp2791 = _tmp157 * _tmp1575;
-  const Scalar _tmp2792 = _tmp157 * _tmp1577;
-  const Scalar _tmp2793 = _tmp1536 * _tmp157;
-  const Scalar _tmp2794 = _tmp1538 * _tmp157;
-  const Scalar _tmp2795 = -_tmp1004 * _tmp486 + _tmp1012 * _tmp2465 - _tmp2498 * _tmp490 -
-                          _tmp2511 * _tmp523 + _tmp81 * (_tmp1008 * _tmp155 + _tmp1011 * _tmp157);
-  const Scalar _tmp2796 = _tmp1151 * _tmp486;
-  const Scalar _tmp2797 = _tmp1158 * _tmp155;
-  const Scalar _tmp2798 = -_tmp1228 * _tmp2465 - _tmp2548 * _tmp277 + _tmp2785 - _tmp2796 +
-                          _tmp81 * (_tmp1229 * _tmp157 + _tmp2797);
-  const Scalar _tmp2799 = _tmp1419 * _tmp486;
-  const Scalar _tmp2800 = _tmp1408 * _tmp155;
-  const Scalar _tmp2801 = _tmp1486 * _tmp157;
-  const Scalar _tmp2802 = _tmp1489 * _tmp157;
-  const Scalar _tmp2803 = _tmp157 * _tmp578;
-  const Scalar _tmp2804 = _tmp157 * _tmp573;
-  const Scalar _tmp2805 = _tmp1477 * _tmp2465 - _tmp1484 * _tmp486 - _tmp2498 * _tmp535 -
-                          _tmp2501 * _tmp523 + _tmp81 * (_tmp1476 * _tmp157 + _tmp1481 * _tmp155);
-  const Scalar _tmp2806 = _tmp1459 * _tmp2465 - _tmp2496 * _tmp523 - _tmp2641 * _tmp277;
-  const Scalar _tmp2807 =
-      _tmp1426 * _tmp2450 + _tmp1426 * _tmp2522 + _tmp1426 * _tmp2543 - _tmp2457 * _tmp2790 -
-      _tmp2458 * _tmp2790 - _tmp2459 * _tmp2790 + _tmp2471 * _tmp2656 - _tmp2472 * _tmp2790 +
-      _tmp2481 * (_tmp2731 + _tmp81 * (_tmp2729 + _tmp2791 - _tmp2792)) - _tmp2482 * _tmp2790 -
-      _tmp2483 * _tmp2790 - _tmp2484 * _tmp2790 +
-      _tmp2495 * (_tmp2754 + _tmp81 * (_tmp2748 + _tmp2793 - _tmp2794)) + _tmp2499 * _tmp484 +
-      _tmp2500 * (_tmp1532 * _tmp2465 - _tmp1535 * _tmp486 - _tmp2473 * _tmp277 * _tmp523 +
-                  _tmp81 * (_tmp1526 * _tmp155 + _tmp1531 * _tmp157)) +
-      _tmp2503 * _tmp2805 - _tmp2504 * _tmp2790 - _tmp2505 * _tmp2790 - _tmp2506 * _tmp2790 -
-      _tmp2507 * _tmp2790 + _tmp2513 * _tmp2795 - _tmp2514 * _tmp2790 - _tmp2515 * _tmp2790 -
-      _tmp2518 * _tmp2790 + _tmp2521 * _tmp2581 - _tmp2523 * _tmp2790 +
-      _tmp2526 * (_tmp1421 * _tmp486 + _tmp2786 - _tmp2799 +
-                  _tmp81 * (-_tmp1414 * _tmp155 + _tmp2784 + _tmp2800)) -
-      _tmp2527 * _tmp2790 + _tmp2625 * r(5, 0) - _tmp2719 * _tmp512 + _tmp2720 * _tmp512 +
-      _tmp2760 * _tmp534 + _tmp2798 * _tmp528 +
-      _tmp500 * (_tmp2563 + _tmp81 * (_tmp2544 + _tmp2801 - _tmp2802)) +
-      _tmp511 *
-          (-_tmp1458 * _tmp486 + _tmp2806 + _tmp81 * (_tmp1445 * _tmp157 + _tmp1452 * _tmp155)) +
-      _tmp531 * (_tmp2694 + _tmp81 * (_tmp2691 + _tmp2803 - _tmp2804));
-  const Scalar _tmp2808 = _tmp2451 * (_tmp2455 * _tmp526 + _tmp2535 * _tmp347);
-  const Scalar _tmp2809 = -_tmp1153 * _tmp2465 - _tmp2548 * _tmp468 + _tmp2776 + _tmp2796 +
-                          _tmp81 * (_tmp1157 * _tmp157 - _tmp2797);
-  const Scalar _tmp2810 = _tmp1248 * _tmp157;
-  const Scalar _tmp2811 = -_tmp1251 * _tmp2465 - _tmp2548 * _tmp405 + _tmp2781;
-  const Scalar _tmp2812 = -_tmp2465 * _tmp990 - _tmp2548 * _tmp374 - _tmp2647 + _tmp2779;
-  const Scalar _tmp2813 =
-      _tmp1223 * _tmp2450 + _tmp1223 * _tmp2522 + _tmp1223 * _tmp2543 - _tmp2457 * _tmp2808 -
-      _tmp2458 * _tmp2808 - _tmp2459 * _tmp2808 +
-      _tmp2471 * (_tmp2649 + _tmp81 * (_tmp1217 * _tmp155 + _tmp2645)) - _tmp2472 * _tmp2808 +
-      _tmp2481 * _tmp2738 - _tmp2482 * _tmp2808 - _tmp2483 * _tmp2808 - _tmp2484 * _tmp2808 +
-      _tmp2487 * (-_tmp1205 * _tmp486 + _tmp2618) + _tmp2495 * _tmp2745 + _tmp2500 * _tmp2798 +
-      _tmp2503 * _tmp2809 - _tmp2504 * _tmp2808 - _tmp2505 * _tmp2808 - _tmp2506 * _tmp2808 -
-      _tmp2507 * _tmp2808 + _tmp2513 * (_tmp2812 + _tmp81 * (_tmp1276 * _tmp155 + _tmp2644)) -
-      _tmp2514 * _tmp2808 - _tmp2515 * _tmp2808 - _tmp2518 * _tmp2808 +
-      _tmp2521 * (-_tmp1184 * _tmp486 + _tmp2574) - _tmp2523 * _tmp2808 + _tmp2526 * _tmp2783 -
-      _tmp2527 * _tmp2808 + _tmp2550 * _tmp500 + _tmp2677 * _tmp531 + _tmp2717 * _tmp512 +
-      _tmp2778 +
-      _tmp484 * (-_tmp1267 * _tmp486 + _tmp2492 + _tmp81 * (_tmp1264 * _tmp155 + _tmp2488)) +
-      _tmp508 +
-      _tmp511 * (-_tmp1245 * _tmp486 + _tmp2811 + _tmp81 * (_tmp1241 * _tmp155 + _tmp2810)) +
-      _tmp528 * (_tmp1213 * _tmp2465 + _tmp2473 * _tmp347 * _tmp526) +
-      _tmp534 * (-_tmp1172 * _tmp486 + _tmp2768 + _tmp81 * (_tmp1169 * _tmp155 + _tmp2766));
-  const Scalar _tmp2814 = _tmp2531 * _tmp527;
-  const Scalar _tmp2815 = -_tmp2611 * _tmp413 + _tmp2613 * _tmp414;
-  const Scalar _tmp2816 = _tmp2451 * (_tmp2455 * _tmp509 - _tmp2535 * _tmp405);
-  const Scalar _tmp2817 = _tmp1121 * _tmp2465 - _tmp1132 * _tmp486 - _tmp2496 * _tmp490 -
-                          _tmp2641 * _tmp374 + _tmp81 * (_tmp1120 * _tmp155 + _tmp1128 * _tmp157);
-  const Scalar _tmp2818 = _tmp1628 * _tmp2465 - _tmp2496 * _tmp535 - _tmp2641 * _tmp468;
-  const Scalar _tmp2819 = _tmp2761 * _tmp4;
-  const Scalar _tmp2820 =
-      _tmp2411 * _tmp2426 + _tmp2425 * _tmp2522 + _tmp2425 * _tmp2543 - _tmp2457 * _tmp2816 -
-      _tmp2458 * _tmp2816 - _tmp2459 * _tmp2816 + _tmp2471 * _tmp2642 - _tmp2472 * _tmp2816 +
-      _tmp2481 *
-          (-_tmp2171 * _tmp486 + _tmp2172 * _tmp486 + _tmp2734 - _tmp2764 * _tmp354 +
-           _tmp81 * (_tmp157 * _tmp2165 + _tmp157 * _tmp2166 - _tmp157 * _tmp2169 + _tmp2733)) -
-      _tmp2482 * _tmp2816 - _tmp2483 * _tmp2816 - _tmp2484 * _tmp2816 + _tmp2487 * _tmp2624 +
-      _tmp2495 *
-          (_tmp2753 + _tmp81 * (_tmp155 * _tmp1959 + _tmp155 * _tmp1960 - _tmp155 * _tmp1961 -
-                                _tmp157 * _tmp1955 + _tmp157 * _tmp1956 + _tmp157 * _tmp1957)) +
-      _tmp2497 * _tmp484 +
-      _tmp2500 *
-          (-_tmp2428 * _tmp486 + _tmp2806 + _tmp81 * (_tmp155 * _tmp2427 + _tmp157 * _tmp2429)) +
-      _tmp2503 *
-          (-_tmp2409 * _tmp486 + _tmp2818 + _tmp81 * (_tmp155 * _tmp2407 + _tmp157 * _tmp2404)) -
-      _tmp2504 * _tmp2816 - _tmp2505 * _tmp2816 - _tmp2506 * _tmp2816 - _tmp2507 * _tmp2816 +
-      _tmp2513 * _tmp2817 - _tmp2514 * _tmp2816 - _tmp2515 * _tmp2816 - _tmp2518 * _tmp2816 +
-      _tmp2521 * _tmp2584 - _tmp2523 * _tmp2816 +
-      _tmp2526 * (_tmp2344 * _tmp2763 - _tmp2351 * _tmp486 + _tmp2763 * _tmp339 + _tmp2782 -
-                  _tmp2819 * _tmp339 +
-                  _tmp81 * (_tmp155 * _tmp2346 + _tmp155 * _tmp2347 + _tmp157 * _tmp2418 -
-                            _tmp2344 * _tmp2460 - _tmp2460 * _tmp339)) -
-      _tmp2527 * _tmp2816 - _tmp2721 * _tmp512 + _tmp2722 * _tmp512 + _tmp2759 * _tmp534 +
-      _tmp500 * (_tmp2534 + _tmp81 * (_tmp1256 * _tmp157 + _tmp155 * _tmp1768 + _tmp157 * _tmp1764 +
-                                      _tmp2489)) +
-      _tmp511 * (-_tmp2445 * _tmp486 + _tmp2446 * _tmp2465 - _tmp2473 * _tmp405 * _tmp509 +
-                 _tmp81 * (_tmp155 * _tmp2444 + _tmp157 * _tmp2440)) +
-      _tmp528 * (-_tmp1244 * _tmp486 + _tmp2763 + _tmp2811 - _tmp2819 +
-                 _tmp81 * (_tmp1238 * _tmp155 + _tmp1240 * _tmp155 + _tmp2461 + _tmp2810)) +
-      _tmp531 * (_tmp2690 + _tmp2765 - _tmp486 * _tmp803 +
-                 _tmp81 * (_tmp157 * _tmp798 + _tmp157 * _tmp800 + _tmp2688)) +
-      _tmp537;
-  const Scalar _tmp2821 = _tmp2451 * (_tmp2455 * _tmp535 - _tmp2535 * _tmp468);
-  const Scalar _tmp2822 = _tmp2465 * _tmp855 - _tmp2501 * _tmp490 - _tmp2511 * _tmp535 -
-                          _tmp486 * _tmp829 + _tmp81 * (_tmp155 * _tmp843 + _tmp157 * _tmp854);
-  const Scalar _tmp2823 =
-      -_tmp2457 * _tmp2821 - _tmp2458 * _tmp2821 - _tmp2459 * _tmp2821 + _tmp2471 * _tmp2658 -
-      _tmp2472 * _tmp2821 + _tmp2481 * (_tmp2740 + _tmp81 * (_tmp2739 - _tmp2791 + _tmp2792)) -
-      _tmp2482 * _tmp2821 - _tmp2483 * _tmp2821 - _tmp2484 * _tmp2821 + _tmp2487 * _tmp2628 +
-      _tmp2495 * (_tmp2751 + _tmp81 * (_tmp2749 - _tmp2793 + _tmp2794)) + _tmp2500 * _tmp2805 +
-      _tmp2502 * _tmp484 +
-      _tmp2503 * (_tmp1601 * _tmp2465 - _tmp1602 * _tmp486 - _tmp2473 * _tmp468 * _tmp535 +
-                  _tmp81 * (_tmp155 * _tmp1599 + _tmp157 * _tmp1600)) -
-      _tmp2504 * _tmp2821 - _tmp2505 * _tmp2821 - _tmp2506 * _tmp2821 - _tmp2507 * _tmp2821 +
-      _tmp2513 * _tmp2822 - _tmp2514 * _tmp2821 - _tmp2515 * _tmp2821 - _tmp2518 * _tmp2821 +
-      _tmp2521 * _tmp2582 - _tmp2523 * _tmp2821 +
-      _tmp2526 * (_tmp1668 * _tmp486 + _tmp2777 + _tmp2799 +
-                  _tmp81 * (-_tmp155 * _tmp1665 + _tmp2775 - _tmp2800)) -
-      _tmp2527 * _tmp2821 + _tmp2585 * _tmp469 + _tmp2592 * _tmp469 + _tmp2606 * _tmp469 -
-      _tmp2723 * _tmp512 + _tmp2724 * _tmp512 + _tmp2758 * _tmp534 + _tmp2809 * _tmp528 +
-      _tmp500 * (_tmp2547 + _tmp81 * (_tmp2545 - _tmp2801 + _tmp2802)) +
-      _tmp511 *
-          (-_tmp1627 * _tmp486 + _tmp2818 + _tmp81 * (_tmp155 * _tmp1625 + _tmp157 * _tmp1623)) +
-      _tmp531 * (_tmp2701 + _tmp81 * (_tmp2699 - _tmp2803 + _tmp2804));
-  const Scalar _tmp2824 = _tmp499 * r(14, 0);
-  const Scalar _tmp2825 = -_tmp2275 * _tmp2447 + _tmp2612 * x(9, 0) + _tmp2614 * x(6, 0);
-  const Scalar _tmp2826 = _tmp2451 * (_tmp2455 * _tmp490 - _tmp2535 * _tmp374);
-  const Scalar _tmp2827 =
-      _tmp1052 * _tmp2450 + _tmp1052 * _tmp2522 + _tmp1052 * _tmp2543 - _tmp2457 * _tmp2826 -
-      _tmp2458 * _tmp2826 - _tmp2459 * _tmp2826 + _tmp2471 * _tmp2663 - _tmp2472 * _tmp2826 +
-      _tmp2481 * (-_tmp2638 + _tmp2736 + _tmp486 * _tmp906 +
-                  _tmp81 * (-_tmp157 * _tmp903 + _tmp2637 + _tmp2735)) -
-      _tmp2482 * _tmp2826 - _tmp2483 * _tmp2826 - _tmp2484 * _tmp2826 + _tmp2487 * _tmp2626 +
-      _tmp2495 * (_tmp2752 + _tmp81 * (_tmp2650 + _tmp2652 - _tmp2653)) + _tmp2500 * _tmp2795 +
-      _tmp2503 * _tmp2822 - _tmp2504 * _tmp2826 - _tmp2505 * _tmp2826 - _tmp2506 * _tmp2826 -
-      _tmp2507 * _tmp2826 + _tmp2512 * _tmp484 +
-      _tmp2513 * (_tmp2465 * _tmp982 - _tmp2473 * _tmp374 * _tmp490 - _tmp486 * _tmp987 +
-                  _tmp81 * (_tmp155 * _tmp974 + _tmp157 * _tmp981)) -
-      _tmp2514 * _tmp2826 - _tmp2515 * _tmp2826 - _tmp2518 * _tmp2826 + _tmp2521 * _tmp2597 -
-      _tmp2523 * _tmp2826 + _tmp2526 * (_tmp2780 + _tmp81 * (_tmp2664 + _tmp2665 - _tmp2667)) -
-      _tmp2527 * _tmp2826 + _tmp2681 * _tmp531 + _tmp2715 * _tmp512 - _tmp2716 * _tmp512 +
-      _tmp2817 * _tmp511 + _tmp500 * (_tmp2558 + _tmp81 * (_tmp2556 + _tmp2672 - _tmp2673)) +
-      _tmp528 * (_tmp2812 + _tmp81 * (_tmp2643 + _tmp2644 - _tmp2646)) +
-      _tmp534 *
-          (-_tmp1046 * _tmp486 + _tmp2769 + _tmp81 * (_tmp1034 * _tmp155 + _tmp1041 * _tmp157));
-  const Scalar _tmp2828 =
-      _tmp1680 * (-_tmp2529 * _tmp99 + _tmp2610 + _tmp2615 * _tmp539) -
-      _tmp2377 * (_tmp2378 - _tmp2529 * _tmp96 + _tmp2815 * _tmp539) +
-      _tmp2379 * (-_tmp107 * _tmp2529 + _tmp2789 * _tmp539 - _tmp548 * _tmp99) +
-      _tmp2448 * (-_tmp104 * _tmp2529 + _tmp1675 + _tmp2825 * _tmp539) + _tmp2608 * _tmp2788 +
-      _tmp2608 * _tmp2824 + _tmp2609 * r(13, 0) +
-      _tmp328 * (-_tmp2275 * _tmp2530 - _tmp2295 * _tmp2529 + _tmp2528 * _tmp539 -
-                 _tmp319 * _tmp774 + _tmp323 * _tmp774 - _tmp542 * _tmp563 -
-                 _tmp548 * (-_tmp2285 * x(7, 0) - _tmp2286 * x(6, 0) + _tmp2287 * x(8, 0) +
-                            _tmp2288 * x(9, 0))) +
-      _tmp416 * (-_tmp2411 * _tmp2530 - _tmp2424 * _tmp2529 + _tmp2820 * _tmp539 -
-                 _tmp407 * _tmp774 + _tmp411 * _tmp774 - _tmp542 * _tmp781 -
-                 _tmp548 * (-_tmp2412 * x(6, 0) - _tmp2413 * x(7, 0) + _tmp2414 * x(9, 0) +
-                            _tmp2415 * x(8, 0))) +
-      _tmp449 * (-_tmp2125 * _tmp2530 - _tmp2135 * _tmp2529 + _tmp2772 * _tmp539 -
-                 _tmp442 * _tmp774 + _tmp446 * _tmp774 - _tmp542 * _tmp630 -
-                 _tmp548 * (-_tmp2126 * x(7, 0) - _tmp2127 * x(6, 0) + _tmp2128 * x(8, 0) +
-                            _tmp2129 * x(9, 0))) +
-      r(10, 0) * (-_tmp1199 * _tmp542 - _tmp1204 * _tmp2529 - _tmp212 * _tmp2814 +
-                  _tmp2813 * _tmp539 - _tmp453 * _tmp774 + _tmp456 * _tmp774 -
-                  _tmp548 * (_tmp1200 * x(8, 0) + _tmp1201 * x(9, 0) - _tmp1202 * x(6, 0) -
-                             _tmp1203 * x(7, 0))) +
-      r(11, 0) * (-_tmp1681 * _tmp542 - _tmp2397 * _tmp2529 - _tmp2532 * _tmp499 +
-                  _tmp2568 * _tmp539 - _tmp334 * _tmp774 + _tmp336 * _tmp774 -
-                  _tmp548 * (-_tmp2393 * x(7, 0) - _tmp2394 * x(6, 0) + _tmp2395 * x(8, 0) +
-                             _tmp2396 * x(9, 0))) +
-      r(16, 0) * (-_tmp111 * _tmp2200 * _tmp538 + _tmp195 * _tmp774 - _tmp212 * _tmp2707 -
-                  _tmp2213 * _tmp2529 + _tmp2726 * _tmp539 -
-                  _tmp548 * (-_tmp2203 * x(7, 0) - _tmp2204 * x(6, 0) + _tmp2205 * x(9, 0) +
-                             _tmp2206 * x(8, 0))) +
-      r(17, 0) * (_tmp2743 + _tmp475) +
-      r(3, 0) * (-_tmp1053 * _tmp2529 - _tmp2530 * _tmp492 + _tmp2827 * _tmp539 +
-                 _tmp372 * _tmp774 - _tmp378 * _tmp774 - _tmp380 * _tmp542 -
-                 _tmp548 * (_tmp917 * x(9, 0) + _tmp918 * x(8, 0) - _tmp919 * x(6, 0) -
-                            _tmp920 * x(7, 0))) +
-      r(4, 0) * (-_tmp1427 * _tmp2529 - _tmp2530 * _tmp525 + _tmp273 * _tmp774 - _tmp279 * _tmp774 +
-                 _tmp2807 * _tmp539 - _tmp281 * _tmp542 -
-                 _tmp548 * (-_tmp1368 * x(6, 0) - _tmp1369 * x(7, 0) + _tmp1370 * x(8, 0) +
-                            _tmp1371 * x(9, 0))) +
-      r(5, 0) * (-_tmp1878 * _tmp2529 - _tmp204 * _tmp774 + _tmp208 * _tmp774 - _tmp210 * _tmp542 -
-                 _tmp2530 * _tmp517 + _tmp2634 * _tmp539 -
-                 _tmp548 * (-_tmp1832 * x(7, 0) - _tmp1833 * x(6, 0) + _tmp1834 * x(8, 0) +
-                            _tmp1835 * x(9, 0))) +
-      r(6, 0) * (-_tmp2153 * _tmp2529 - _tmp2530 * _tmp522 + _tmp2742 * _tmp539 -
-                 _tmp357 * _tmp774 + _tmp361 * _tmp774 - _tmp363 * _tmp542 -
-                 _tmp548 * (-_tmp2139 * x(7, 0) - _tmp2140 * x(6, 0) + _tmp2141 * x(8, 0) +
-                            _tmp2142 * x(9, 0))) +
-      r(7, 0) * (-_tmp2365 * _tmp2529 - _tmp2530 * _tmp508 + _tmp2787 * _tmp539 +
-                 _tmp346 * _tmp774 - _tmp351 * _tmp774 - _tmp353 * _tmp542 -
-                 _tmp548 * (_tmp2361 * x(9, 0) + _tmp2362 * x(8, 0) - _tmp2363 * x(7, 0) -
-                            _tmp2364 * x(6, 0))) +
-      r(8, 0) * (-_tmp186 * _tmp774 + _tmp192 * _tmp774 - _tmp194 * _tmp542 - _tmp1981 * _tmp2529 -
-                 _tmp2530 * _tmp497 + _tmp2756 * _tmp539 -
-                 _tmp548 * (-_tmp1912 * x(6, 0) - _tmp1913 * x(7, 0) + _tmp1914 * x(8, 0) +
-                            _tmp1915 * x(9, 0))) +
-      r(9, 0) * (-_tmp170 * _tmp774 + _tmp174 * _tmp774 - _tmp2532 * _tmp530 + _tmp2705 * _tmp539 -
-                 _tmp2706 * _tmp546 - _tmp542 * _tmp761 -
-                 _tmp548 * (-_tmp764 * x(7, 0) - _tmp769 * x(6, 0) + _tmp770 * x(9, 0) +
-                            _tmp771 * x(8, 0))) +
-      x(3, 0) * (-_tmp1366 * _tmp2529 + _tmp237 * _tmp774 - _tmp246 * _tmp774 - _tmp248 * _tmp542 -
-                 _tmp2530 * _tmp489 + _tmp2674 * _tmp539 -
-                 _tmp548 * (_tmp1347 * x(9, 0) + _tmp1348 * x(8, 0) - _tmp1349 * x(7, 0) -
-                            _tmp1350 * x(6, 0))) +
-      x(4, 0) * (-_tmp1672 * _tmp2529 - _tmp2530 * _tmp537 + _tmp2823 * _tmp539 +
-                 _tmp466 * _tmp774 - _tmp470 * _tmp774 - _tmp472 * _tmp542 -
-                 _tmp548 * (-_tmp1614 * x(6, 0) - _tmp1615 * x(7, 0) + _tmp1616 * x(8, 0) +
-                            _tmp1617 * x(9, 0))) +
-      x(5, 0) * (-_tmp154 * _tmp774 + _tmp160 * _tmp774 - _tmp162 * _tmp542 - _tmp2335 * _tmp2529 -
-                 _tmp2530 * _tmp503 + _tmp2607 * _tmp539 -
-                 _tmp548 * (-_tmp2322 * x(6, 0) - _tmp2323 * x(7, 0) + _tmp2324 * x(8, 0) +
-                            _tmp2325 * x(9, 0)));
-  const Scalar _tmp2829 = _tmp547 * p(13, 0);
-  const Scalar _tmp2830 = _tmp212 * _tmp2608;
-  const Scalar _tmp2831 = _tmp212 * _tmp539;
-  const Scalar _tmp2832 =
-      _tmp1680 * (-_tmp104 * _tmp548 - _tmp2615 * _tmp76 - _tmp2829 * _tmp99) -
-      _tmp2377 * (_tmp2610 - _tmp2815 * _tmp76 - _tmp2829 * _tmp96) +
-      _tmp2379 * (-_tmp107 * _tmp2829 + _tmp1675 - _tmp2789 * _tmp76) +
-      _tmp2448 * (-_tmp104 * _tmp2829 + _tmp2375 - _tmp2825 * _tmp76) - _tmp2531 * _tmp2788 -
-      _tmp2531 * _tmp2824 - _tmp2814 * r(13, 0) +
-      _tmp328 * (-_tmp2275 * _tmp2831 - _tmp2295 * _tmp2829 - _tmp2528 * _tmp76 +
-                 _tmp319 * _tmp538 - _tmp323 * _tmp538 - _tmp476 * _tmp563 -
-                 _tmp548 * (-_tmp2285 * x(6, 0) + _tmp2286 * x(7, 0) + _tmp2287 * x(9, 0) -
-                            _tmp2288 * x(8, 0))) +
-      _tmp416 * (-_tmp2411 * _tmp2831 - _tmp2424 * _tmp2829 - _tmp2820 * _tmp76 +
-                 _tmp407 * _tmp538 - _tmp411 * _tmp538 - _tmp476 * _tmp781 -
-                 _tmp548 * (_tmp2412 * x(7, 0) - _tmp2413 * x(6, 0) - _tmp2414 * x(8, 0) +
-                            _tmp2415 * x(9, 0))) +
-      _tmp449 * (-_tmp2125 * _tmp2831 - _tmp2135 * _tmp2829 - _tmp2772 * _tmp76 +
-                 _tmp442 * _tmp538 - _tmp446 * _tmp538 - _tmp476 * _tmp630 -
-                 _tmp548 * (-_tmp2126 * x(6, 0) + _tmp2127 * x(7, 0) + _tmp2128 * x(9, 0) -
-                            _tmp2129 * x(8, 0))) +
-      r(10, 0) * (-_tmp1199 * _tmp476 - _tmp1204 * _tmp2829 - _tmp212 * _tmp2609 -
-                  _tmp2813 * _tmp76 + _tmp453 * _tmp538 - _tmp456 * _tmp538 -
-                  _tmp548 * (_tmp1200 * x(9, 0) - _tmp1201 * x(8, 0) + _tmp1202 * x(7, 0) -
-                             _tmp1203 * x(6, 0))) +
-      r(11, 0) * (-_tmp1681 * _tmp476 - _tmp2397 * _tmp2829 - _tmp2568 * _tmp76 -
-                  _tmp2830 * _tmp499 + _tmp334 * _tmp538 - _tmp336 * _tmp538 -
-                  _tmp548 * (-_tmp2393 * x(6, 0) + _tmp2394 * x(7, 0) + _tmp2395 * x(9, 0) -
-                             _tmp2396 * x(8, 0))) +
-      r(16, 0) * (-_tmp195 * _tmp538 - _tmp212 * _tmp2743 - _tmp2200 * _tmp474 * _tmp571 -
-                  _tmp2213 * _tmp2829 - _tmp2726 * _tmp76 -
-                  _tmp548 * (-_tmp2203 * x(6, 0) + _tmp2204 * x(7, 0) - _tmp2205 * x(8, 0) +
-                             _tmp2206 * x(9, 0))) +
-      r(17, 0) * (-_tmp2707 + _tmp541) +
-      r(3, 0) * (-_tmp1053 * _tmp2829 - _tmp2827 * _tmp76 - _tmp2831 * _tmp492 - _tmp372 * _tmp538 +
-                 _tmp378 * _tmp538 - _tmp380 * _tmp476 -
-                 _tmp548 * (-_tmp917 * x(8, 0) + _tmp918 * x(9, 0) + _tmp919 * x(7, 0) -
-                            _tmp920 * x(6, 0))) +
-      r(4, 0) * (-_tmp1427 * _tmp2829 - _tmp273 * _tmp538 + _tmp279 * _tmp538 - _tmp2807 * _tmp76 -
-                 _tmp281 * _tmp476 - _tmp2831 * _tmp525 -
-                 _tmp548 * (_tmp1368 * x(7, 0) - _tmp1369 * x(6, 0) + _tmp1370 * x(9, 0) -
-                            _tmp1371 * x(8, 0))) +
-      r(5, 0) * (-_tmp1878 * _tmp2829 + _tmp204 * _tmp538 - _tmp208 * _tmp538 - _tmp210 * _tmp476 -
-                 _tmp2634 * _tmp76 - _tmp2831 * _tmp517 -
-                 _tmp548 * (-_tmp1832 * x(6, 0) + _tmp1833 * x(7, 0) + _tmp1834 * x(9, 0) -
-                            _tmp1835 * x(8, 0))) +
-      r(6, 0) * (-_tmp2153 * _tmp2829 - _tmp2742 * _tmp76 - _tmp2831 * _tmp522 + _tmp357 * _tmp538 -
-                 _tmp361 * _tmp538 - _tmp363 * _tmp476 -
-                 _tmp548 * (-_tmp2139 * x(6, 0) + _tmp2140 * x(7, 0) + _tmp2141 * x(9, 0) -
-                            _tmp2142 * x(8, 0))) +
-      r(7, 0) * (-_tmp2365 * _tmp2829 - _tmp2787 * _tmp76 - _tmp2831 * _tmp508 - _tmp346 * _tmp538 +
-                 _tmp351 * _tmp538 - _tmp353 * _tmp476 -
-                 _tmp548 * (-_tmp2361 * x(8, 0) + _tmp2362 * x(9, 0) - _tmp2363 * x(6, 0) +
-                            _tmp2364 * x(7, 0))) +
-      r(8, 0) * (_tmp186 * _tmp538 - _tmp192 * _tmp538 - _tmp194 * _tmp476 - _tmp1981 * _tmp2829 -
-                 _tmp2756 * _tmp76 - _tmp2831 * _tmp497 -
-                 _tmp548 * (_tmp1912 * x(7, 0) - _tmp1913 * x(6, 0) + _tmp1914 * x(9, 0) -
-                            _tmp1915 * x(8, 0))) +
-      r(9, 0) * (_tmp170 * _tmp538 - _tmp174 * _tmp538 - _tmp2705 * _tmp76 - _tmp2706 * _tmp547 -
-                 _tmp2830 * _tmp530 - _tmp476 * _tmp761 -
-                 _tmp548 * (-_tmp764 * x(6, 0) + _tmp769 * x(7, 0) - _tmp770 * x(8, 0) +
-                            _tmp771 * x(9, 0))) +
-      x(3, 0) * (-_tmp1366 * _tmp2829 - _tmp237 * _tmp538 + _tmp246 * _tmp538 - _tmp248 * _tmp476 -
-                 _tmp2674 * _tmp76 - _tmp2831 * _tmp489 -
-                 _tmp548 * (-_tmp1347 * x(8, 0) + _tmp1348 * x(9, 0) - _tmp1349 * x(6, 0) +
-                            _tmp1350 * x(7, 0))) +
-      x(4, 0) * (-_tmp1672 * _tmp2829 - _tmp2823 * _tmp76 - _tmp2831 * _tmp537 - _tmp466 * _tmp538 +
-                 _tmp470 * _tmp538 - _tmp472 * _tmp476 -
-                 _tmp548 * (_tmp1614 * x(7, 0) - _tmp1615 * x(6, 0) + _tmp1616 * x(9, 0) -
-                            _tmp1617 * x(8, 0))) +
-      x(5, 0) * (_tmp154 * _tmp538 - _tmp160 * _tmp538 - _tmp162 * _tmp476 - _tmp2335 * _tmp2829 -
-                 _tmp2607 * _tmp76 - _tmp2831 * _tmp503 -
-                 _tmp548 * (_tmp2322 * x(7, 0) - _tmp2323 * x(6, 0) + _tmp2324 * x(9, 0) -
-                            _tmp2325 * x(8, 0)));
-  const Scalar _tmp2833 = -_tmp549 + x(10, 0);
-  const Scalar _tmp2834 = -_tmp550 + x(11, 0);
-  const Scalar _tmp2835 = -_tmp551 + x(12, 0);
-  const Scalar _tmp2836 = p(6, 0) * x(12, 0);
-  const Scalar _tmp2837 = p(5, 0) * x(11, 0);
-  const Scalar _tmp2838 = _tmp2449 * p(4, 0) - _tmp2833 * p(14, 0) * p(4, 0) + _tmp2836 * x(11, 0) -
-                          _tmp2837 * x(12, 0);
-  const Scalar _tmp2839 = p(4, 0) * x(10, 0);
-  const Scalar _tmp2840 = _tmp2828 * p(5, 0) - _tmp2834 * p(15, 0) * p(5, 0) - _tmp2836 * x(10, 0) +
-                          _tmp2839 * x(12, 0);
-  const Scalar _tmp2841 = _tmp2832 * p(6, 0) - _tmp2835 * p(16, 0) * p(6, 0) + _tmp2837 * x(10, 0) -
-                          _tmp2839 * x(11, 0);
-  const Scalar _tmp2842 = (Scalar(1) / Scalar(2)) / p(2, 0);
-  const Scalar _tmp2843 = _tmp2840 * _tmp2842;
-  const Scalar _tmp2844 = (Scalar(1) / Scalar(4)) * _tmp2841 / p(3, 0);
-  const Scalar _tmp2845 = (Scalar(1) / Scalar(4)) * _tmp69;
-  const Scalar _tmp2846 = -_tmp2844 + _tmp2845;
-  const Scalar _tmp2847 = _tmp2838 * _tmp2842;
-  const Scalar _tmp2848 = _tmp2844 + _tmp2845;
+  const Scalar _tmp273 = 2 * _tmp8;
+  const Scalar _tmp274 = 4 * _tmp123;
+  const Scalar _tmp275 = _tmp268 - r(10, 0);
+  const Scalar _tmp276 = -_tmp119 - _tmp120 + r(7, 0);
+  const Scalar _tmp277 = _tmp139 * _tmp40;
+  const Scalar _tmp278 = _tmp174 * _tmp259;
+  const Scalar _tmp279 = _tmp2 * _tmp269;
+  const Scalar _tmp280 =
+      _tmp122 * _tmp141 * _tmp274 + 2 * _tmp122 * _tmp277 - _tmp133 * _tmp274 * _tmp37 * _tmp39 +
+      2 * std::pow(_tmp134, Scalar(2)) * _tmp135 * _tmp36 -
+      _tmp136 * (_tmp140 * _tmp277 + _tmp258 * _tmp32 + _tmp275 - _tmp276 * _tmp41 -
+                 _tmp278 * _tmp7 + _tmp279 * _tmp7) +
+      _tmp137 * _tmp276 - _tmp138 * _tmp278 + _tmp138 * _tmp279 + 2 * _tmp142 * _tmp276 +
+      _tmp18 * _tmp257 * _tmp37 * std::pow(_tmp39, Scalar(2)) * p(8, 0) -
+      4 * _tmp256 * _tmp38 * _tmp42 - _tmp258 * _tmp31 - _tmp275 * _tmp41 + r(13, 0);
+  const Scalar _tmp281 = 2 * _tmp121;
+  const Scalar _tmp282 = 2 * _tmp127;
+  const Scalar _tmp283 = std::pow(_tmp156, Scalar(2));
+  const Scalar _tmp284 = -_tmp125 - _tmp126 + r(6, 0);
+  const Scalar _tmp285 = 2 * _tmp283;
+  const Scalar _tmp286 = _tmp285 * _tmp51;
+  const Scalar _tmp287 = 2 * _tmp132;
+  const Scalar _tmp288 = _tmp259 * _tmp4;
+  const Scalar _tmp289 = _tmp266 - r(9, 0);
+  const Scalar _tmp290 = 4 * _tmp156;
+  const Scalar _tmp291 =
+      -_tmp157 * _tmp290 * _tmp49 * _tmp51 + _tmp158 * _tmp162 * _tmp290 +
+      _tmp158 * _tmp170 * _tmp287 + 2 * std::pow(_tmp159, Scalar(2)) * _tmp160 * _tmp55 -
+      _tmp161 * (_tmp171 * _tmp287 - _tmp174 * _tmp288 + _tmp279 * _tmp4 - _tmp284 * _tmp52 +
+                 _tmp286 * _tmp46 + _tmp289) +
+      _tmp163 * _tmp284 + _tmp164 * _tmp284 - _tmp166 * _tmp278 + _tmp166 * _tmp279 -
+      4 * _tmp283 * _tmp50 * _tmp53 + _tmp285 * _tmp45 * _tmp49 * std::pow(_tmp51, Scalar(2)) -
+      _tmp286 * _tmp44 - _tmp289 * _tmp52 + r(12, 0);
+  const Scalar _tmp292 = _tmp144 * _tmp181;
+  const Scalar _tmp293 = std::pow(_tmp144, Scalar(2));
+  const Scalar _tmp294 = 2 * _tmp293;
+  const Scalar _tmp295 = _tmp25 * _tmp294;
+  const Scalar _tmp296 = -_tmp129 - _tmp130 + p(1, 0) + r(8, 0);
+  const Scalar _tmp297 = _tmp267 - r(11, 0);
+  const Scalar _tmp298 = 4 * _tmp144;
+  const Scalar _tmp299 =
+      _tmp145 * _tmp148 * _tmp298 + _tmp146 * _tmp296 - _tmp147 * _tmp23 * _tmp25 * _tmp298 +
+      _tmp148 * _tmp181 * _tmp287 + 2 * std::pow(_tmp149, Scalar(2)) * _tmp150 * _tmp29 -
+      _tmp151 * (-_tmp12 * _tmp278 + _tmp12 * _tmp279 + _tmp20 * _tmp295 - _tmp26 * _tmp296 +
+                 _tmp287 * _tmp292 + _tmp297) +
+      _tmp152 * _tmp296 - _tmp154 * _tmp278 + _tmp154 * _tmp279 - _tmp17 * _tmp295 +
+      _tmp19 * _tmp23 * std::pow(_tmp25, Scalar(2)) * _tmp294 - 4 * _tmp24 * _tmp27 * _tmp293 -
+      _tmp26 * _tmp297 + r(14, 0);
+  const Scalar _tmp300 = 2 * _tmp131;
+  const Scalar _tmp301 = _tmp16 * (_tmp143 * _tmp281 + _tmp155 * _tmp300 + _tmp167 * _tmp282 +
+                                   _tmp266 * _tmp56 + _tmp267 * _tmp30 + _tmp268 * _tmp43 +
+                                   _tmp280 * x(4, 0) + _tmp291 * x(3, 0) + _tmp299 * x(5, 0));
+  const Scalar _tmp302 = 4 * _tmp132 * _tmp173;
+  const Scalar _tmp303 = _tmp302 * _tmp7;
+  const Scalar _tmp304 = _tmp123 * _tmp302 * _tmp40;
+  const Scalar _tmp305 = _tmp260 * _tmp288;
+  const Scalar _tmp306 = _tmp144 * _tmp153 * _tmp302;
+  const Scalar _tmp307 = _tmp12 * _tmp302;
+  const Scalar _tmp308 = _tmp302 * _tmp4;
+  const Scalar _tmp309 = _tmp156 * _tmp165 * _tmp302;
+  const Scalar _tmp310 =
+      _tmp185 *
+      (-_tmp10 * _tmp286 - _tmp121 * _tmp303 + _tmp123 * _tmp176 * _tmp281 - _tmp127 * _tmp308 +
+       _tmp13 * _tmp267 - _tmp131 * _tmp307 - _tmp14 * _tmp295 + _tmp171 * _tmp282 -
+       _tmp172 * _tmp270 + _tmp177 * _tmp276 + _tmp178 * _tmp261 - _tmp178 * _tmp270 +
+       _tmp179 * _tmp284 + _tmp180 * _tmp261 - _tmp180 * _tmp270 + _tmp182 * _tmp296 -
+       _tmp258 * _tmp9 + _tmp266 * _tmp5 + _tmp268 * _tmp8 + _tmp292 * _tmp300 - _tmp304 * x(4, 0) +
+       _tmp305 * x(3, 0) - _tmp306 * x(5, 0) - _tmp309 * x(3, 0));
+  const Scalar _tmp311 = _tmp168 * _tmp183 * _tmp184;
+  const Scalar _tmp312 = _tmp140 * _tmp176;
+  const Scalar _tmp313 =
+      _tmp268 * p(19, 0) +
+      p(0, 0) * (_tmp169 * _tmp303 - _tmp169 * _tmp312 - _tmp186 * _tmp303 + _tmp186 * _tmp312 -
+                 _tmp192 * _tmp276 + _tmp258 * _tmp61 - _tmp262 * _tmp7 + _tmp271 * _tmp7 -
+                 _tmp272 * _tmp273 + _tmp273 * _tmp311 + _tmp280 - _tmp301 * _tmp8 +
+                 _tmp304 * _tmp58 + _tmp310 * _tmp8);
+  const Scalar _tmp314 = 2 * r(16, 0);
+  const Scalar _tmp315 = 2 * _tmp169;
+  const Scalar _tmp316 = 2 * _tmp186;
+  const Scalar _tmp317 = 2 * _tmp5;
+  const Scalar _tmp318 =
+      _tmp266 * p(18, 0) +
+      p(0, 0) * (_tmp169 * _tmp308 - _tmp170 * _tmp284 * _tmp58 - _tmp171 * _tmp315 +
+                 _tmp171 * _tmp316 - _tmp186 * _tmp308 + _tmp187 * _tmp270 - _tmp272 * _tmp317 +
+                 _tmp286 * _tmp59 + _tmp291 - _tmp301 * _tmp5 - _tmp305 * _tmp58 +
+                 _tmp309 * _tmp58 + _tmp310 * _tmp5 + _tmp311 * _tmp317);
+  const Scalar _tmp319 = std::pow(r(16, 0), Scalar(2));
+  const Scalar _tmp320 = 2 * std::pow(_tmp201, Scalar(2));
+  const Scalar _tmp321 = 2 * _tmp13;
+  const Scalar _tmp322 =
+      _tmp267 * p(20, 0) +
+      p(0, 0) * (-_tmp12 * _tmp262 + _tmp12 * _tmp271 - _tmp13 * _tmp301 + _tmp13 * _tmp310 +
+                 _tmp169 * _tmp307 - _tmp186 * _tmp307 - _tmp199 * _tmp296 - _tmp272 * _tmp321 -
+                 _tmp292 * _tmp315 + _tmp292 * _tmp316 + _tmp295 * _tmp65 + _tmp299 +
+                 _tmp306 * _tmp58 + _tmp311 * _tmp321);
+  const Scalar _tmp323 =
+      -_tmp108 * r(17, 0) +
+      _tmp113 *
+          (-_tmp196 * _tmp206 +
+           (Scalar(3) / Scalar(4)) * std::pow(_tmp204, Scalar(2)) * _tmp74 /
+               std::pow(_tmp68, Scalar(Scalar(5) / Scalar(2))) -
+           _tmp205 * _tmp207 *
+               (2 * std::pow(_tmp189, Scalar(2)) + 2 * std::pow(_tmp194, Scalar(2)) +
+                _tmp198 * _tmp313 + _tmp202 * _tmp322 + _tmp203 * _tmp318 + _tmp320) +
+           _tmp75 * (_tmp214 * _tmp314 + _tmp215 * _tmp314 - _tmp313 * _tmp70 + _tmp318 * _tmp72 +
+                     _tmp319 * _tmp71 - _tmp319 * _tmp73 + _tmp78 * r(17, 0) + _tmp79 * r(17, 0))) -
+      _tmp229 * _tmp255 - _tmp233 * _tmp254 -
+      _tmp236 * (-_tmp100 * _tmp243 - _tmp104 * _tmp246 + _tmp107 * _tmp245 + _tmp244 * _tmp96 +
+                 _tmp250 * x(7, 0) - _tmp251 * x(6, 0) + _tmp252 * x(8, 0) - _tmp253 * x(9, 0)) -
+      Scalar(1) / Scalar(2) * _tmp209 *
+          (_tmp110 * _tmp204 / std::pow(_tmp68, Scalar(2)) - 2 * _tmp111 * _tmp196 * _tmp74) /
+          (_tmp112 * std::sqrt(_tmp112));
+  const Scalar _tmp324 = std::pow(_tmp66, Scalar(-3));
+  const Scalar _tmp325 = 2 * _tmp201;
+  const Scalar _tmp326 = _tmp217 * (2 * _tmp213 * _tmp216 - _tmp219 * _tmp324 * _tmp325) /
+                         std::pow(_tmp220, Scalar(2));
+  const Scalar _tmp327 =
+      -_tmp212 * _tmp216 * _tmp325 - _tmp213 * _tmp322 + _tmp320 * _tmp324 * _tmp80 +
+      _tmp81 * (-_tmp190 * _tmp314 + _tmp195 * _tmp314 + _tmp313 * _tmp72 + _tmp318 * _tmp70 -
+                _tmp319 * _tmp78 - _tmp319 * _tmp79 + _tmp71 * r(17, 0) - _tmp73 * r(17, 0));
+  const Scalar _tmp328 =
+      -_tmp109 * _tmp230 + _tmp197 * _tmp255 - _tmp208 * _tmp255 - _tmp210 * _tmp230 -
+      _tmp218 * _tmp326 + _tmp222 * _tmp327 + _tmp225 * r(17, 0) - _tmp234 * _tmp254 -
+      _tmp236 * (_tmp100 * _tmp246 - _tmp104 * _tmp243 - _tmp107 * _tmp244 + _tmp245 * _tmp96 +
+                 _tmp250 * x(8, 0) + _tmp251 * x(9, 0) - _tmp252 * x(7, 0) - _tmp253 * x(6, 0));
+  const Scalar _tmp329 =
+      -_tmp109 * _tmp223 - _tmp197 * _tmp229 + _tmp208 * _tmp229 - _tmp210 * _tmp226 -
+      _tmp221 * _tmp327 * _tmp76 + _tmp228 * r(17, 0) - _tmp235 * _tmp254 -
+      _tmp236 * (-_tmp100 * _tmp245 + _tmp104 * _tmp244 - _tmp107 * _tmp243 + _tmp246 * _tmp96 +
+                 _tmp250 * x(9, 0) - _tmp251 * x(8, 0) - _tmp252 * x(6, 0) + _tmp253 * x(7, 0)) +
+      _tmp326 * _tmp76;
+  const Scalar _tmp330 = -_tmp237 + x(10, 0);
+  const Scalar _tmp331 = -_tmp238 + x(11, 0);
+  const Scalar _tmp332 = -_tmp239 + x(12, 0);
+  const Scalar _tmp333 = p(6, 0) * x(12, 0);
+  const Scalar _tmp334 = p(5, 0) * x(11, 0);
+  const Scalar _tmp335 =
+      _tmp323 * p(4, 0) - _tmp330 * p(14, 0) * p(4, 0) + _tmp333 * x(11, 0) - _tmp334 * x(12, 0);
+  const Scalar _tmp336 = p(4, 0) * x(10, 0);
+  const Scalar _tmp337 =
+      _tmp328 * p(5, 0) - _tmp331 * p(15, 0) * p(5, 0) - _tmp333 * x(10, 0) + _tmp336 * x(12, 0);
+  const Scalar _tmp338 =
+      _tmp329 * p(6, 0) - _tmp332 * p(16, 0) * p(6, 0) + _tmp334 * x(10, 0) - _tmp336 * x(11, 0);
+  const Scalar _tmp339 = (Scalar(1) / Scalar(2)) / p(2, 0);
+  const Scalar _tmp340 = _tmp337 * _tmp339;
+  const Scalar _tmp341 = (Scalar(1) / Scalar(4)) * _tmp69;
+  const Scalar _tmp342 = (Scalar(1) / Scalar(4)) * _tmp338 / p(3, 0);
+  const Scalar _tmp343 = _tmp341 - _tmp342;
+  const Scalar _tmp344 = _tmp335 * _tmp339;
+  const Scalar _tmp345 = _tmp341 + _tmp342;
 
   // Output terms (18)
   if (Omega != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _Omega = (*Omega);
 
-    _Omega(0, 0) = _tmp59;
-    _Omega(1, 0) = _tmp62;
+    _Omega(0, 0) = _tmp60;
+    _Omega(1, 0) = _tmp63;
     _Omega(2, 0) = _tmp66;
   }
 
@@ -4385,7 +524,7 @@ void Step(const Eigen::Matrix<Scalar, 13, 1>& x, const Eigen::Matrix<Scalar, 18,
     Eigen::Matrix<Scalar, 4, 1>& _alpha_q = (*alpha_q);
 
     _alpha_q(0, 0) = _tmp96;
-    _alpha_q(1, 0) = _tmp99;
+    _alpha_q(1, 0) = _tmp100;
     _alpha_q(2, 0) = _tmp104;
     _alpha_q(3, 0) = _tmp107;
   }
@@ -4393,64 +532,64 @@ void Step(const Eigen::Matrix<Scalar, 13, 1>& x, const Eigen::Matrix<Scalar, 18,
   if (chi != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _chi = (*chi);
 
-    _chi(0, 0) = _tmp473;
-    _chi(1, 0) = _tmp540;
-    _chi(2, 0) = _tmp543;
+    _chi(0, 0) = _tmp211;
+    _chi(1, 0) = _tmp227;
+    _chi(2, 0) = _tmp231;
   }
 
   if (z0 != nullptr) {
     Scalar& _z0 = (*z0);
 
-    _z0 = _tmp544;
+    _z0 = _tmp232;
   }
 
   if (zbar != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _zbar = (*zbar);
 
-    _zbar(0, 0) = _tmp545;
-    _zbar(1, 0) = _tmp546;
-    _zbar(2, 0) = _tmp547;
+    _zbar(0, 0) = _tmp233;
+    _zbar(1, 0) = _tmp234;
+    _zbar(2, 0) = _tmp235;
   }
 
   if (alpha_omega != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _alpha_omega = (*alpha_omega);
 
-    _alpha_omega(0, 0) = _tmp549;
-    _alpha_omega(1, 0) = _tmp550;
-    _alpha_omega(2, 0) = _tmp551;
+    _alpha_omega(0, 0) = _tmp237;
+    _alpha_omega(1, 0) = _tmp238;
+    _alpha_omega(2, 0) = _tmp239;
   }
 
   if (alpha_omega_dot != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _alpha_omega_dot = (*alpha_omega_dot);
 
-    _alpha_omega_dot(0, 0) = _tmp2449;
-    _alpha_omega_dot(1, 0) = _tmp2828;
-    _alpha_omega_dot(2, 0) = _tmp2832;
+    _alpha_omega_dot(0, 0) = _tmp323;
+    _alpha_omega_dot(1, 0) = _tmp328;
+    _alpha_omega_dot(2, 0) = _tmp329;
   }
 
   if (omega_e != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _omega_e = (*omega_e);
 
-    _omega_e(0, 0) = _tmp2833;
-    _omega_e(1, 0) = _tmp2834;
-    _omega_e(2, 0) = _tmp2835;
+    _omega_e(0, 0) = _tmp330;
+    _omega_e(1, 0) = _tmp331;
+    _omega_e(2, 0) = _tmp332;
   }
 
   if (tau != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _tau = (*tau);
 
-    _tau(0, 0) = _tmp2838;
-    _tau(1, 0) = _tmp2840;
-    _tau(2, 0) = _tmp2841;
+    _tau(0, 0) = _tmp335;
+    _tau(1, 0) = _tmp337;
+    _tau(2, 0) = _tmp338;
   }
 
   if (rotors != nullptr) {
     Eigen::Matrix<Scalar, 4, 1>& _rotors = (*rotors);
 
-    _rotors(0, 0) = -_tmp2843 + _tmp2846;
-    _rotors(1, 0) = -_tmp2847 + _tmp2848;
-    _rotors(2, 0) = _tmp2843 + _tmp2846;
-    _rotors(3, 0) = _tmp2847 + _tmp2848;
+    _rotors(0, 0) = -_tmp340 + _tmp343;
+    _rotors(1, 0) = -_tmp344 + _tmp345;
+    _rotors(2, 0) = _tmp340 + _tmp343;
+    _rotors(3, 0) = _tmp344 + _tmp345;
   }
 
   if (eta1e != nullptr) {
@@ -4464,29 +603,29 @@ void Step(const Eigen::Matrix<Scalar, 13, 1>& x, const Eigen::Matrix<Scalar, 18,
   if (v1e != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _v1e = (*v1e);
 
-    _v1e(0, 0) = _tmp38;
-    _v1e(1, 0) = _tmp24;
-    _v1e(2, 0) = _tmp10;
+    _v1e(0, 0) = _tmp48;
+    _v1e(1, 0) = _tmp34;
+    _v1e(2, 0) = _tmp22;
   }
 
   if (alpha_v1 != nullptr) {
     Eigen::Matrix<Scalar, 3, 1>& _alpha_v1 = (*alpha_v1);
 
-    _alpha_v1(0, 0) = _tmp37;
-    _alpha_v1(1, 0) = _tmp23;
-    _alpha_v1(2, 0) = _tmp9;
+    _alpha_v1(0, 0) = _tmp47;
+    _alpha_v1(1, 0) = _tmp33;
+    _alpha_v1(2, 0) = _tmp21;
   }
 
   if (Delta != nullptr) {
     Scalar& _Delta = (*Delta);
 
-    _Delta = _tmp5;
+    _Delta = _tmp1;
   }
 
   if (det_G1 != nullptr) {
     Scalar& _det_G1 = (*det_G1);
 
-    _det_G1 = _tmp56;
+    _det_G1 = _tmp15;
   }
 }  // NOLINT(readability/fn_size)
 

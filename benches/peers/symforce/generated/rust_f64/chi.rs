@@ -17,350 +17,165 @@ pub mod quadtrack_sf {
         F_d_hat: &nalgebra::SVector<f64, 3>,
         chi: Option<&mut nalgebra::SVector<f64, 3>>,
     ) -> () {
-        // Total ops: 843
+        // Total ops: 360
 
-        // Intermediate terms (226)
-        let _tmp0: f64 = r[15].cos();
-        let _tmp1: f64 = (r[2] - x[2]).tanh();
-        let _tmp2: f64 = x[5].powf((2_f64 / 1_f64));
-        let _tmp3: f64 = x[3].powf((2_f64 / 1_f64));
-        let _tmp4: f64 = x[4].powf((2_f64 / 1_f64));
-        let _tmp5: f64 =
-            (1_f64 / 2_f64) * _tmp2 + (1_f64 / 2_f64) * _tmp3 + (1_f64 / 2_f64) * _tmp4 + 1_f64;
-        let _tmp6: f64 = _tmp5.powf((-1_f64 / 1_f64));
-        let _tmp7: f64 = _tmp6 * p[9];
-        let _tmp8: f64 = _tmp1 * _tmp7;
-        let _tmp9: f64 = -_tmp8 - r[5] + x[5];
-        let _tmp10: f64 = _tmp8 + _tmp9;
-        let _tmp11: f64 = 1_f64 - _tmp1.powf((2_f64 / 1_f64));
-        let _tmp12: f64 = _tmp11 * _tmp7;
-        let _tmp13: f64 = _tmp10 * _tmp12;
-        let _tmp14: f64 = _tmp9.tanh();
-        let _tmp15: f64 = _tmp1 * p[17] - _tmp13 - _tmp14 * p[12] + r[8];
-        let _tmp16: f64 = (r[1] - x[1]).tanh();
-        let _tmp17: f64 = _tmp16 * p[8];
-        let _tmp18: f64 = _tmp17 * _tmp6;
-        let _tmp19: f64 = -_tmp18 - r[4] + x[4];
-        let _tmp20: f64 = _tmp19.tanh();
-        let _tmp21: f64 = _tmp18 + _tmp19;
-        let _tmp22: f64 = 1_f64 - _tmp16.powf((2_f64 / 1_f64));
-        let _tmp23: f64 = _tmp22 * p[8];
-        let _tmp24: f64 = _tmp23 * _tmp6;
-        let _tmp25: f64 = _tmp16 * p[17] - _tmp20 * p[11] - _tmp21 * _tmp24 + r[7];
-        let _tmp26: f64 = (r[0] - x[0]).tanh();
-        let _tmp27: f64 = _tmp26 * p[7];
-        let _tmp28: f64 = _tmp27 * _tmp6;
-        let _tmp29: f64 = -_tmp28 - r[3] + x[3];
-        let _tmp30: f64 = _tmp28 + _tmp29;
-        let _tmp31: f64 = 1_f64 - _tmp26.powf((2_f64 / 1_f64));
-        let _tmp32: f64 = _tmp31 * p[7];
-        let _tmp33: f64 = _tmp32 * _tmp6;
-        let _tmp34: f64 = _tmp29.tanh();
-        let _tmp35: f64 = _tmp26 * p[17] - _tmp30 * _tmp33 - _tmp34 * p[10] + r[6];
-        let _tmp36: f64 = _tmp15 * x[5] + _tmp25 * x[4] + _tmp35 * x[3];
-        let _tmp37: f64 = _tmp5.powf((-2_f64 / 1_f64));
-        let _tmp38: f64 = _tmp17 * _tmp37;
-        let _tmp39: f64 = _tmp38 * x[4];
-        let _tmp40: f64 = _tmp27 * _tmp37;
-        let _tmp41: f64 = _tmp40 * x[3];
-        let _tmp42: f64 = _tmp37 * p[9];
-        let _tmp43: f64 = _tmp1 * _tmp42;
-        let _tmp44: f64 = _tmp43 * x[5];
-        let _tmp45: f64 = _tmp39 + _tmp41 + _tmp44 + 1_f64;
-        let _tmp46: f64 = _tmp45.powf((-1_f64 / 1_f64));
-        let _tmp47: f64 = _tmp38 * _tmp46;
-        let _tmp48: f64 = p[19] * x[4];
-        let _tmp49: f64 = -F_d_hat[1] + _tmp48 + p[0] * (_tmp25 - _tmp36 * _tmp47);
-        let _tmp50: f64 = _tmp0 * _tmp49;
-        let _tmp51: f64 = r[15].sin();
-        let _tmp52: f64 = p[18] * x[3];
-        let _tmp53: f64 = _tmp36 * _tmp46;
-        let _tmp54: f64 = -F_d_hat[0] + _tmp52 + p[0] * (_tmp35 - _tmp40 * _tmp53);
-        let _tmp55: f64 = _tmp51 * _tmp54;
-        let _tmp56: f64 = -_tmp50 + _tmp55;
-        let _tmp57: f64 = p[20] * x[5];
-        let _tmp58: f64 = _tmp43 * _tmp46;
-        let _tmp59: f64 = -F_d_hat[2] + _tmp57 + p[0] * p[1] + p[0] * (_tmp15 - _tmp36 * _tmp58);
-        let _tmp60: f64 = _tmp59.powf((2_f64 / 1_f64));
-        let _tmp61: f64 = _tmp49.powf((2_f64 / 1_f64)) + _tmp54.powf((2_f64 / 1_f64)) + _tmp60;
-        let _tmp62: f64 = -_tmp56.powf((2_f64 / 1_f64)) / _tmp61 + 1_f64.powf((-1_f64 / 2_f64));
-        let _tmp63: f64 = _tmp36 / _tmp45.powf((2_f64 / 1_f64));
-        let _tmp64: f64 = _tmp63 / _tmp5.powf((4_f64 / 1_f64));
-        let _tmp65: f64 = _tmp11 * _tmp64 * x[5];
-        let _tmp66: f64 = _tmp1 * _tmp65 * p[9].powf((2_f64 / 1_f64));
-        let _tmp67: f64 = _tmp11 * _tmp42;
-        let _tmp68: f64 = _tmp53 * _tmp67;
-        let _tmp69: f64 = p[12] * (1_f64 - _tmp14.powf((2_f64 / 1_f64)));
-        let _tmp70: f64 = _tmp12 * _tmp69;
-        let _tmp71: f64 = _tmp11 * p[17];
-        let _tmp72: f64 = 2_f64 * _tmp1 * _tmp13;
-        let _tmp73: f64 = -_tmp70 - _tmp71 - _tmp72;
-        let _tmp74: f64 = _tmp44 * _tmp46;
-        let _tmp75: f64 = -_tmp66 + _tmp68 - _tmp73 * _tmp74 + _tmp73;
-        let _tmp76: f64 = 2_f64 * _tmp59;
-        let _tmp77: f64 = _tmp76 * p[0];
-        let _tmp78: f64 = _tmp65 * p[9];
-        let _tmp79: f64 = _tmp27 * _tmp78;
-        let _tmp80: f64 = _tmp40 * _tmp46;
-        let _tmp81: f64 = _tmp80 * x[5];
-        let _tmp82: f64 = -_tmp73 * _tmp81 - _tmp79;
-        let _tmp83: f64 = 2_f64 * _tmp54;
-        let _tmp84: f64 = _tmp83 * p[0];
-        let _tmp85: f64 = _tmp47 * x[5];
-        let _tmp86: f64 = _tmp17 * _tmp78;
-        let _tmp87: f64 = -_tmp73 * _tmp85 - _tmp86;
-        let _tmp88: f64 = 2_f64 * _tmp49;
-        let _tmp89: f64 = _tmp88 * p[0];
-        let _tmp90: f64 = (1_f64 / 2_f64) * _tmp56 * _tmp61.powf((-3_f64 / 2_f64));
-        let _tmp91: f64 = _tmp0 * p[0];
-        let _tmp92: f64 = _tmp51 * p[0];
-        let _tmp93: f64 = _tmp61.powf((1_f64 / 2_f64));
-        let _tmp94: f64 = _tmp93.powf((-1_f64 / 1_f64));
-        let _tmp95: f64 = _tmp41 * _tmp46;
-        let _tmp96: f64 = 1_f64 - _tmp95;
-        let _tmp97: f64 = _tmp47 * x[3];
-        let _tmp98: f64 = _tmp89 * _tmp97;
-        let _tmp99: f64 = _tmp58 * x[3];
-        let _tmp100: f64 = _tmp77 * _tmp99;
-        let _tmp101: f64 = _tmp91 * _tmp97;
-        let _tmp102: f64 = _tmp12 + _tmp69;
-        let _tmp103: f64 = -_tmp102 * _tmp74 + _tmp102;
-        let _tmp104: f64 = _tmp81 * _tmp84;
-        let _tmp105: f64 = _tmp85 * _tmp89;
-        let _tmp106: f64 = _tmp81 * _tmp92;
-        let _tmp107: f64 = _tmp85 * _tmp91;
-        let _tmp108: f64 = _tmp0 * _tmp54 + _tmp49 * _tmp51;
-        let _tmp109: f64 = _tmp70 + _tmp71 + _tmp72;
-        let _tmp110: f64 = -_tmp109 * _tmp74 + _tmp109 + _tmp66 - _tmp68;
-        let _tmp111: f64 = p[0] * (-_tmp109 * _tmp81 + _tmp79);
-        let _tmp112: f64 = -_tmp109 * _tmp85 + _tmp86;
-        let _tmp113: f64 = _tmp59.powf((-1_f64 / 1_f64));
-        let _tmp114: f64 = (_tmp108 * _tmp113).atan();
-        let _tmp115: f64 = _tmp32 * _tmp37;
-        let _tmp116: f64 = _tmp115 * _tmp53;
-        let _tmp117: f64 = p[10] * (1_f64 - _tmp34.powf((2_f64 / 1_f64)));
-        let _tmp118: f64 = _tmp117 * _tmp33;
-        let _tmp119: f64 = _tmp31 * p[17];
-        let _tmp120: f64 = 2_f64 * _tmp28 * _tmp30 * _tmp31;
-        let _tmp121: f64 = -_tmp118 - _tmp119 - _tmp120;
-        let _tmp122: f64 = _tmp64 * x[3];
-        let _tmp123: f64 = _tmp122 * _tmp26 * _tmp31 * p[7].powf((2_f64 / 1_f64));
-        let _tmp124: f64 = _tmp116 - _tmp121 * _tmp95 + _tmp121 - _tmp123;
-        let _tmp125: f64 = _tmp122 * _tmp32;
-        let _tmp126: f64 = _tmp125 * _tmp17;
-        let _tmp127: f64 = -_tmp121 * _tmp97 - _tmp126;
-        let _tmp128: f64 = _tmp1 * p[9];
-        let _tmp129: f64 = _tmp125 * _tmp128;
-        let _tmp130: f64 = -_tmp121 * _tmp99 - _tmp129;
-        let _tmp131: f64 = 2_f64 * _tmp18 * _tmp21 * _tmp22;
-        let _tmp132: f64 = p[11] * (1_f64 - _tmp20.powf((2_f64 / 1_f64)));
-        let _tmp133: f64 = _tmp132 * _tmp24;
-        let _tmp134: f64 = _tmp22 * p[17];
-        let _tmp135: f64 = _tmp131 + _tmp133 + _tmp134;
-        let _tmp136: f64 = _tmp80 * x[4];
-        let _tmp137: f64 = _tmp64 * x[4];
-        let _tmp138: f64 = _tmp137 * _tmp23;
-        let _tmp139: f64 = _tmp138 * _tmp27;
-        let _tmp140: f64 = -_tmp135 * _tmp136 + _tmp139;
-        let _tmp141: f64 = _tmp137 * _tmp16 * _tmp22 * p[8].powf((2_f64 / 1_f64));
-        let _tmp142: f64 = _tmp23 * _tmp37;
-        let _tmp143: f64 = _tmp142 * _tmp53;
-        let _tmp144: f64 = _tmp39 * _tmp46;
-        let _tmp145: f64 = -_tmp135 * _tmp144 + _tmp135 + _tmp141 - _tmp143;
-        let _tmp146: f64 = _tmp128 * _tmp138;
-        let _tmp147: f64 = _tmp58 * x[4];
-        let _tmp148: f64 = -_tmp135 * _tmp147 + _tmp146;
-        let _tmp149: f64 = p[0].powf((-1_f64 / 1_f64));
-        let _tmp150: f64 = _tmp149 * _tmp93;
-        let _tmp151: f64 = _tmp149 * (F_d_hat[2] - _tmp57)
-            + _tmp150
+        // Intermediate terms (95)
+        let _tmp0: f64 = r[15].sin();
+        let _tmp1: f64 = (1_f64 / 2_f64) * x[3].powf((2_f64 / 1_f64))
+            + (1_f64 / 2_f64) * x[4].powf((2_f64 / 1_f64))
+            + (1_f64 / 2_f64) * x[5].powf((2_f64 / 1_f64))
+            + 1_f64;
+        let _tmp2: f64 = _tmp1.powf((-2_f64 / 1_f64));
+        let _tmp3: f64 = (r[1] - x[1]).tanh();
+        let _tmp4: f64 = _tmp3 * p[8];
+        let _tmp5: f64 = _tmp2 * _tmp4;
+        let _tmp6: f64 = (r[0] - x[0]).tanh();
+        let _tmp7: f64 = _tmp6 * p[7];
+        let _tmp8: f64 = _tmp2 * _tmp7;
+        let _tmp9: f64 = (r[2] - x[2]).tanh();
+        let _tmp10: f64 = _tmp9 * p[9];
+        let _tmp11: f64 = _tmp10 * _tmp2;
+        let _tmp12: f64 = _tmp11 * x[5] + _tmp5 * x[4] + _tmp8 * x[3] + 1_f64;
+        let _tmp13: f64 = _tmp12.powf((-1_f64 / 1_f64));
+        let _tmp14: f64 = _tmp1.powf((-1_f64 / 1_f64));
+        let _tmp15: f64 = _tmp14 * p[9];
+        let _tmp16: f64 = _tmp15 * _tmp9;
+        let _tmp17: f64 = -_tmp16 - r[5] + x[5];
+        let _tmp18: f64 = _tmp16 + _tmp17;
+        let _tmp19: f64 = 1_f64 - _tmp9.powf((2_f64 / 1_f64));
+        let _tmp20: f64 = _tmp15 * _tmp19;
+        let _tmp21: f64 = _tmp17.tanh();
+        let _tmp22: f64 = -_tmp18 * _tmp20 - _tmp21 * p[12] + _tmp9 * p[17] + r[8];
+        let _tmp23: f64 = _tmp14 * _tmp4;
+        let _tmp24: f64 = -_tmp23 - r[4] + x[4];
+        let _tmp25: f64 = _tmp24.tanh();
+        let _tmp26: f64 = _tmp23 + _tmp24;
+        let _tmp27: f64 = 1_f64 - _tmp3.powf((2_f64 / 1_f64));
+        let _tmp28: f64 = _tmp14 * p[8];
+        let _tmp29: f64 = _tmp27 * _tmp28;
+        let _tmp30: f64 = -_tmp25 * p[11] - _tmp26 * _tmp29 + _tmp3 * p[17] + r[7];
+        let _tmp31: f64 = _tmp14 * p[7];
+        let _tmp32: f64 = _tmp31 * _tmp6;
+        let _tmp33: f64 = -_tmp32 - r[3] + x[3];
+        let _tmp34: f64 = _tmp32 + _tmp33;
+        let _tmp35: f64 = 1_f64 - _tmp6.powf((2_f64 / 1_f64));
+        let _tmp36: f64 = _tmp31 * _tmp35;
+        let _tmp37: f64 = _tmp33.tanh();
+        let _tmp38: f64 = -_tmp34 * _tmp36 - _tmp37 * p[10] + _tmp6 * p[17] + r[6];
+        let _tmp39: f64 = _tmp22 * x[5] + _tmp30 * x[4] + _tmp38 * x[3];
+        let _tmp40: f64 = _tmp13 * _tmp39;
+        let _tmp41: f64 = p[19] * x[4];
+        let _tmp42: f64 = -F_d_hat[1] + _tmp41 + p[0] * (_tmp30 - _tmp40 * _tmp5);
+        let _tmp43: f64 = _tmp0 * _tmp42;
+        let _tmp44: f64 = r[15].cos();
+        let _tmp45: f64 = p[18] * x[3];
+        let _tmp46: f64 = -F_d_hat[0] + _tmp45 + p[0] * (_tmp38 - _tmp40 * _tmp8);
+        let _tmp47: f64 = _tmp44 * _tmp46;
+        let _tmp48: f64 = _tmp43 + _tmp47;
+        let _tmp49: f64 = p[20] * x[5];
+        let _tmp50: f64 = -F_d_hat[2] + _tmp49 + p[0] * p[1] + p[0] * (-_tmp11 * _tmp40 + _tmp22);
+        let _tmp51: f64 = _tmp50.powf((-1_f64 / 1_f64));
+        let _tmp52: f64 = (_tmp48 * _tmp51).atan();
+        let _tmp53: f64 = _tmp42 * _tmp44;
+        let _tmp54: f64 = _tmp0 * _tmp46;
+        let _tmp55: f64 = -_tmp53 + _tmp54;
+        let _tmp56: f64 = _tmp50.powf((2_f64 / 1_f64));
+        let _tmp57: f64 = _tmp42.powf((2_f64 / 1_f64)) + _tmp46.powf((2_f64 / 1_f64)) + _tmp56;
+        let _tmp58: f64 = 2_f64 * x[7];
+        let _tmp59: f64 = 2_f64 * x[8];
+        let _tmp60: f64 = p[0].powf((-1_f64 / 1_f64));
+        let _tmp61: f64 = _tmp57.powf((1_f64 / 2_f64));
+        let _tmp62: f64 = _tmp60 * _tmp61;
+        let _tmp63: f64 =
+            _tmp60 * (F_d_hat[1] - _tmp41) + _tmp62 * (-_tmp58 * x[6] + _tmp59 * x[9]);
+        let _tmp64: f64 = _tmp63 - r[7];
+        let _tmp65: f64 = _tmp27 * (r[4] - x[4]);
+        let _tmp66: f64 = _tmp60 * (F_d_hat[0] - _tmp45) + _tmp62 * (_tmp58 * x[9] + _tmp59 * x[6]);
+        let _tmp67: f64 = _tmp60 * (F_d_hat[2] - _tmp49)
+            + _tmp62
                 * (-2_f64 * x[7].powf((2_f64 / 1_f64)) - 2_f64 * x[8].powf((2_f64 / 1_f64))
                     + 1_f64)
             - p[1];
-        let _tmp152: f64 = _tmp10 * _tmp67;
-        let _tmp153: f64 = -_tmp12 + _tmp152 * x[5] - _tmp69 * (_tmp44 + 1_f64);
-        let _tmp154: f64 = _tmp142 * _tmp21;
-        let _tmp155: f64 = _tmp132 * _tmp38;
-        let _tmp156: f64 = _tmp154 * x[5] - _tmp155 * x[5];
-        let _tmp157: f64 = _tmp115 * _tmp30;
-        let _tmp158: f64 = _tmp117 * _tmp40;
-        let _tmp159: f64 = _tmp157 * x[5] - _tmp158 * x[5];
-        let _tmp160: f64 = _tmp15 + _tmp153 * x[5] + _tmp156 * x[4] + _tmp159 * x[3];
-        let _tmp161: f64 = 2_f64 / _tmp5.powf((3_f64 / 1_f64));
-        let _tmp162: f64 = _tmp128 * _tmp161;
-        let _tmp163: f64 = _tmp161 * _tmp27;
-        let _tmp164: f64 = _tmp163 * x[3];
-        let _tmp165: f64 = _tmp161 * _tmp17;
-        let _tmp166: f64 = _tmp165 * x[4];
-        let _tmp167: f64 = _tmp63 * (-_tmp162 * _tmp2 - _tmp164 * x[5] - _tmp166 * x[5] + _tmp43);
-        let _tmp168: f64 = _tmp162 * x[5];
-        let _tmp169: f64 =
-            p[0] * (_tmp153 - _tmp160 * _tmp58 + _tmp167 * _tmp43 + _tmp168 * _tmp53) + p[20];
-        let _tmp170: f64 = _tmp53 * x[5];
-        let _tmp171: f64 = _tmp159 - _tmp160 * _tmp80 + _tmp163 * _tmp170 + _tmp167 * _tmp40;
-        let _tmp172: f64 = _tmp156 - _tmp160 * _tmp47 + _tmp165 * _tmp170 + _tmp167 * _tmp38;
-        let _tmp173: f64 = 1_f64 - _tmp74;
-        let _tmp174: f64 = _tmp132 + _tmp24;
-        let _tmp175: f64 = _tmp136 * _tmp92;
-        let _tmp176: f64 = -_tmp144 * _tmp174 + _tmp174;
-        let _tmp177: f64 = _tmp147 * _tmp77;
-        let _tmp178: f64 = _tmp136 * _tmp84;
-        let _tmp179: f64 = _tmp117 + _tmp33;
-        let _tmp180: f64 = -_tmp179 * _tmp95 + _tmp179;
-        let _tmp181: f64 = _tmp118 + _tmp119 + _tmp120;
-        let _tmp182: f64 = -_tmp116 + _tmp123 - _tmp181 * _tmp95 + _tmp181;
-        let _tmp183: f64 = _tmp126 - _tmp181 * _tmp97;
-        let _tmp184: f64 = _tmp129 - _tmp181 * _tmp99;
-        let _tmp185: f64 = _tmp157 * x[4] - _tmp158 * x[4];
-        let _tmp186: f64 = -_tmp132 * (_tmp39 + 1_f64) + _tmp154 * x[4] - _tmp24;
-        let _tmp187: f64 = _tmp43 * _tmp69;
-        let _tmp188: f64 = _tmp152 * x[4] - _tmp187 * x[4];
-        let _tmp189: f64 = _tmp185 * x[3] + _tmp186 * x[4] + _tmp188 * x[5] + _tmp25;
-        let _tmp190: f64 = _tmp63 * (-_tmp164 * x[4] - _tmp165 * _tmp4 - _tmp168 * x[4] + _tmp38);
-        let _tmp191: f64 = _tmp163 * _tmp53 * x[4] + _tmp185 - _tmp189 * _tmp80 + _tmp190 * _tmp40;
-        let _tmp192: f64 =
-            p[0] * (_tmp166 * _tmp53 + _tmp186 - _tmp189 * _tmp47 + _tmp190 * _tmp38) + p[19];
-        let _tmp193: f64 = _tmp162 * _tmp53;
-        let _tmp194: f64 = _tmp188 - _tmp189 * _tmp58 + _tmp190 * _tmp43 + _tmp193 * x[4];
-        let _tmp195: f64 = 2_f64 * x[7];
-        let _tmp196: f64 = 2_f64 * x[8];
-        let _tmp197: f64 =
-            _tmp149 * (F_d_hat[1] - _tmp48) + _tmp150 * (-_tmp195 * x[6] + _tmp196 * x[9]);
-        let _tmp198: f64 =
-            _tmp149 * (F_d_hat[0] - _tmp52) + _tmp150 * (_tmp195 * x[9] + _tmp196 * x[6]);
-        let _tmp199: f64 = _tmp154 * x[3] - _tmp155 * x[3];
-        let _tmp200: f64 = _tmp152 * x[3] - _tmp187 * x[3];
-        let _tmp201: f64 = -_tmp117 * (_tmp41 + 1_f64) + _tmp157 * x[3] - _tmp33;
-        let _tmp202: f64 = _tmp199 * x[4] + _tmp200 * x[5] + _tmp201 * x[3] + _tmp35;
-        let _tmp203: f64 = _tmp63 * (-_tmp163 * _tmp3 - _tmp166 * x[3] - _tmp168 * x[3] + _tmp40);
-        let _tmp204: f64 = _tmp193 * x[3] + _tmp200 - _tmp202 * _tmp58 + _tmp203 * _tmp43;
-        let _tmp205: f64 =
-            p[0] * (_tmp164 * _tmp53 + _tmp201 - _tmp202 * _tmp80 + _tmp203 * _tmp40) + p[18];
-        let _tmp206: f64 = _tmp165 * _tmp53 * x[3] + _tmp199 - _tmp202 * _tmp47 + _tmp203 * _tmp38;
-        let _tmp207: f64 = 1_f64 - _tmp144;
-        let _tmp208: f64 = -_tmp131 - _tmp133 - _tmp134;
-        let _tmp209: f64 = -_tmp136 * _tmp208 - _tmp139;
-        let _tmp210: f64 = -_tmp141 + _tmp143 - _tmp144 * _tmp208 + _tmp208;
-        let _tmp211: f64 = -_tmp146 - _tmp147 * _tmp208;
-        let _tmp212: f64 = _tmp56 * _tmp94;
-        let _tmp213: f64 = r[16] * _tmp114.cos();
-        let _tmp214: f64 = _tmp60.powf((-1_f64 / 1_f64));
-        let _tmp215: f64 = _tmp108.powf((2_f64 / 1_f64)) * _tmp214 + 1_f64.powf((-1_f64 / 1_f64));
-        let _tmp216: f64 = _tmp108 * _tmp214;
-        let _tmp217: f64 = _tmp216 * p[0];
-        let _tmp218: f64 = _tmp81 * _tmp91;
-        let _tmp219: f64 = _tmp85 * _tmp92;
-        let _tmp220: f64 = _tmp147 * _tmp217;
-        let _tmp221: f64 = _tmp136 * _tmp91;
-        let _tmp222: f64 = _tmp217 * _tmp99;
-        let _tmp223: f64 = _tmp92 * _tmp97;
-        let _tmp224: f64 = _tmp113 * _tmp215 * r[16] * (_tmp50 - _tmp55)
-            + _tmp151
-                * _tmp215
-                * (_tmp113 * (_tmp171 * _tmp91 + _tmp172 * _tmp92) - _tmp169 * _tmp216)
-            + _tmp197
-                * _tmp215
-                * (_tmp113 * (_tmp191 * _tmp91 + _tmp192 * _tmp51) - _tmp194 * _tmp217)
-            + _tmp198
-                * _tmp215
-                * (_tmp113 * (_tmp0 * _tmp205 + _tmp206 * _tmp92) - _tmp204 * _tmp217)
-            + _tmp215 * r[10] * (_tmp113 * (_tmp207 * _tmp92 - _tmp221) + _tmp220)
-            + _tmp215 * r[11] * (_tmp113 * (-_tmp218 - _tmp219) - _tmp173 * _tmp217)
-            + _tmp215
-                * r[3]
-                * (_tmp113 * (_tmp182 * _tmp91 + _tmp183 * _tmp92) - _tmp184 * _tmp217)
-            + _tmp215
-                * r[4]
-                * (_tmp113 * (_tmp140 * _tmp91 + _tmp145 * _tmp92) - _tmp148 * _tmp217)
-            + _tmp215
-                * r[5]
-                * (-_tmp110 * _tmp217 + _tmp113 * (_tmp0 * _tmp111 + _tmp112 * _tmp92))
-            + _tmp215
-                * r[6]
-                * (_tmp113 * (-_tmp179 * _tmp223 + _tmp180 * _tmp91) + _tmp179 * _tmp222)
-            + _tmp215
-                * r[7]
-                * (_tmp113 * (-_tmp174 * _tmp221 + _tmp176 * _tmp92) + _tmp174 * _tmp220)
-            + _tmp215
-                * r[8]
-                * (-_tmp103 * _tmp217 + _tmp113 * (-_tmp102 * _tmp218 - _tmp102 * _tmp219))
-            + _tmp215 * r[9] * (_tmp113 * (-_tmp223 + _tmp91 * _tmp96) + _tmp222)
-            + _tmp215
-                * x[3]
-                * (_tmp113 * (_tmp124 * _tmp91 + _tmp127 * _tmp92) - _tmp130 * _tmp217)
-            + _tmp215
-                * x[4]
-                * (_tmp113 * (_tmp209 * _tmp91 + _tmp210 * _tmp92) - _tmp211 * _tmp217)
-            + _tmp215 * x[5] * (_tmp113 * (_tmp82 * _tmp91 + _tmp87 * _tmp92) - _tmp217 * _tmp75);
-        let _tmp225: f64 = 1_f64 - _tmp212.powf((2_f64 / 1_f64)).powf((1_f64 / 2_f64));
+        let _tmp68: f64 = _tmp63 * x[4] + _tmp66 * x[3] + _tmp67 * x[5];
+        let _tmp69: f64 = _tmp2 * _tmp68;
+        let _tmp70: f64 = 2_f64 * _tmp23 * _tmp26 * _tmp65 + _tmp26 * _tmp27 * _tmp69 * p[8]
+            - _tmp29 * _tmp64
+            + _tmp65 * p[17]
+            - p[11]
+                * (1_f64 - _tmp25.powf((2_f64 / 1_f64)))
+                * (-_tmp28 * _tmp65 + _tmp5 * _tmp68 + _tmp64)
+            + r[10];
+        let _tmp71: f64 = _tmp19 * (r[5] - x[5]);
+        let _tmp72: f64 = _tmp67 - r[8];
+        let _tmp73: f64 = 2_f64 * _tmp16 * _tmp18 * _tmp71 + _tmp18 * _tmp19 * _tmp69 * p[9]
+            - _tmp20 * _tmp72
+            + _tmp71 * p[17]
+            - p[12]
+                * (1_f64 - _tmp21.powf((2_f64 / 1_f64)))
+                * (_tmp10 * _tmp69 - _tmp15 * _tmp71 + _tmp72)
+            + r[11];
+        let _tmp74: f64 = _tmp35 * (r[3] - x[3]);
+        let _tmp75: f64 = _tmp66 - r[6];
+        let _tmp76: f64 = 2_f64 * _tmp32 * _tmp34 * _tmp74 + _tmp34 * _tmp35 * _tmp69 * p[7]
+            - _tmp36 * _tmp75
+            + _tmp74 * p[17]
+            - p[10]
+                * (1_f64 - _tmp37.powf((2_f64 / 1_f64)))
+                * (-_tmp31 * _tmp74 + _tmp69 * _tmp7 + _tmp75)
+            + r[9];
+        let _tmp77: f64 = _tmp13
+            * (_tmp22 * _tmp67
+                + _tmp30 * _tmp63
+                + _tmp38 * _tmp66
+                + _tmp70 * x[4]
+                + _tmp73 * x[5]
+                + _tmp76 * x[3]);
+        let _tmp78: f64 = _tmp2 * _tmp74 * p[7];
+        let _tmp79: f64 = 2_f64 * _tmp68 / _tmp1.powf((3_f64 / 1_f64));
+        let _tmp80: f64 = _tmp7 * _tmp79;
+        let _tmp81: f64 = _tmp2 * _tmp65 * p[8];
+        let _tmp82: f64 = _tmp4 * _tmp79;
+        let _tmp83: f64 = _tmp10 * _tmp79;
+        let _tmp84: f64 = _tmp2 * _tmp71 * p[9];
+        let _tmp85: f64 = _tmp39
+            * (_tmp11 * _tmp67 + _tmp5 * _tmp63 + _tmp66 * _tmp8 + _tmp78 * x[3] - _tmp80 * x[3]
+                + _tmp81 * x[4]
+                - _tmp82 * x[4]
+                - _tmp83 * x[5]
+                + _tmp84 * x[5])
+            / _tmp12.powf((2_f64 / 1_f64));
+        let _tmp86: f64 = _tmp66 * p[18]
+            + p[0]
+                * (-_tmp40 * _tmp78 + _tmp40 * _tmp80 + _tmp76 - _tmp77 * _tmp8 + _tmp8 * _tmp85);
+        let _tmp87: f64 = _tmp63 * p[19]
+            + p[0]
+                * (-_tmp40 * _tmp81 + _tmp40 * _tmp82 - _tmp5 * _tmp77 + _tmp5 * _tmp85 + _tmp70);
+        let _tmp88: f64 = _tmp61.powf((-1_f64 / 1_f64));
+        let _tmp89: f64 = _tmp67 * p[20]
+            + p[0]
+                * (-_tmp11 * _tmp77 + _tmp11 * _tmp85 + _tmp40 * _tmp83 - _tmp40 * _tmp84 + _tmp73);
+        let _tmp90: f64 = _tmp55 * _tmp88;
+        let _tmp91: f64 = 1_f64 - _tmp90.powf((2_f64 / 1_f64)).powf((1_f64 / 2_f64));
+        let _tmp92: f64 = _tmp56.powf((-1_f64 / 1_f64));
+        let _tmp93: f64 = (-_tmp48 * _tmp89 * _tmp92
+            + _tmp51 * (_tmp0 * _tmp87 + _tmp44 * _tmp86 + _tmp53 * r[16] - _tmp54 * r[16]))
+            / (_tmp48.powf((2_f64 / 1_f64)) * _tmp92 + 1_f64);
+        let _tmp94: f64 = r[16] * _tmp52.cos();
 
         // Output terms (1)
         if let Some(chi) = chi {
             *chi = nalgebra::SVector::<f64, 3>::zeros();
-            chi[0] = _tmp108 * _tmp62 * _tmp94 * r[16]
-                + _tmp151
-                    * _tmp62
-                    * (-_tmp90 * (_tmp169 * _tmp76 + _tmp171 * _tmp84 + _tmp172 * _tmp89)
-                        + _tmp94 * (_tmp171 * _tmp92 - _tmp172 * _tmp91))
-                + _tmp197
-                    * _tmp62
-                    * (-_tmp90 * (_tmp191 * _tmp84 + _tmp192 * _tmp88 + _tmp194 * _tmp77)
-                        + _tmp94 * (-_tmp0 * _tmp192 + _tmp191 * _tmp92))
-                + _tmp198
-                    * _tmp62
-                    * (-_tmp90 * (_tmp204 * _tmp77 + _tmp205 * _tmp83 + _tmp206 * _tmp89)
-                        + _tmp94 * (_tmp205 * _tmp51 - _tmp206 * _tmp91))
-                + _tmp62
-                    * r[10]
-                    * (-_tmp90 * (-_tmp177 - _tmp178 + _tmp207 * _tmp89)
-                        + _tmp94 * (-_tmp175 - _tmp207 * _tmp91))
-                + _tmp62
-                    * r[11]
-                    * (-_tmp90 * (-_tmp104 - _tmp105 + _tmp173 * _tmp77)
-                        + _tmp94 * (-_tmp106 + _tmp107))
-                + _tmp62
-                    * r[3]
-                    * (-_tmp90 * (_tmp182 * _tmp84 + _tmp183 * _tmp89 + _tmp184 * _tmp77)
-                        + _tmp94 * (_tmp182 * _tmp92 - _tmp183 * _tmp91))
-                + _tmp62
-                    * r[4]
-                    * (-_tmp90 * (_tmp140 * _tmp84 + _tmp145 * _tmp89 + _tmp148 * _tmp77)
-                        + _tmp94 * (_tmp140 * _tmp92 - _tmp145 * _tmp91))
-                + _tmp62
-                    * r[5]
-                    * (-_tmp90 * (_tmp110 * _tmp77 + _tmp111 * _tmp83 + _tmp112 * _tmp89)
-                        + _tmp94 * (_tmp111 * _tmp51 - _tmp112 * _tmp91))
-                + _tmp62
-                    * r[6]
-                    * (-_tmp90 * (-_tmp100 * _tmp179 - _tmp179 * _tmp98 + _tmp180 * _tmp84)
-                        + _tmp94 * (_tmp101 * _tmp179 + _tmp180 * _tmp92))
-                + _tmp62
-                    * r[7]
-                    * (-_tmp90 * (-_tmp174 * _tmp177 - _tmp174 * _tmp178 + _tmp176 * _tmp89)
-                        + _tmp94 * (-_tmp174 * _tmp175 - _tmp176 * _tmp91))
-                + _tmp62
-                    * r[8]
-                    * (-_tmp90 * (-_tmp102 * _tmp104 - _tmp102 * _tmp105 + _tmp103 * _tmp77)
-                        + _tmp94 * (-_tmp102 * _tmp106 + _tmp102 * _tmp107))
-                + _tmp62
-                    * r[9]
-                    * (-_tmp90 * (-_tmp100 + _tmp84 * _tmp96 - _tmp98)
-                        + _tmp94 * (_tmp101 + _tmp92 * _tmp96))
-                + _tmp62
-                    * x[3]
-                    * (-_tmp90 * (_tmp124 * _tmp84 + _tmp127 * _tmp89 + _tmp130 * _tmp77)
-                        + _tmp94 * (_tmp124 * _tmp92 - _tmp127 * _tmp91))
-                + _tmp62
-                    * x[4]
-                    * (-_tmp90 * (_tmp209 * _tmp84 + _tmp210 * _tmp89 + _tmp211 * _tmp77)
-                        + _tmp94 * (_tmp209 * _tmp92 - _tmp210 * _tmp91))
-                + _tmp62
-                    * x[5]
-                    * (-_tmp90 * (_tmp75 * _tmp77 + _tmp82 * _tmp84 + _tmp87 * _tmp89)
-                        + _tmp94 * (_tmp82 * _tmp92 - _tmp87 * _tmp91))
-                - r[16] * _tmp114.sin();
-            chi[1] = _tmp212 * _tmp213 + _tmp224 * _tmp225;
-            chi[2] = -_tmp212 * _tmp224 + _tmp213 * _tmp225;
+            chi[0] = -r[16] * _tmp52.sin()
+                + (-(1_f64 / 2_f64) * _tmp55 * 2_f64 * _tmp42 * _tmp87
+                    + 2_f64 * _tmp46 * _tmp86
+                    + 2_f64 * _tmp50 * _tmp89 * _tmp57.powf((-3_f64 / 2_f64))
+                    + _tmp88
+                        * (_tmp0 * _tmp86 + _tmp43 * r[16] - _tmp44 * _tmp87 + _tmp47 * r[16]))
+                    / -_tmp55.powf((2_f64 / 1_f64))
+                    / _tmp57
+                + 1_f64.powf((1_f64 / 2_f64));
+            chi[1] = _tmp90 * _tmp94 + _tmp91 * _tmp93;
+            chi[2] = -_tmp90 * _tmp93 + _tmp91 * _tmp94;
         }
     }
 } // mod quadtrack_sf

@@ -34,6065 +34,613 @@ pub mod quadtrack_sf {
         Delta: Option<&mut f64>,
         det_G1: Option<&mut f64>,
     ) -> () {
-        // Total ops: 13108
+        // Total ops: 1157
 
-        // Intermediate terms (2849)
+        // Intermediate terms (346)
         let _tmp0: f64 = p[18] * x[3];
-        let _tmp1: f64 = (r[2] - x[2]).tanh();
-        let _tmp2: f64 = x[5].powf((2_f64 / 1_f64));
-        let _tmp3: f64 = x[3].powf((2_f64 / 1_f64));
-        let _tmp4: f64 = x[4].powf((2_f64 / 1_f64));
-        let _tmp5: f64 =
-            (1_f64 / 2_f64) * _tmp2 + (1_f64 / 2_f64) * _tmp3 + (1_f64 / 2_f64) * _tmp4 + 1_f64;
-        let _tmp6: f64 = _tmp5.powf((-1_f64 / 1_f64));
-        let _tmp7: f64 = _tmp1 * p[9];
-        let _tmp8: f64 = _tmp6 * _tmp7;
-        let _tmp9: f64 = _tmp8 + r[5];
-        let _tmp10: f64 = -_tmp9 + x[5];
-        let _tmp11: f64 = _tmp10 + _tmp8;
-        let _tmp12: f64 = _tmp1.powf((2_f64 / 1_f64));
-        let _tmp13: f64 = 1_f64 - _tmp12;
-        let _tmp14: f64 = _tmp13 * p[9];
-        let _tmp15: f64 = _tmp14 * _tmp6;
-        let _tmp16: f64 = _tmp11 * _tmp15;
-        let _tmp17: f64 = _tmp10.tanh();
-        let _tmp18: f64 = _tmp17 * p[12];
-        let _tmp19: f64 = _tmp1 * p[17] - _tmp16 - _tmp18 + r[8];
-        let _tmp20: f64 = (r[1] - x[1]).tanh();
-        let _tmp21: f64 = _tmp20 * p[8];
-        let _tmp22: f64 = _tmp21 * _tmp6;
-        let _tmp23: f64 = _tmp22 + r[4];
-        let _tmp24: f64 = -_tmp23 + x[4];
-        let _tmp25: f64 = _tmp24.tanh();
-        let _tmp26: f64 = _tmp25 * p[11];
-        let _tmp27: f64 = _tmp22 + _tmp24;
-        let _tmp28: f64 = _tmp20.powf((2_f64 / 1_f64));
-        let _tmp29: f64 = 1_f64 - _tmp28;
-        let _tmp30: f64 = _tmp29 * p[8];
-        let _tmp31: f64 = _tmp30 * _tmp6;
-        let _tmp32: f64 = _tmp27 * _tmp31;
-        let _tmp33: f64 = _tmp20 * p[17] - _tmp26 - _tmp32 + r[7];
-        let _tmp34: f64 = (r[0] - x[0]).tanh();
-        let _tmp35: f64 = _tmp34 * p[7];
-        let _tmp36: f64 = _tmp35 * _tmp6;
-        let _tmp37: f64 = _tmp36 + r[3];
-        let _tmp38: f64 = -_tmp37 + x[3];
-        let _tmp39: f64 = _tmp36 + _tmp38;
-        let _tmp40: f64 = _tmp34.powf((2_f64 / 1_f64));
-        let _tmp41: f64 = 1_f64 - _tmp40;
-        let _tmp42: f64 = _tmp41 * p[7];
-        let _tmp43: f64 = _tmp42 * _tmp6;
-        let _tmp44: f64 = _tmp39 * _tmp43;
-        let _tmp45: f64 = _tmp38.tanh();
-        let _tmp46: f64 = _tmp45 * p[10];
-        let _tmp47: f64 = _tmp34 * p[17] - _tmp44 - _tmp46 + r[6];
-        let _tmp48: f64 = _tmp19 * x[5] + _tmp33 * x[4] + _tmp47 * x[3];
-        let _tmp49: f64 = _tmp5.powf((-2_f64 / 1_f64));
-        let _tmp50: f64 = _tmp21 * _tmp49;
-        let _tmp51: f64 = _tmp50 * x[4];
-        let _tmp52: f64 = _tmp35 * _tmp49;
-        let _tmp53: f64 = _tmp52 * x[3];
-        let _tmp54: f64 = _tmp49 * _tmp7;
-        let _tmp55: f64 = _tmp54 * x[5];
-        let _tmp56: f64 = _tmp51 + _tmp53 + _tmp55 + 1_f64;
-        let _tmp57: f64 = _tmp56.powf((-1_f64 / 1_f64));
-        let _tmp58: f64 = _tmp52 * _tmp57;
-        let _tmp59: f64 = -F_d_hat[0] + _tmp0 + p[0] * (_tmp47 - _tmp48 * _tmp58);
-        let _tmp60: f64 = _tmp50 * _tmp57;
-        let _tmp61: f64 = p[19] * x[4];
-        let _tmp62: f64 = -F_d_hat[1] + _tmp61 + p[0] * (_tmp33 - _tmp48 * _tmp60);
-        let _tmp63: f64 = p[20] * x[5];
-        let _tmp64: f64 = _tmp54 * _tmp57;
-        let _tmp65: f64 = _tmp48 * _tmp64;
-        let _tmp66: f64 = -F_d_hat[2] + _tmp63 + p[0] * p[1] + p[0] * (_tmp19 - _tmp65);
+        let _tmp1: f64 = (1_f64 / 2_f64) * x[3].powf((2_f64 / 1_f64))
+            + (1_f64 / 2_f64) * x[4].powf((2_f64 / 1_f64))
+            + (1_f64 / 2_f64) * x[5].powf((2_f64 / 1_f64))
+            + 1_f64;
+        let _tmp2: f64 = _tmp1.powf((-2_f64 / 1_f64));
+        let _tmp3: f64 = (r[0] - x[0]).tanh();
+        let _tmp4: f64 = _tmp3 * p[7];
+        let _tmp5: f64 = _tmp2 * _tmp4;
+        let _tmp6: f64 = (r[1] - x[1]).tanh();
+        let _tmp7: f64 = _tmp6 * p[8];
+        let _tmp8: f64 = _tmp2 * _tmp7;
+        let _tmp9: f64 = _tmp8 * x[4];
+        let _tmp10: f64 = _tmp5 * x[3];
+        let _tmp11: f64 = (r[2] - x[2]).tanh();
+        let _tmp12: f64 = _tmp11 * p[9];
+        let _tmp13: f64 = _tmp12 * _tmp2;
+        let _tmp14: f64 = _tmp13 * x[5];
+        let _tmp15: f64 = _tmp10 + _tmp14 + _tmp9 + 1_f64;
+        let _tmp16: f64 = _tmp15.powf((-1_f64 / 1_f64));
+        let _tmp17: f64 = _tmp11 * p[17];
+        let _tmp18: f64 = _tmp1.powf((-1_f64 / 1_f64));
+        let _tmp19: f64 = _tmp18 * p[9];
+        let _tmp20: f64 = _tmp11 * _tmp19;
+        let _tmp21: f64 = _tmp20 + r[5];
+        let _tmp22: f64 = -_tmp21 + x[5];
+        let _tmp23: f64 = _tmp20 + _tmp22;
+        let _tmp24: f64 = _tmp11.powf((2_f64 / 1_f64));
+        let _tmp25: f64 = 1_f64 - _tmp24;
+        let _tmp26: f64 = _tmp19 * _tmp25;
+        let _tmp27: f64 = _tmp23 * _tmp26;
+        let _tmp28: f64 = _tmp22.tanh();
+        let _tmp29: f64 = _tmp28 * p[12];
+        let _tmp30: f64 = _tmp17 - _tmp27 - _tmp29 + r[8];
+        let _tmp31: f64 = _tmp6 * p[17];
+        let _tmp32: f64 = _tmp18 * _tmp7;
+        let _tmp33: f64 = _tmp32 + r[4];
+        let _tmp34: f64 = -_tmp33 + x[4];
+        let _tmp35: f64 = _tmp34.tanh();
+        let _tmp36: f64 = _tmp35 * p[11];
+        let _tmp37: f64 = _tmp32 + _tmp34;
+        let _tmp38: f64 = _tmp6.powf((2_f64 / 1_f64));
+        let _tmp39: f64 = 1_f64 - _tmp38;
+        let _tmp40: f64 = _tmp39 * p[8];
+        let _tmp41: f64 = _tmp18 * _tmp40;
+        let _tmp42: f64 = _tmp37 * _tmp41;
+        let _tmp43: f64 = _tmp31 - _tmp36 - _tmp42 + r[7];
+        let _tmp44: f64 = _tmp3 * p[17];
+        let _tmp45: f64 = _tmp18 * p[7];
+        let _tmp46: f64 = _tmp3 * _tmp45;
+        let _tmp47: f64 = _tmp46 + r[3];
+        let _tmp48: f64 = -_tmp47 + x[3];
+        let _tmp49: f64 = _tmp46 + _tmp48;
+        let _tmp50: f64 = _tmp3.powf((2_f64 / 1_f64));
+        let _tmp51: f64 = 1_f64 - _tmp50;
+        let _tmp52: f64 = _tmp45 * _tmp51;
+        let _tmp53: f64 = _tmp49 * _tmp52;
+        let _tmp54: f64 = _tmp48.tanh();
+        let _tmp55: f64 = _tmp54 * p[10];
+        let _tmp56: f64 = _tmp44 - _tmp53 - _tmp55 + r[6];
+        let _tmp57: f64 = _tmp30 * x[5] + _tmp43 * x[4] + _tmp56 * x[3];
+        let _tmp58: f64 = _tmp16 * _tmp57;
+        let _tmp59: f64 = _tmp5 * _tmp58;
+        let _tmp60: f64 = -F_d_hat[0] + _tmp0 + p[0] * (_tmp56 - _tmp59);
+        let _tmp61: f64 = _tmp58 * _tmp8;
+        let _tmp62: f64 = p[19] * x[4];
+        let _tmp63: f64 = -F_d_hat[1] + _tmp62 + p[0] * (_tmp43 - _tmp61);
+        let _tmp64: f64 = p[20] * x[5];
+        let _tmp65: f64 = _tmp13 * _tmp58;
+        let _tmp66: f64 = -F_d_hat[2] + _tmp64 + p[0] * p[1] + p[0] * (_tmp30 - _tmp65);
         let _tmp67: f64 = _tmp66.powf((2_f64 / 1_f64));
-        let _tmp68: f64 = _tmp59.powf((2_f64 / 1_f64)) + _tmp62.powf((2_f64 / 1_f64)) + _tmp67;
+        let _tmp68: f64 = _tmp60.powf((2_f64 / 1_f64)) + _tmp63.powf((2_f64 / 1_f64)) + _tmp67;
         let _tmp69: f64 = _tmp68.powf((1_f64 / 2_f64));
         let _tmp70: f64 = r[15].cos();
-        let _tmp71: f64 = _tmp62 * _tmp70;
+        let _tmp71: f64 = _tmp63 * _tmp70;
         let _tmp72: f64 = r[15].sin();
-        let _tmp73: f64 = _tmp59 * _tmp72;
+        let _tmp73: f64 = _tmp60 * _tmp72;
         let _tmp74: f64 = -_tmp71 + _tmp73;
         let _tmp75: f64 = _tmp69.powf((-1_f64 / 1_f64));
         let _tmp76: f64 = _tmp74 * _tmp75;
         let _tmp77: f64 = _tmp76.asin();
-        let _tmp78: f64 = _tmp62 * _tmp72;
-        let _tmp79: f64 = _tmp59 * _tmp70;
+        let _tmp78: f64 = _tmp63 * _tmp72;
+        let _tmp79: f64 = _tmp60 * _tmp70;
         let _tmp80: f64 = _tmp78 + _tmp79;
         let _tmp81: f64 = _tmp66.powf((-1_f64 / 1_f64));
         let _tmp82: f64 = (_tmp80 * _tmp81).atan();
-        let _tmp83: f64 = (1_f64 / 2_f64) * _tmp77;
+        let _tmp83: f64 = (1_f64 / 2_f64) * r[15];
         let _tmp84: f64 = _tmp83.sin();
         let _tmp85: f64 = (1_f64 / 2_f64) * _tmp82;
         let _tmp86: f64 = _tmp85.sin();
-        let _tmp87: f64 = (1_f64 / 2_f64) * r[15];
+        let _tmp87: f64 = (1_f64 / 2_f64) * _tmp77;
         let _tmp88: f64 = _tmp87.sin();
         let _tmp89: f64 = _tmp86 * _tmp88;
         let _tmp90: f64 = _tmp84 * _tmp89;
-        let _tmp91: f64 = _tmp83.cos();
-        let _tmp92: f64 = _tmp87.cos();
+        let _tmp91: f64 = _tmp87.cos();
+        let _tmp92: f64 = _tmp83.cos();
         let _tmp93: f64 = _tmp85.cos();
         let _tmp94: f64 = _tmp92 * _tmp93;
         let _tmp95: f64 = _tmp91 * _tmp94;
         let _tmp96: f64 = _tmp90 + _tmp95;
-        let _tmp97: f64 = _tmp89 * _tmp91;
-        let _tmp98: f64 = _tmp84 * _tmp94;
-        let _tmp99: f64 = -_tmp97 + _tmp98;
-        let _tmp100: f64 = _tmp88 * _tmp93;
-        let _tmp101: f64 = _tmp100 * _tmp84;
-        let _tmp102: f64 = _tmp86 * _tmp92;
-        let _tmp103: f64 = _tmp102 * _tmp91;
-        let _tmp104: f64 = _tmp101 + _tmp103;
-        let _tmp105: f64 = _tmp100 * _tmp91;
-        let _tmp106: f64 = _tmp102 * _tmp84;
+        let _tmp97: f64 = _tmp86 * _tmp91;
+        let _tmp98: f64 = _tmp84 * _tmp97;
+        let _tmp99: f64 = _tmp88 * _tmp94;
+        let _tmp100: f64 = -_tmp98 + _tmp99;
+        let _tmp101: f64 = _tmp84 * _tmp93;
+        let _tmp102: f64 = _tmp101 * _tmp88;
+        let _tmp103: f64 = _tmp92 * _tmp97;
+        let _tmp104: f64 = _tmp102 + _tmp103;
+        let _tmp105: f64 = _tmp101 * _tmp91;
+        let _tmp106: f64 = _tmp89 * _tmp92;
         let _tmp107: f64 = _tmp105 - _tmp106;
-        let _tmp108: f64 = _tmp74.powf((2_f64 / 1_f64));
-        let _tmp109: f64 = _tmp68.powf((-1_f64 / 1_f64));
-        let _tmp110: f64 = -_tmp108 * _tmp109 + 1_f64;
-        let _tmp111: f64 = _tmp110.powf((-1_f64 / 2_f64));
-        let _tmp112: f64 = p[9].powf((2_f64 / 1_f64));
-        let _tmp113: f64 = _tmp5.powf((-4_f64 / 1_f64));
-        let _tmp114: f64 = _tmp56.powf((-2_f64 / 1_f64));
-        let _tmp115: f64 = _tmp114 * _tmp48;
-        let _tmp116: f64 = _tmp113 * _tmp115;
-        let _tmp117: f64 = _tmp112 * _tmp116;
-        let _tmp118: f64 = _tmp1 * _tmp13;
-        let _tmp119: f64 = _tmp117 * _tmp118;
-        let _tmp120: f64 = _tmp119 * x[5];
-        let _tmp121: f64 = _tmp14 * _tmp49;
-        let _tmp122: f64 = _tmp121 * _tmp57;
-        let _tmp123: f64 = _tmp122 * _tmp48;
-        let _tmp124: f64 = 1_f64 - _tmp17.powf((2_f64 / 1_f64));
-        let _tmp125: f64 = _tmp124 * p[12];
-        let _tmp126: f64 = _tmp125 * _tmp15;
-        let _tmp127: f64 = _tmp13 * p[17];
-        let _tmp128: f64 = 2_f64 * _tmp13;
-        let _tmp129: f64 = _tmp128 * _tmp8;
-        let _tmp130: f64 = _tmp11 * _tmp129;
-        let _tmp131: f64 = -_tmp126 - _tmp127 - _tmp130;
-        let _tmp132: f64 = _tmp64 * x[5];
-        let _tmp133: f64 = -_tmp120 + _tmp123 - _tmp131 * _tmp132 + _tmp131;
-        let _tmp134: f64 = 2_f64 * _tmp66;
-        let _tmp135: f64 = _tmp134 * p[0];
-        let _tmp136: f64 = _tmp116 * _tmp35;
-        let _tmp137: f64 = _tmp136 * _tmp14;
-        let _tmp138: f64 = _tmp137 * x[5];
-        let _tmp139: f64 = _tmp131 * _tmp58;
-        let _tmp140: f64 = -_tmp138 - _tmp139 * x[5];
-        let _tmp141: f64 = 2_f64 * _tmp59;
-        let _tmp142: f64 = _tmp141 * p[0];
-        let _tmp143: f64 = _tmp131 * _tmp60;
-        let _tmp144: f64 = _tmp116 * _tmp21;
-        let _tmp145: f64 = _tmp14 * _tmp144;
-        let _tmp146: f64 = _tmp145 * x[5];
-        let _tmp147: f64 = -_tmp143 * x[5] - _tmp146;
-        let _tmp148: f64 = 2_f64 * p[0];
-        let _tmp149: f64 = _tmp148 * _tmp62;
-        let _tmp150: f64 = _tmp133 * _tmp135 + _tmp140 * _tmp142 + _tmp147 * _tmp149;
-        let _tmp151: f64 = _tmp68.powf((-3_f64 / 2_f64));
-        let _tmp152: f64 = (1_f64 / 2_f64) * _tmp151;
-        let _tmp153: f64 = _tmp152 * _tmp74;
-        let _tmp154: f64 = _tmp150 * _tmp153;
-        let _tmp155: f64 = _tmp70 * p[0];
-        let _tmp156: f64 = _tmp147 * _tmp155;
-        let _tmp157: f64 = _tmp72 * p[0];
-        let _tmp158: f64 = _tmp140 * _tmp157;
-        let _tmp159: f64 = -_tmp156 + _tmp158;
-        let _tmp160: f64 = _tmp159 * _tmp75;
-        let _tmp161: f64 = -_tmp154 + _tmp160;
-        let _tmp162: f64 = _tmp111 * _tmp161;
-        let _tmp163: f64 = _tmp58 * x[3];
-        let _tmp164: f64 = 1_f64 - _tmp163;
-        let _tmp165: f64 = _tmp60 * x[3];
-        let _tmp166: f64 = _tmp149 * _tmp165;
-        let _tmp167: f64 = _tmp64 * x[3];
-        let _tmp168: f64 = _tmp135 * _tmp167;
-        let _tmp169: f64 = _tmp142 * _tmp164 - _tmp166 - _tmp168;
-        let _tmp170: f64 = _tmp153 * _tmp169;
-        let _tmp171: f64 = _tmp157 * _tmp164;
-        let _tmp172: f64 = _tmp155 * _tmp165;
-        let _tmp173: f64 = _tmp171 + _tmp172;
-        let _tmp174: f64 = _tmp173 * _tmp75;
-        let _tmp175: f64 = -_tmp170 + _tmp174;
-        let _tmp176: f64 = _tmp111 * r[9];
-        let _tmp177: f64 = _tmp125 + _tmp15;
-        let _tmp178: f64 = -_tmp132 * _tmp177 + _tmp177;
-        let _tmp179: f64 = _tmp58 * x[5];
-        let _tmp180: f64 = _tmp142 * _tmp179;
-        let _tmp181: f64 = _tmp60 * x[5];
-        let _tmp182: f64 = _tmp149 * _tmp181;
-        let _tmp183: f64 = _tmp135 * _tmp178 - _tmp177 * _tmp180 - _tmp177 * _tmp182;
-        let _tmp184: f64 = _tmp151 * _tmp183;
-        let _tmp185: f64 = (1_f64 / 2_f64) * _tmp184;
-        let _tmp186: f64 = _tmp185 * _tmp74;
-        let _tmp187: f64 = _tmp157 * _tmp179;
-        let _tmp188: f64 = _tmp177 * _tmp187;
-        let _tmp189: f64 = _tmp155 * _tmp181;
-        let _tmp190: f64 = _tmp177 * _tmp189;
-        let _tmp191: f64 = -_tmp188 + _tmp190;
-        let _tmp192: f64 = _tmp191 * _tmp75;
-        let _tmp193: f64 = -_tmp186 + _tmp192;
-        let _tmp194: f64 = _tmp111 * _tmp193;
-        let _tmp195: f64 = _tmp75 * _tmp80;
-        let _tmp196: f64 = _tmp111 * _tmp195;
-        let _tmp197: f64 = _tmp126 + _tmp127 + _tmp130;
-        let _tmp198: f64 = _tmp120 - _tmp123 - _tmp132 * _tmp197 + _tmp197;
-        let _tmp199: f64 = _tmp197 * _tmp58;
-        let _tmp200: f64 = _tmp138 - _tmp199 * x[5];
-        let _tmp201: f64 = _tmp197 * _tmp60;
-        let _tmp202: f64 = _tmp146 - _tmp201 * x[5];
-        let _tmp203: f64 = _tmp135 * _tmp198 + _tmp142 * _tmp200 + _tmp149 * _tmp202;
-        let _tmp204: f64 = _tmp153 * _tmp203;
-        let _tmp205: f64 = _tmp155 * _tmp202;
-        let _tmp206: f64 = _tmp157 * _tmp200;
-        let _tmp207: f64 = -_tmp205 + _tmp206;
-        let _tmp208: f64 = _tmp207 * _tmp75;
-        let _tmp209: f64 = -_tmp204 + _tmp208;
-        let _tmp210: f64 = _tmp111 * _tmp209;
-        let _tmp211: f64 = _tmp82.sin();
-        let _tmp212: f64 = _tmp211 * r[16];
-        let _tmp213: f64 = _tmp42 * _tmp49;
-        let _tmp214: f64 = _tmp213 * _tmp57;
-        let _tmp215: f64 = _tmp214 * _tmp48;
-        let _tmp216: f64 = 1_f64 - _tmp45.powf((2_f64 / 1_f64));
-        let _tmp217: f64 = _tmp216 * p[10];
-        let _tmp218: f64 = _tmp217 * _tmp43;
-        let _tmp219: f64 = _tmp41 * p[17];
-        let _tmp220: f64 = 2_f64 * _tmp34;
-        let _tmp221: f64 = _tmp220 * _tmp44;
-        let _tmp222: f64 = -_tmp218 - _tmp219 - _tmp221;
-        let _tmp223: f64 = _tmp222 * _tmp58;
-        let _tmp224: f64 = p[7].powf((2_f64 / 1_f64));
-        let _tmp225: f64 = _tmp224 * _tmp41;
-        let _tmp226: f64 = _tmp225 * _tmp34;
-        let _tmp227: f64 = _tmp116 * _tmp226;
-        let _tmp228: f64 = _tmp227 * x[3];
-        let _tmp229: f64 = _tmp215 + _tmp222 - _tmp223 * x[3] - _tmp228;
-        let _tmp230: f64 = _tmp157 * _tmp229;
-        let _tmp231: f64 = _tmp222 * _tmp60;
-        let _tmp232: f64 = _tmp144 * _tmp42;
-        let _tmp233: f64 = _tmp232 * x[3];
-        let _tmp234: f64 = -_tmp231 * x[3] - _tmp233;
-        let _tmp235: f64 = _tmp155 * _tmp234;
-        let _tmp236: f64 = _tmp230 - _tmp235;
-        let _tmp237: f64 = _tmp236 * _tmp75;
-        let _tmp238: f64 = _tmp116 * _tmp7;
-        let _tmp239: f64 = _tmp238 * _tmp42;
-        let _tmp240: f64 = _tmp239 * x[3];
-        let _tmp241: f64 = _tmp222 * _tmp64;
-        let _tmp242: f64 = -_tmp240 - _tmp241 * x[3];
-        let _tmp243: f64 = _tmp135 * _tmp242 + _tmp142 * _tmp229 + _tmp149 * _tmp234;
-        let _tmp244: f64 = _tmp151 * _tmp243;
-        let _tmp245: f64 = (1_f64 / 2_f64) * _tmp244;
-        let _tmp246: f64 = _tmp245 * _tmp74;
-        let _tmp247: f64 = _tmp237 - _tmp246;
-        let _tmp248: f64 = _tmp111 * _tmp247;
-        let _tmp249: f64 = 2_f64 * _tmp20;
-        let _tmp250: f64 = _tmp249 * _tmp32;
-        let _tmp251: f64 = 1_f64 - _tmp25.powf((2_f64 / 1_f64));
-        let _tmp252: f64 = _tmp251 * p[11];
-        let _tmp253: f64 = _tmp252 * _tmp31;
-        let _tmp254: f64 = _tmp29 * p[17];
-        let _tmp255: f64 = _tmp250 + _tmp253 + _tmp254;
-        let _tmp256: f64 = _tmp255 * _tmp58;
-        let _tmp257: f64 = _tmp136 * _tmp30;
-        let _tmp258: f64 = _tmp257 * x[4];
-        let _tmp259: f64 = -_tmp256 * x[4] + _tmp258;
-        let _tmp260: f64 = _tmp157 * _tmp259;
-        let _tmp261: f64 = p[8].powf((2_f64 / 1_f64));
-        let _tmp262: f64 = _tmp116 * _tmp261;
-        let _tmp263: f64 = _tmp20 * _tmp29;
-        let _tmp264: f64 = _tmp262 * _tmp263;
-        let _tmp265: f64 = _tmp264 * x[4];
-        let _tmp266: f64 = _tmp30 * _tmp49;
-        let _tmp267: f64 = _tmp266 * _tmp57;
-        let _tmp268: f64 = _tmp267 * _tmp48;
-        let _tmp269: f64 = _tmp51 * _tmp57;
-        let _tmp270: f64 = -_tmp255 * _tmp269 + _tmp255 + _tmp265 - _tmp268;
-        let _tmp271: f64 = _tmp155 * _tmp270;
-        let _tmp272: f64 = _tmp260 - _tmp271;
-        let _tmp273: f64 = _tmp272 * _tmp75;
-        let _tmp274: f64 = _tmp238 * _tmp30;
-        let _tmp275: f64 = _tmp274 * x[4];
-        let _tmp276: f64 = _tmp255 * _tmp64;
-        let _tmp277: f64 = _tmp275 - _tmp276 * x[4];
-        let _tmp278: f64 = _tmp135 * _tmp277 + _tmp142 * _tmp259 + _tmp149 * _tmp270;
-        let _tmp279: f64 = _tmp153 * _tmp278;
-        let _tmp280: f64 = _tmp273 - _tmp279;
-        let _tmp281: f64 = _tmp111 * _tmp280;
-        let _tmp282: f64 = _tmp11 * _tmp121;
-        let _tmp283: f64 = _tmp282 * x[5];
-        let _tmp284: f64 = _tmp55 + 1_f64;
-        let _tmp285: f64 = _tmp125 * _tmp284;
-        let _tmp286: f64 = -_tmp15 + _tmp283 - _tmp285;
-        let _tmp287: f64 = _tmp266 * _tmp27;
-        let _tmp288: f64 = _tmp287 * x[5];
-        let _tmp289: f64 = _tmp252 * _tmp50;
-        let _tmp290: f64 = _tmp288 - _tmp289 * x[5];
-        let _tmp291: f64 = _tmp213 * _tmp39;
-        let _tmp292: f64 = _tmp291 * x[5];
-        let _tmp293: f64 = _tmp217 * _tmp52;
-        let _tmp294: f64 = _tmp292 - _tmp293 * x[5];
-        let _tmp295: f64 = _tmp19 + _tmp286 * x[5] + _tmp290 * x[4] + _tmp294 * x[3];
-        let _tmp296: f64 = _tmp5.powf((-3_f64 / 1_f64));
-        let _tmp297: f64 = _tmp296 * x[5];
-        let _tmp298: f64 = 2_f64 * _tmp297;
-        let _tmp299: f64 = _tmp298 * _tmp35;
-        let _tmp300: f64 = _tmp299 * x[3];
-        let _tmp301: f64 = 2_f64 * x[4];
-        let _tmp302: f64 = _tmp297 * _tmp301;
-        let _tmp303: f64 = _tmp21 * _tmp302;
-        let _tmp304: f64 = 2_f64 * _tmp2;
-        let _tmp305: f64 = _tmp296 * _tmp7;
-        let _tmp306: f64 = _tmp304 * _tmp305;
-        let _tmp307: f64 = -_tmp306 + _tmp54;
-        let _tmp308: f64 = -_tmp300 - _tmp303 + _tmp307;
-        let _tmp309: f64 = _tmp115 * _tmp54;
-        let _tmp310: f64 = _tmp298 * _tmp7;
-        let _tmp311: f64 = _tmp48 * _tmp57;
-        let _tmp312: f64 =
-            p[0] * (_tmp286 - _tmp295 * _tmp64 + _tmp308 * _tmp309 + _tmp310 * _tmp311) + p[20];
-        let _tmp313: f64 = _tmp115 * _tmp52;
-        let _tmp314: f64 = _tmp294 - _tmp295 * _tmp58 + _tmp299 * _tmp311 + _tmp308 * _tmp313;
-        let _tmp315: f64 = _tmp115 * _tmp50;
-        let _tmp316: f64 = _tmp21 * _tmp298;
-        let _tmp317: f64 = _tmp290 - _tmp295 * _tmp60 + _tmp308 * _tmp315 + _tmp311 * _tmp316;
-        let _tmp318: f64 = _tmp134 * _tmp312 + _tmp142 * _tmp314 + _tmp149 * _tmp317;
-        let _tmp319: f64 = _tmp153 * _tmp318;
-        let _tmp320: f64 = _tmp157 * _tmp314;
-        let _tmp321: f64 = _tmp155 * _tmp317;
-        let _tmp322: f64 = _tmp320 - _tmp321;
-        let _tmp323: f64 = _tmp322 * _tmp75;
-        let _tmp324: f64 = -_tmp319 + _tmp323;
-        let _tmp325: f64 =
+        let _tmp108: f64 = _tmp82.sin();
+        let _tmp109: f64 = _tmp108 * r[16];
+        let _tmp110: f64 = _tmp74.powf((2_f64 / 1_f64));
+        let _tmp111: f64 = _tmp68.powf((-1_f64 / 1_f64));
+        let _tmp112: f64 = -_tmp110 * _tmp111 + 1_f64;
+        let _tmp113: f64 = _tmp112.powf((-1_f64 / 2_f64));
+        let _tmp114: f64 = 2_f64 * x[6];
+        let _tmp115: f64 = 2_f64 * x[9];
+        let _tmp116: f64 = -_tmp114 * x[7] + _tmp115 * x[8];
+        let _tmp117: f64 = p[0].powf((-1_f64 / 1_f64));
+        let _tmp118: f64 = _tmp117 * _tmp69;
+        let _tmp119: f64 = _tmp116 * _tmp118;
+        let _tmp120: f64 = _tmp117 * (F_d_hat[1] - _tmp62);
+        let _tmp121: f64 = _tmp119 + _tmp120;
+        let _tmp122: f64 = _tmp121 - r[7];
+        let _tmp123: f64 = r[4] - x[4];
+        let _tmp124: f64 = _tmp114 * x[8] + _tmp115 * x[7];
+        let _tmp125: f64 = _tmp118 * _tmp124;
+        let _tmp126: f64 = _tmp117 * (F_d_hat[0] - _tmp0);
+        let _tmp127: f64 = _tmp125 + _tmp126;
+        let _tmp128: f64 =
             -2_f64 * x[7].powf((2_f64 / 1_f64)) - 2_f64 * x[8].powf((2_f64 / 1_f64)) + 1_f64;
-        let _tmp326: f64 = p[0].powf((-1_f64 / 1_f64));
-        let _tmp327: f64 = _tmp326 * _tmp69;
-        let _tmp328: f64 = _tmp325 * _tmp327 + _tmp326 * (F_d_hat[2] - _tmp63) - p[1];
-        let _tmp329: f64 = _tmp111 * _tmp328;
-        let _tmp330: f64 = 1_f64 - _tmp132;
-        let _tmp331: f64 = _tmp135 * _tmp330 - _tmp180 - _tmp182;
-        let _tmp332: f64 = _tmp151 * _tmp331;
-        let _tmp333: f64 = (1_f64 / 2_f64) * _tmp332;
-        let _tmp334: f64 = _tmp333 * _tmp74;
-        let _tmp335: f64 = -_tmp187 + _tmp189;
-        let _tmp336: f64 = _tmp335 * _tmp75;
-        let _tmp337: f64 = -_tmp334 + _tmp336;
-        let _tmp338: f64 = _tmp111 * r[11];
-        let _tmp339: f64 = _tmp252 + _tmp31;
-        let _tmp340: f64 = _tmp58 * x[4];
-        let _tmp341: f64 = _tmp157 * _tmp340;
-        let _tmp342: f64 = _tmp339 * _tmp341;
-        let _tmp343: f64 = -_tmp269 * _tmp339 + _tmp339;
-        let _tmp344: f64 = _tmp155 * _tmp343;
-        let _tmp345: f64 = -_tmp342 - _tmp344;
-        let _tmp346: f64 = _tmp345 * _tmp75;
-        let _tmp347: f64 = _tmp64 * x[4];
-        let _tmp348: f64 = _tmp135 * _tmp347;
-        let _tmp349: f64 = _tmp142 * _tmp340;
-        let _tmp350: f64 = _tmp149 * _tmp343 - _tmp339 * _tmp348 - _tmp339 * _tmp349;
-        let _tmp351: f64 = _tmp153 * _tmp350;
-        let _tmp352: f64 = _tmp346 - _tmp351;
-        let _tmp353: f64 = _tmp111 * _tmp352;
-        let _tmp354: f64 = _tmp217 + _tmp43;
-        let _tmp355: f64 = -_tmp163 * _tmp354 + _tmp354;
-        let _tmp356: f64 = _tmp142 * _tmp355 - _tmp166 * _tmp354 - _tmp168 * _tmp354;
-        let _tmp357: f64 = _tmp153 * _tmp356;
-        let _tmp358: f64 = _tmp157 * _tmp355;
-        let _tmp359: f64 = _tmp172 * _tmp354;
-        let _tmp360: f64 = _tmp358 + _tmp359;
-        let _tmp361: f64 = _tmp360 * _tmp75;
-        let _tmp362: f64 = -_tmp357 + _tmp361;
-        let _tmp363: f64 = _tmp111 * _tmp362;
-        let _tmp364: f64 = _tmp218 + _tmp219 + _tmp221;
-        let _tmp365: f64 = _tmp364 * _tmp58;
-        let _tmp366: f64 = -_tmp215 + _tmp228 + _tmp364 - _tmp365 * x[3];
-        let _tmp367: f64 = _tmp157 * _tmp366;
-        let _tmp368: f64 = _tmp364 * _tmp60;
-        let _tmp369: f64 = _tmp233 - _tmp368 * x[3];
-        let _tmp370: f64 = _tmp155 * _tmp369;
-        let _tmp371: f64 = _tmp367 - _tmp370;
-        let _tmp372: f64 = _tmp371 * _tmp75;
-        let _tmp373: f64 = _tmp364 * _tmp64;
-        let _tmp374: f64 = _tmp240 - _tmp373 * x[3];
-        let _tmp375: f64 = _tmp135 * _tmp374 + _tmp142 * _tmp366 + _tmp149 * _tmp369;
-        let _tmp376: f64 = _tmp151 * _tmp375;
-        let _tmp377: f64 = (1_f64 / 2_f64) * _tmp376;
-        let _tmp378: f64 = _tmp377 * _tmp74;
-        let _tmp379: f64 = _tmp372 - _tmp378;
-        let _tmp380: f64 = _tmp111 * _tmp379;
-        let _tmp381: f64 = _tmp291 * x[4];
-        let _tmp382: f64 = -_tmp293 * x[4] + _tmp381;
-        let _tmp383: f64 = _tmp51 + 1_f64;
-        let _tmp384: f64 = _tmp252 * _tmp383;
-        let _tmp385: f64 = _tmp287 * x[4];
-        let _tmp386: f64 = -_tmp31 - _tmp384 + _tmp385;
-        let _tmp387: f64 = _tmp125 * _tmp54;
-        let _tmp388: f64 = _tmp282 * x[4] - _tmp387 * x[4];
-        let _tmp389: f64 = _tmp33 + _tmp382 * x[3] + _tmp386 * x[4] + _tmp388 * x[5];
-        let _tmp390: f64 = _tmp296 * _tmp35;
-        let _tmp391: f64 = _tmp301 * _tmp390;
-        let _tmp392: f64 = _tmp391 * x[3];
-        let _tmp393: f64 = _tmp302 * _tmp7;
-        let _tmp394: f64 = _tmp21 * _tmp296;
-        let _tmp395: f64 = 2_f64 * _tmp4;
-        let _tmp396: f64 = _tmp394 * _tmp395;
-        let _tmp397: f64 = -_tmp396 + _tmp50;
-        let _tmp398: f64 = -_tmp392 - _tmp393 + _tmp397;
-        let _tmp399: f64 = _tmp311 * _tmp391 + _tmp313 * _tmp398 + _tmp382 - _tmp389 * _tmp58;
-        let _tmp400: f64 = _tmp115 * _tmp398;
-        let _tmp401: f64 = _tmp301 * _tmp394;
-        let _tmp402: f64 =
-            p[0] * (_tmp311 * _tmp401 + _tmp386 - _tmp389 * _tmp60 + _tmp400 * _tmp50) + p[19];
-        let _tmp403: f64 = 2_f64 * _tmp402;
-        let _tmp404: f64 = _tmp301 * _tmp305;
-        let _tmp405: f64 = _tmp309 * _tmp398 + _tmp311 * _tmp404 + _tmp388 - _tmp389 * _tmp64;
-        let _tmp406: f64 = _tmp135 * _tmp405 + _tmp142 * _tmp399 + _tmp403 * _tmp62;
-        let _tmp407: f64 = _tmp153 * _tmp406;
-        let _tmp408: f64 = _tmp157 * _tmp399;
-        let _tmp409: f64 = _tmp402 * _tmp70;
-        let _tmp410: f64 = _tmp408 - _tmp409;
-        let _tmp411: f64 = _tmp410 * _tmp75;
-        let _tmp412: f64 = -_tmp407 + _tmp411;
-        let _tmp413: f64 = 2_f64 * x[7];
-        let _tmp414: f64 = 2_f64 * x[8];
-        let _tmp415: f64 = -_tmp413 * x[6] + _tmp414 * x[9];
-        let _tmp416: f64 = _tmp326 * (F_d_hat[1] - _tmp61) + _tmp327 * _tmp415;
-        let _tmp417: f64 = _tmp111 * _tmp416;
-        let _tmp418: f64 = 2_f64 * x[3];
-        let _tmp419: f64 = _tmp305 * _tmp418;
-        let _tmp420: f64 = _tmp287 * x[3];
-        let _tmp421: f64 = -_tmp289 * x[3] + _tmp420;
-        let _tmp422: f64 = _tmp282 * x[3] - _tmp387 * x[3];
-        let _tmp423: f64 = _tmp53 + 1_f64;
-        let _tmp424: f64 = _tmp217 * _tmp423;
-        let _tmp425: f64 = _tmp291 * x[3];
-        let _tmp426: f64 = -_tmp424 + _tmp425 - _tmp43;
-        let _tmp427: f64 = _tmp421 * x[4] + _tmp422 * x[5] + _tmp426 * x[3] + _tmp47;
-        let _tmp428: f64 = _tmp401 * x[3];
-        let _tmp429: f64 = _tmp310 * x[3];
-        let _tmp430: f64 = 2_f64 * _tmp3;
-        let _tmp431: f64 = _tmp390 * _tmp430;
-        let _tmp432: f64 = -_tmp431 + _tmp52;
-        let _tmp433: f64 = -_tmp428 - _tmp429 + _tmp432;
-        let _tmp434: f64 = _tmp115 * _tmp433;
-        let _tmp435: f64 = _tmp311 * _tmp419 + _tmp422 - _tmp427 * _tmp64 + _tmp434 * _tmp54;
-        let _tmp436: f64 = _tmp390 * x[3];
-        let _tmp437: f64 = 2_f64 * _tmp436;
-        let _tmp438: f64 =
-            p[0] * (_tmp311 * _tmp437 + _tmp426 - _tmp427 * _tmp58 + _tmp434 * _tmp52) + p[18];
-        let _tmp439: f64 = _tmp394 * _tmp418;
-        let _tmp440: f64 = _tmp311 * _tmp439 + _tmp421 - _tmp427 * _tmp60 + _tmp434 * _tmp50;
-        let _tmp441: f64 = _tmp135 * _tmp435 + _tmp141 * _tmp438 + _tmp149 * _tmp440;
-        let _tmp442: f64 = _tmp153 * _tmp441;
-        let _tmp443: f64 = _tmp155 * _tmp440;
-        let _tmp444: f64 = _tmp438 * _tmp72;
-        let _tmp445: f64 = -_tmp443 + _tmp444;
-        let _tmp446: f64 = _tmp445 * _tmp75;
-        let _tmp447: f64 = -_tmp442 + _tmp446;
-        let _tmp448: f64 = _tmp413 * x[9] + _tmp414 * x[6];
-        let _tmp449: f64 = _tmp326 * (F_d_hat[0] - _tmp0) + _tmp327 * _tmp448;
-        let _tmp450: f64 = _tmp111 * _tmp449;
-        let _tmp451: f64 = 1_f64 - _tmp269;
-        let _tmp452: f64 = _tmp149 * _tmp451 - _tmp348 - _tmp349;
-        let _tmp453: f64 = _tmp153 * _tmp452;
-        let _tmp454: f64 = _tmp155 * _tmp451;
-        let _tmp455: f64 = -_tmp341 - _tmp454;
-        let _tmp456: f64 = _tmp455 * _tmp75;
-        let _tmp457: f64 = -_tmp453 + _tmp456;
-        let _tmp458: f64 = _tmp111 * r[10];
-        let _tmp459: f64 = -_tmp250 - _tmp253 - _tmp254;
-        let _tmp460: f64 = _tmp459 * _tmp58;
-        let _tmp461: f64 = -_tmp258 - _tmp460 * x[4];
-        let _tmp462: f64 = _tmp157 * _tmp461;
-        let _tmp463: f64 = -_tmp265 + _tmp268 - _tmp269 * _tmp459 + _tmp459;
-        let _tmp464: f64 = _tmp155 * _tmp463;
-        let _tmp465: f64 = _tmp462 - _tmp464;
-        let _tmp466: f64 = _tmp465 * _tmp75;
-        let _tmp467: f64 = _tmp459 * _tmp64;
-        let _tmp468: f64 = -_tmp275 - _tmp467 * x[4];
-        let _tmp469: f64 = _tmp135 * _tmp468 + _tmp142 * _tmp461 + _tmp149 * _tmp463;
-        let _tmp470: f64 = _tmp153 * _tmp469;
-        let _tmp471: f64 = _tmp466 - _tmp470;
-        let _tmp472: f64 = _tmp111 * _tmp471;
-        let _tmp473: f64 =
-            _tmp162 * x[5] + _tmp175 * _tmp176 + _tmp194 * r[8] + _tmp196 * r[16] + _tmp210 * r[5]
-                - _tmp212
-                + _tmp248 * x[3]
-                + _tmp281 * r[4]
-                + _tmp324 * _tmp329
-                + _tmp337 * _tmp338
-                + _tmp353 * r[7]
-                + _tmp363 * r[6]
-                + _tmp380 * r[3]
-                + _tmp412 * _tmp417
-                + _tmp447 * _tmp450
-                + _tmp457 * _tmp458
-                + _tmp472 * x[4];
-        let _tmp474: f64 = _tmp82.cos();
-        let _tmp475: f64 = _tmp474 * _tmp76;
-        let _tmp476: f64 = _tmp475 * r[16];
-        let _tmp477: f64 = _tmp67.powf((-1_f64 / 1_f64));
-        let _tmp478: f64 = _tmp312 * _tmp477;
-        let _tmp479: f64 = _tmp155 * _tmp314 + _tmp157 * _tmp317;
-        let _tmp480: f64 = -_tmp478 * _tmp80 + _tmp479 * _tmp81;
-        let _tmp481: f64 = _tmp80.powf((2_f64 / 1_f64));
-        let _tmp482: f64 = _tmp477 * _tmp481 + 1_f64;
-        let _tmp483: f64 = _tmp482.powf((-1_f64 / 1_f64));
-        let _tmp484: f64 = _tmp328 * _tmp483;
-        let _tmp485: f64 = _tmp477 * p[0];
-        let _tmp486: f64 = _tmp485 * _tmp80;
-        let _tmp487: f64 = _tmp155 * _tmp229 + _tmp157 * _tmp234;
-        let _tmp488: f64 = -_tmp242 * _tmp486 + _tmp487 * _tmp81;
-        let _tmp489: f64 = _tmp483 * _tmp488;
-        let _tmp490: f64 = _tmp155 * _tmp366 + _tmp157 * _tmp369;
-        let _tmp491: f64 = -_tmp374 * _tmp486 + _tmp490 * _tmp81;
-        let _tmp492: f64 = _tmp483 * _tmp491;
-        let _tmp493: f64 = _tmp155 * _tmp179;
-        let _tmp494: f64 = _tmp157 * _tmp181;
-        let _tmp495: f64 = -_tmp177 * _tmp493 - _tmp177 * _tmp494;
-        let _tmp496: f64 = -_tmp178 * _tmp486 + _tmp495 * _tmp81;
-        let _tmp497: f64 = _tmp483 * _tmp496;
-        let _tmp498: f64 = -_tmp493 - _tmp494;
-        let _tmp499: f64 = -_tmp330 * _tmp486 + _tmp498 * _tmp81;
-        let _tmp500: f64 = _tmp483 * r[11];
-        let _tmp501: f64 = _tmp140 * _tmp155 + _tmp147 * _tmp157;
-        let _tmp502: f64 = -_tmp133 * _tmp486 + _tmp501 * _tmp81;
-        let _tmp503: f64 = _tmp483 * _tmp502;
-        let _tmp504: f64 = _tmp347 * _tmp486;
-        let _tmp505: f64 = _tmp155 * _tmp340;
-        let _tmp506: f64 = _tmp157 * _tmp343 - _tmp339 * _tmp505;
-        let _tmp507: f64 = _tmp339 * _tmp504 + _tmp506 * _tmp81;
-        let _tmp508: f64 = _tmp483 * _tmp507;
-        let _tmp509: f64 = _tmp155 * _tmp399 + _tmp402 * _tmp72;
-        let _tmp510: f64 = -_tmp405 * _tmp486 + _tmp509 * _tmp81;
-        let _tmp511: f64 = _tmp416 * _tmp483;
-        let _tmp512: f64 = _tmp483 * r[16];
-        let _tmp513: f64 = _tmp71 - _tmp73;
-        let _tmp514: f64 = _tmp513 * _tmp81;
-        let _tmp515: f64 = _tmp155 * _tmp200 + _tmp157 * _tmp202;
-        let _tmp516: f64 = -_tmp198 * _tmp486 + _tmp515 * _tmp81;
-        let _tmp517: f64 = _tmp483 * _tmp516;
-        let _tmp518: f64 = _tmp167 * _tmp486;
-        let _tmp519: f64 = _tmp157 * _tmp165;
-        let _tmp520: f64 = _tmp155 * _tmp355 - _tmp354 * _tmp519;
-        let _tmp521: f64 = _tmp354 * _tmp518 + _tmp520 * _tmp81;
-        let _tmp522: f64 = _tmp483 * _tmp521;
-        let _tmp523: f64 = _tmp155 * _tmp259 + _tmp157 * _tmp270;
-        let _tmp524: f64 = -_tmp277 * _tmp486 + _tmp523 * _tmp81;
-        let _tmp525: f64 = _tmp483 * _tmp524;
-        let _tmp526: f64 = _tmp157 * _tmp451 - _tmp505;
-        let _tmp527: f64 = _tmp504 + _tmp526 * _tmp81;
-        let _tmp528: f64 = _tmp483 * r[10];
-        let _tmp529: f64 = _tmp155 * _tmp164 - _tmp519;
-        let _tmp530: f64 = _tmp518 + _tmp529 * _tmp81;
-        let _tmp531: f64 = _tmp483 * r[9];
-        let _tmp532: f64 = _tmp157 * _tmp440 + _tmp438 * _tmp70;
-        let _tmp533: f64 = -_tmp435 * _tmp486 + _tmp532 * _tmp81;
-        let _tmp534: f64 = _tmp449 * _tmp483;
-        let _tmp535: f64 = _tmp155 * _tmp461 + _tmp157 * _tmp463;
-        let _tmp536: f64 = -_tmp468 * _tmp486 + _tmp535 * _tmp81;
-        let _tmp537: f64 = _tmp483 * _tmp536;
-        let _tmp538: f64 = _tmp480 * _tmp484
-            + _tmp489 * x[3]
-            + _tmp492 * r[3]
-            + _tmp497 * r[8]
-            + _tmp499 * _tmp500
-            + _tmp503 * x[5]
-            + _tmp508 * r[7]
-            + _tmp510 * _tmp511
-            + _tmp512 * _tmp514
-            + _tmp517 * r[5]
-            + _tmp522 * r[6]
-            + _tmp525 * r[4]
-            + _tmp527 * _tmp528
-            + _tmp530 * _tmp531
-            + _tmp533 * _tmp534
-            + _tmp537 * x[4];
-        let _tmp539: f64 = _tmp77.cos();
-        let _tmp540: f64 = _tmp476 + _tmp538 * _tmp539;
-        let _tmp541: f64 = _tmp474 * _tmp539;
-        let _tmp542: f64 = _tmp538 * _tmp76;
-        let _tmp543: f64 = _tmp541 * r[16] - _tmp542;
-        let _tmp544: f64 = _tmp104 * x[8] + _tmp107 * x[9] + _tmp96 * x[6] + _tmp99 * x[7];
-        let _tmp545: f64 = -_tmp104 * x[9] + _tmp107 * x[8] + _tmp96 * x[7] - _tmp99 * x[6];
-        let _tmp546: f64 = -_tmp104 * x[6] - _tmp107 * x[7] + _tmp96 * x[8] + _tmp99 * x[9];
-        let _tmp547: f64 = _tmp104 * x[7] - _tmp107 * x[6] + _tmp96 * x[9] - _tmp99 * x[8];
-        let _tmp548: f64 = _tmp544 * p[13];
-        let _tmp549: f64 = _tmp473 - _tmp545 * _tmp548;
-        let _tmp550: f64 = _tmp540 - _tmp546 * _tmp548;
-        let _tmp551: f64 = _tmp543 - _tmp547 * _tmp548;
-        let _tmp552: f64 = _tmp209 * r[5];
-        let _tmp553: f64 = _tmp108 / _tmp68.powf((2_f64 / 1_f64));
-        let _tmp554: f64 = _tmp109 * _tmp74;
-        let _tmp555: f64 = 2_f64 * _tmp554;
-        let _tmp556: f64 = _tmp169 * _tmp553 - _tmp173 * _tmp555;
-        let _tmp557: f64 = _tmp110.powf((-3_f64 / 2_f64));
-        let _tmp558: f64 = (1_f64 / 2_f64) * _tmp557;
-        let _tmp559: f64 = _tmp556 * _tmp558;
-        let _tmp560: f64 = _tmp337 * r[11];
-        let _tmp561: f64 = _tmp247 * x[3];
-        let _tmp562: f64 = _tmp352 * r[7];
-        let _tmp563: f64 = _tmp111 * _tmp324;
-        let _tmp564: f64 = _tmp325 * _tmp563;
-        let _tmp565: f64 = (1_f64 / 2_f64) * _tmp169;
-        let _tmp566: f64 = _tmp326 * _tmp75;
-        let _tmp567: f64 = _tmp565 * _tmp566;
-        let _tmp568: f64 = _tmp193 * r[8];
-        let _tmp569: f64 = _tmp558 * _tmp568;
-        let _tmp570: f64 = _tmp529 * _tmp75;
-        let _tmp571: f64 = _tmp111 * r[16];
-        let _tmp572: f64 = _tmp266 * x[3];
-        let _tmp573: f64 = _tmp57 * _tmp572;
-        let _tmp574: f64 = _tmp113 * _tmp114;
-        let _tmp575: f64 = _tmp261 * _tmp574;
-        let _tmp576: f64 = _tmp263 * _tmp575;
-        let _tmp577: f64 = x[3] * x[4];
-        let _tmp578: f64 = _tmp576 * _tmp577;
-        let _tmp579: f64 = -_tmp573 + _tmp578;
-        let _tmp580: f64 = _tmp30 * _tmp35;
-        let _tmp581: f64 = _tmp574 * x[3];
-        let _tmp582: f64 = _tmp581 * x[4];
-        let _tmp583: f64 = _tmp580 * _tmp582;
-        let _tmp584: f64 = _tmp157 * _tmp583;
-        let _tmp585: f64 = _tmp30 * _tmp7;
-        let _tmp586: f64 = _tmp582 * _tmp585;
-        let _tmp587: f64 = _tmp135 * _tmp586;
-        let _tmp588: f64 = 2_f64 * p[0].powf((2_f64 / 1_f64));
-        let _tmp589: f64 = _tmp277 * _tmp588;
-        let _tmp590: f64 = _tmp167 * _tmp589;
-        let _tmp591: f64 = _tmp270 * _tmp588;
-        let _tmp592: f64 = _tmp165 * _tmp591;
-        let _tmp593: f64 = _tmp164 * _tmp588;
-        let _tmp594: f64 = _tmp142 * _tmp583;
-        let _tmp595: f64 = _tmp259 * _tmp593 + _tmp587 - _tmp590 - _tmp592 + _tmp594;
-        let _tmp596: f64 = (3_f64 / 4_f64) * _tmp74 * _tmp68.powf((-5_f64 / 2_f64));
-        let _tmp597: f64 = _tmp278 * _tmp596;
-        let _tmp598: f64 = _tmp151 * _tmp272;
-        let _tmp599: f64 = _tmp151 * _tmp173;
-        let _tmp600: f64 = (1_f64 / 2_f64) * _tmp599;
-        let _tmp601: f64 = _tmp169 * _tmp597 - _tmp278 * _tmp600 - _tmp565 * _tmp598;
-        let _tmp602: f64 = _tmp111 * r[4];
-        let _tmp603: f64 = _tmp152 * _tmp80;
-        let _tmp604: f64 = _tmp169 * _tmp603;
-        let _tmp605: f64 = _tmp324 * _tmp328;
-        let _tmp606: f64 = _tmp175 * r[9];
-        let _tmp607: f64 = _tmp121 * x[3];
-        let _tmp608: f64 = _tmp57 * _tmp607;
-        let _tmp609: f64 = _tmp112 * _tmp118;
-        let _tmp610: f64 = _tmp609 * x[5];
-        let _tmp611: f64 = _tmp581 * _tmp610;
-        let _tmp612: f64 = -_tmp608 + _tmp611;
-        let _tmp613: f64 = _tmp202 * _tmp588;
-        let _tmp614: f64 = _tmp165 * _tmp613;
-        let _tmp615: f64 = _tmp14 * x[5];
-        let _tmp616: f64 = _tmp581 * _tmp615;
-        let _tmp617: f64 = _tmp35 * _tmp616;
-        let _tmp618: f64 = _tmp142 * _tmp617;
-        let _tmp619: f64 = _tmp21 * _tmp616;
-        let _tmp620: f64 = _tmp149 * _tmp619;
-        let _tmp621: f64 = _tmp198 * _tmp588;
-        let _tmp622: f64 = _tmp167 * _tmp621;
-        let _tmp623: f64 = _tmp200 * _tmp593 - _tmp614 + _tmp618 + _tmp620 - _tmp622;
-        let _tmp624: f64 = _tmp151 * _tmp207;
-        let _tmp625: f64 = _tmp157 * _tmp617;
-        let _tmp626: f64 = _tmp155 * _tmp619;
-        let _tmp627: f64 = _tmp203 * _tmp596;
-        let _tmp628: f64 = _tmp169 * _tmp627 - _tmp203 * _tmp600 - _tmp565 * _tmp624
-            + _tmp75 * (_tmp625 - _tmp626);
-        let _tmp629: f64 = _tmp111 * r[5];
-        let _tmp630: f64 = _tmp111 * _tmp447;
-        let _tmp631: f64 = _tmp448 * _tmp630;
-        let _tmp632: f64 = _tmp362 * r[6];
-        let _tmp633: f64 = _tmp379 * r[3];
-        let _tmp634: f64 = _tmp573 - _tmp578;
-        let _tmp635: f64 = _tmp468 * _tmp588;
-        let _tmp636: f64 = _tmp167 * _tmp635;
-        let _tmp637: f64 = _tmp463 * _tmp588;
-        let _tmp638: f64 = _tmp165 * _tmp637;
-        let _tmp639: f64 = _tmp461 * _tmp593 - _tmp587 - _tmp594 - _tmp636 - _tmp638;
-        let _tmp640: f64 = -_tmp584;
-        let _tmp641: f64 = _tmp469 * _tmp596;
-        let _tmp642: f64 = _tmp151 * _tmp465;
-        let _tmp643: f64 = (1_f64 / 2_f64) * _tmp642;
-        let _tmp644: f64 = _tmp169 * _tmp641 - _tmp169 * _tmp643 - _tmp469 * _tmp600;
-        let _tmp645: f64 = _tmp111 * x[4];
-        let _tmp646: f64 = _tmp3 * _tmp574;
-        let _tmp647: f64 = _tmp21 * _tmp42;
-        let _tmp648: f64 = _tmp646 * _tmp647;
-        let _tmp649: f64 = _tmp155 * _tmp648;
-        let _tmp650: f64 = _tmp213 * x[3];
-        let _tmp651: f64 = _tmp57 * _tmp650;
-        let _tmp652: f64 = _tmp226 * _tmp3;
-        let _tmp653: f64 = _tmp574 * _tmp652;
-        let _tmp654: f64 = _tmp651 - _tmp653;
-        let _tmp655: f64 = _tmp152 * _tmp236;
-        let _tmp656: f64 = _tmp169 * _tmp596;
-        let _tmp657: f64 = _tmp149 * _tmp648;
-        let _tmp658: f64 = _tmp234 * _tmp588;
-        let _tmp659: f64 = _tmp165 * _tmp658;
-        let _tmp660: f64 = _tmp242 * _tmp588;
-        let _tmp661: f64 = _tmp167 * _tmp660;
-        let _tmp662: f64 = _tmp42 * _tmp7;
-        let _tmp663: f64 = _tmp646 * _tmp662;
-        let _tmp664: f64 = _tmp135 * _tmp663;
-        let _tmp665: f64 = -_tmp153
-            * (_tmp142 * _tmp654 + _tmp229 * _tmp593 - _tmp657 - _tmp659 - _tmp661 - _tmp664)
-            - _tmp169 * _tmp655
-            - _tmp173 * _tmp245
-            + _tmp243 * _tmp656
-            + _tmp75 * (_tmp157 * _tmp654 + _tmp649);
-        let _tmp666: f64 = _tmp111 * x[3];
-        let _tmp667: f64 = _tmp161 * x[5];
-        let _tmp668: f64 = _tmp114 * _tmp308;
-        let _tmp669: f64 = _tmp50 * _tmp668;
-        let _tmp670: f64 = _tmp669 * x[3];
-        let _tmp671: f64 = _tmp57 * x[3];
-        let _tmp672: f64 = _tmp316 * _tmp671;
-        let _tmp673: f64 = _tmp670 + _tmp672;
-        let _tmp674: f64 = _tmp429 * _tmp57;
-        let _tmp675: f64 = _tmp54 * x[3];
-        let _tmp676: f64 = _tmp668 * _tmp675;
-        let _tmp677: f64 = _tmp674 + _tmp676;
-        let _tmp678: f64 = _tmp53 * _tmp668;
-        let _tmp679: f64 = _tmp300 * _tmp57;
-        let _tmp680: f64 = _tmp678 + _tmp679;
-        let _tmp681: f64 = _tmp317 * _tmp588;
-        let _tmp682: f64 = _tmp165 * _tmp681;
-        let _tmp683: f64 = _tmp148 * _tmp312;
-        let _tmp684: f64 = _tmp167 * _tmp683;
-        let _tmp685: f64 = _tmp142 * _tmp680 + _tmp314 * _tmp593 - _tmp682 - _tmp684;
-        let _tmp686: f64 = _tmp157 * _tmp680;
-        let _tmp687: f64 = _tmp318 * _tmp596;
-        let _tmp688: f64 = _tmp151 * _tmp322;
-        let _tmp689: f64 = _tmp169 * _tmp687 - _tmp318 * _tmp600 - _tmp565 * _tmp688;
-        let _tmp690: f64 = _tmp356 * _tmp596;
-        let _tmp691: f64 = (1_f64 / 2_f64) * _tmp356;
-        let _tmp692: f64 = _tmp28 * _tmp588;
-        let _tmp693: f64 = _tmp575 * _tmp692;
-        let _tmp694: f64 = _tmp3 * _tmp693;
-        let _tmp695: f64 = _tmp112 * _tmp12 * _tmp588;
-        let _tmp696: f64 = _tmp646 * _tmp695;
-        let _tmp697: f64 = _tmp354 * _tmp696;
-        let _tmp698: f64 = _tmp151 * _tmp360;
-        let _tmp699: f64 = -_tmp153 * (_tmp354 * _tmp694 + _tmp355 * _tmp593 + _tmp697)
-            + _tmp169 * _tmp690
-            - _tmp565 * _tmp698
-            - _tmp599 * _tmp691;
-        let _tmp700: f64 = _tmp111 * r[6];
-        let _tmp701: f64 = -_tmp651 + _tmp653;
-        let _tmp702: f64 = _tmp152 * _tmp371;
-        let _tmp703: f64 = _tmp369 * _tmp588;
-        let _tmp704: f64 = _tmp165 * _tmp703;
-        let _tmp705: f64 = _tmp374 * _tmp588;
-        let _tmp706: f64 = _tmp167 * _tmp705;
-        let _tmp707: f64 = -_tmp153
-            * (_tmp142 * _tmp701 + _tmp366 * _tmp593 + _tmp657 + _tmp664 - _tmp704 - _tmp706)
-            - _tmp169 * _tmp702
-            - _tmp173 * _tmp377
-            + _tmp375 * _tmp656
-            + _tmp75 * (_tmp157 * _tmp701 - _tmp649);
-        let _tmp708: f64 = _tmp111 * r[3];
-        let _tmp709: f64 = _tmp471 * x[4];
-        let _tmp710: f64 = _tmp305 * _tmp57;
-        let _tmp711: f64 = _tmp430 * _tmp710;
-        let _tmp712: f64 = _tmp114 * _tmp433;
-        let _tmp713: f64 = _tmp675 * _tmp712;
-        let _tmp714: f64 = -_tmp64;
-        let _tmp715: f64 = _tmp711 + _tmp713 + _tmp714;
-        let _tmp716: f64 = _tmp394 * _tmp57;
-        let _tmp717: f64 = _tmp430 * _tmp716;
-        let _tmp718: f64 = _tmp50 * _tmp712;
-        let _tmp719: f64 = _tmp718 * x[3];
-        let _tmp720: f64 = -_tmp60;
-        let _tmp721: f64 = _tmp717 + _tmp719 + _tmp720;
-        let _tmp722: f64 = _tmp148 * _tmp438;
-        let _tmp723: f64 = _tmp435 * _tmp588;
-        let _tmp724: f64 = _tmp167 * _tmp723;
-        let _tmp725: f64 = _tmp431 * _tmp57;
-        let _tmp726: f64 = _tmp53 * _tmp712;
-        let _tmp727: f64 = -_tmp58;
-        let _tmp728: f64 = _tmp725 + _tmp726 + _tmp727;
-        let _tmp729: f64 = _tmp440 * _tmp588;
-        let _tmp730: f64 = _tmp165 * _tmp729;
-        let _tmp731: f64 = _tmp142 * _tmp728 + _tmp164 * _tmp722 - _tmp724 - _tmp730;
-        let _tmp732: f64 = _tmp157 * _tmp728;
-        let _tmp733: f64 = _tmp151 * _tmp445;
-        let _tmp734: f64 = -_tmp441 * _tmp600 + _tmp441 * _tmp656 - _tmp565 * _tmp733;
-        let _tmp735: f64 = _tmp183 * _tmp596;
-        let _tmp736: f64 = _tmp179 * _tmp593;
-        let _tmp737: f64 = _tmp178 * _tmp588;
-        let _tmp738: f64 = _tmp167 * _tmp737;
-        let _tmp739: f64 = x[3] * x[5];
-        let _tmp740: f64 = _tmp693 * _tmp739;
-        let _tmp741: f64 = _tmp152 * _tmp191;
-        let _tmp742: f64 = -_tmp153 * (-_tmp177 * _tmp736 + _tmp177 * _tmp740 - _tmp738)
-            + _tmp169 * _tmp735
-            - _tmp169 * _tmp741
-            - _tmp173 * _tmp185;
-        let _tmp743: f64 = _tmp111 * r[8];
-        let _tmp744: f64 = _tmp152 * _tmp335;
-        let _tmp745: f64 = _tmp330 * _tmp588;
-        let _tmp746: f64 = _tmp167 * _tmp745;
-        let _tmp747: f64 =
-            -_tmp153 * (-_tmp736 + _tmp740 - _tmp746) - _tmp169 * _tmp744 - _tmp173 * _tmp333
-                + _tmp331 * _tmp656;
-        let _tmp748: f64 = _tmp608 - _tmp611;
-        let _tmp749: f64 = _tmp147 * _tmp588;
-        let _tmp750: f64 = _tmp165 * _tmp749;
-        let _tmp751: f64 = _tmp140 * _tmp588;
-        let _tmp752: f64 = _tmp133 * _tmp588;
-        let _tmp753: f64 = _tmp167 * _tmp752;
-        let _tmp754: f64 = _tmp164 * _tmp751 - _tmp618 - _tmp620 - _tmp750 - _tmp753;
-        let _tmp755: f64 = _tmp151 * _tmp159;
-        let _tmp756: f64 = -_tmp150 * _tmp600 + _tmp150 * _tmp656 - _tmp565 * _tmp755
-            + _tmp75 * (-_tmp625 + _tmp626);
-        let _tmp757: f64 = _tmp111 * x[5];
-        let _tmp758: f64 = (1_f64 / 2_f64) * _tmp98;
-        let _tmp759: f64 = _tmp483 * _tmp530;
-        let _tmp760: f64 = (1_f64 / 2_f64) * _tmp97;
-        let _tmp761: f64 = _tmp111 * _tmp175;
-        let _tmp762: f64 = (1_f64 / 2_f64) * _tmp103;
-        let _tmp763: f64 = (1_f64 / 2_f64) * _tmp101;
-        let _tmp764: f64 =
-            -_tmp758 * _tmp759 - _tmp759 * _tmp760 - _tmp761 * _tmp762 - _tmp761 * _tmp763;
-        let _tmp765: f64 = (1_f64 / 2_f64) * _tmp95;
-        let _tmp766: f64 = (1_f64 / 2_f64) * _tmp90;
-        let _tmp767: f64 = (1_f64 / 2_f64) * _tmp106;
-        let _tmp768: f64 = (1_f64 / 2_f64) * _tmp105;
-        let _tmp769: f64 =
-            _tmp759 * _tmp765 - _tmp759 * _tmp766 - _tmp761 * _tmp767 + _tmp761 * _tmp768;
-        let _tmp770: f64 =
-            -_tmp759 * _tmp767 - _tmp759 * _tmp768 + _tmp761 * _tmp765 + _tmp761 * _tmp766;
-        let _tmp771: f64 =
-            -_tmp758 * _tmp761 - _tmp759 * _tmp762 + _tmp759 * _tmp763 + _tmp760 * _tmp761;
-        let _tmp772: f64 = _tmp764 * x[9] + _tmp769 * x[8] + _tmp770 * x[7] + _tmp771 * x[6];
-        let _tmp773: f64 = _tmp545 * p[13];
-        let _tmp774: f64 = _tmp474 * r[16];
-        let _tmp775: f64 = _tmp483 * _tmp774;
-        let _tmp776: f64 = _tmp457 * r[10];
-        let _tmp777: f64 = _tmp412 * _tmp416;
-        let _tmp778: f64 = _tmp447 * _tmp449;
-        let _tmp779: f64 = _tmp195 * r[16];
-        let _tmp780: f64 = _tmp280 * r[4];
-        let _tmp781: f64 = _tmp111 * _tmp412;
-        let _tmp782: f64 = _tmp415 * _tmp781;
-        let _tmp783: f64 = _tmp151 * _tmp345;
-        let _tmp784: f64 = _tmp350 * _tmp596;
-        let _tmp785: f64 = (1_f64 / 2_f64) * _tmp350;
-        let _tmp786: f64 = _tmp582 * _tmp695;
-        let _tmp787: f64 = _tmp339 * _tmp786;
-        let _tmp788: f64 = _tmp340 * _tmp593;
-        let _tmp789: f64 = _tmp343 * _tmp588;
-        let _tmp790: f64 = _tmp165 * _tmp789;
-        let _tmp791: f64 = -_tmp153 * (-_tmp339 * _tmp788 + _tmp787 - _tmp790) + _tmp169 * _tmp784
-            - _tmp565 * _tmp783
-            - _tmp599 * _tmp785;
-        let _tmp792: f64 = _tmp111 * r[7];
-        let _tmp793: f64 = _tmp114 * _tmp398;
-        let _tmp794: f64 = _tmp53 * _tmp793;
-        let _tmp795: f64 = _tmp392 * _tmp57;
-        let _tmp796: f64 = _tmp794 + _tmp795;
-        let _tmp797: f64 = _tmp157 * _tmp796;
-        let _tmp798: f64 = _tmp428 * _tmp57;
-        let _tmp799: f64 = _tmp50 * _tmp793;
-        let _tmp800: f64 = _tmp799 * x[3];
-        let _tmp801: f64 = _tmp798 + _tmp800;
-        let _tmp802: f64 = _tmp404 * _tmp671;
-        let _tmp803: f64 = _tmp675 * _tmp793;
-        let _tmp804: f64 = _tmp802 + _tmp803;
-        let _tmp805: f64 = _tmp403 * p[0];
-        let _tmp806: f64 = _tmp165 * _tmp805;
-        let _tmp807: f64 = _tmp405 * _tmp588;
-        let _tmp808: f64 = _tmp167 * _tmp807;
-        let _tmp809: f64 = _tmp142 * _tmp796 + _tmp399 * _tmp593 - _tmp806 - _tmp808;
-        let _tmp810: f64 = _tmp406 * _tmp596;
-        let _tmp811: f64 = (1_f64 / 2_f64) * _tmp406;
-        let _tmp812: f64 = _tmp151 * _tmp410;
-        let _tmp813: f64 = _tmp169 * _tmp810 - _tmp565 * _tmp812 - _tmp599 * _tmp811;
-        let _tmp814: f64 = _tmp451 * _tmp588;
-        let _tmp815: f64 = _tmp165 * _tmp814;
-        let _tmp816: f64 = _tmp151 * _tmp455;
-        let _tmp817: f64 = -_tmp153 * (_tmp786 - _tmp788 - _tmp815) - _tmp452 * _tmp600
-            + _tmp452 * _tmp656
-            - _tmp565 * _tmp816;
-        let _tmp818: f64 = _tmp152 * _tmp469;
-        let _tmp819: f64 = _tmp366 * _tmp588;
-        let _tmp820: f64 = _tmp301 * x[3];
-        let _tmp821: f64 = _tmp56.powf((-3_f64 / 1_f64));
-        let _tmp822: f64 = _tmp48 * _tmp821;
-        let _tmp823: f64 = _tmp822 / _tmp5.powf((6_f64 / 1_f64));
-        let _tmp824: f64 = _tmp30 * _tmp823;
-        let _tmp825: f64 = _tmp662 * _tmp820 * _tmp824;
-        let _tmp826: f64 = _tmp582 * _tmp662;
-        let _tmp827: f64 = _tmp459 * _tmp826;
-        let _tmp828: f64 = _tmp364 * _tmp586;
-        let _tmp829: f64 = _tmp825 + _tmp827 - _tmp828;
-        let _tmp830: f64 = _tmp213 * x[4];
-        let _tmp831: f64 = _tmp57 * _tmp830;
-        let _tmp832: f64 = _tmp459 * _tmp831;
-        let _tmp833: f64 = _tmp226 * _tmp581;
-        let _tmp834: f64 = _tmp833 * x[4];
-        let _tmp835: f64 = _tmp459 * _tmp834;
-        let _tmp836: f64 = _tmp364 * _tmp583;
-        let _tmp837: f64 = _tmp116 * _tmp30;
-        let _tmp838: f64 = _tmp837 * x[4];
-        let _tmp839: f64 = _tmp42 * _tmp838;
-        let _tmp840: f64 = _tmp220 * _tmp225;
-        let _tmp841: f64 = _tmp577 * _tmp824 * _tmp840;
-        let _tmp842: f64 = -_tmp839 + _tmp841;
-        let _tmp843: f64 = -_tmp832 + _tmp835 - _tmp836 + _tmp842;
-        let _tmp844: f64 = _tmp364 * _tmp578;
-        let _tmp845: f64 = _tmp582 * _tmp647;
-        let _tmp846: f64 = _tmp459 * _tmp845;
-        let _tmp847: f64 = _tmp364 * _tmp573;
-        let _tmp848: f64 = _tmp249 * _tmp29;
-        let _tmp849: f64 = _tmp261 * _tmp848;
-        let _tmp850: f64 = _tmp823 * _tmp849;
-        let _tmp851: f64 = _tmp42 * _tmp577 * _tmp850;
-        let _tmp852: f64 = _tmp42 * _tmp837 * x[3];
-        let _tmp853: f64 = _tmp851 - _tmp852;
-        let _tmp854: f64 = -_tmp844 + _tmp846 + _tmp847 + _tmp853;
-        let _tmp855: f64 = _tmp374 * _tmp635;
-        let _tmp856: f64 = -_tmp153
-            * (_tmp135 * _tmp829
-                + _tmp142 * _tmp843
-                + _tmp149 * _tmp854
-                + _tmp369 * _tmp637
-                + _tmp461 * _tmp819
-                + _tmp855)
-            - _tmp371 * _tmp818
-            + _tmp375 * _tmp641
-            - _tmp375 * _tmp643
-            + _tmp75 * (-_tmp155 * _tmp854 + _tmp157 * _tmp843);
-        let _tmp857: f64 = -_tmp371 * _tmp555 + _tmp375 * _tmp553;
-        let _tmp858: f64 = _tmp213 * x[5];
-        let _tmp859: f64 = _tmp57 * _tmp858;
-        let _tmp860: f64 = _tmp177 * _tmp859;
-        let _tmp861: f64 = _tmp142 * _tmp860;
-        let _tmp862: f64 = _tmp833 * x[5];
-        let _tmp863: f64 = _tmp177 * _tmp862;
-        let _tmp864: f64 = _tmp142 * _tmp863;
-        let _tmp865: f64 = _tmp181 * _tmp703;
-        let _tmp866: f64 = _tmp581 * x[5];
-        let _tmp867: f64 = _tmp662 * _tmp866;
-        let _tmp868: f64 = _tmp135 * _tmp867;
-        let _tmp869: f64 = _tmp177 * _tmp868;
-        let _tmp870: f64 = _tmp178 * _tmp705;
-        let _tmp871: f64 = _tmp179 * _tmp819;
-        let _tmp872: f64 = _tmp647 * _tmp866;
-        let _tmp873: f64 = _tmp149 * _tmp872;
-        let _tmp874: f64 = _tmp177 * _tmp873;
-        let _tmp875: f64 = -_tmp177 * _tmp865 - _tmp177 * _tmp871 + _tmp869 + _tmp870 + _tmp874;
-        let _tmp876: f64 = _tmp157 * _tmp863;
-        let _tmp877: f64 = _tmp155 * _tmp872;
-        let _tmp878: f64 = _tmp177 * _tmp877;
-        let _tmp879: f64 = -_tmp878;
-        let _tmp880: f64 = _tmp157 * _tmp860;
-        let _tmp881: f64 = -_tmp185 * _tmp371 - _tmp191 * _tmp377 + _tmp375 * _tmp735;
-        let _tmp882: f64 = _tmp558 * _tmp857;
-        let _tmp883: f64 = _tmp142 * _tmp859;
-        let _tmp884: f64 = _tmp142 * _tmp862;
-        let _tmp885: f64 = _tmp374 * _tmp745;
-        let _tmp886: f64 = -_tmp865 + _tmp868 - _tmp871 + _tmp873 + _tmp885;
-        let _tmp887: f64 = _tmp157 * _tmp862;
-        let _tmp888: f64 = -_tmp877;
-        let _tmp889: f64 = _tmp157 * _tmp859;
-        let _tmp890: f64 = _tmp331 * _tmp596;
-        let _tmp891: f64 = -_tmp333 * _tmp371 - _tmp335 * _tmp377 + _tmp375 * _tmp890;
-        let _tmp892: f64 = _tmp490 * _tmp75;
-        let _tmp893: f64 = _tmp354 * _tmp646;
-        let _tmp894: f64 = _tmp662 * _tmp893;
-        let _tmp895: f64 = _tmp135 * _tmp894;
-        let _tmp896: f64 = 2_f64 * _tmp43;
-        let _tmp897: f64 = _tmp34 * _tmp896;
-        let _tmp898: f64 = -_tmp897;
-        let _tmp899: f64 = _tmp216 * _tmp46;
-        let _tmp900: f64 = 2_f64 * _tmp899;
-        let _tmp901: f64 = _tmp43 * _tmp900;
-        let _tmp902: f64 = _tmp898 + _tmp901;
-        let _tmp903: f64 = _tmp165 * _tmp902;
-        let _tmp904: f64 = _tmp647 * _tmp893;
-        let _tmp905: f64 = _tmp149 * _tmp904;
-        let _tmp906: f64 = _tmp167 * _tmp902;
-        let _tmp907: f64 = _tmp354 * _tmp651;
-        let _tmp908: f64 = _tmp354 * _tmp653;
-        let _tmp909: f64 = -_tmp163 * _tmp902 + _tmp902 - _tmp907 + _tmp908;
-        let _tmp910: f64 = _tmp354 * _tmp706;
-        let _tmp911: f64 = _tmp142 * _tmp909 - _tmp354 * _tmp704 + _tmp355 * _tmp819 - _tmp910;
-        let _tmp912: f64 = _tmp157 * _tmp909;
-        let _tmp913: f64 = _tmp155 * _tmp904;
-        let _tmp914: f64 = (1_f64 / 2_f64) * _tmp698;
-        let _tmp915: f64 = _tmp152 * _tmp356;
-        let _tmp916: f64 = -_tmp371 * _tmp915 + _tmp375 * _tmp690 - _tmp375 * _tmp914;
-        let _tmp917: f64 =
-            _tmp380 * _tmp765 + _tmp380 * _tmp766 - _tmp492 * _tmp767 - _tmp492 * _tmp768;
-        let _tmp918: f64 =
-            -_tmp380 * _tmp758 + _tmp380 * _tmp760 - _tmp492 * _tmp762 + _tmp492 * _tmp763;
-        let _tmp919: f64 =
-            -_tmp380 * _tmp767 + _tmp380 * _tmp768 + _tmp492 * _tmp765 - _tmp492 * _tmp766;
-        let _tmp920: f64 =
-            -_tmp380 * _tmp762 - _tmp380 * _tmp763 - _tmp492 * _tmp758 - _tmp492 * _tmp760;
-        let _tmp921: f64 = (1_f64 / 2_f64) * _tmp688;
-        let _tmp922: f64 = _tmp217 * _tmp858;
-        let _tmp923: f64 = _tmp226 * _tmp900;
-        let _tmp924: f64 = _tmp297 * _tmp923;
-        let _tmp925: f64 = _tmp220 * _tmp292;
-        let _tmp926: f64 = -_tmp922 - _tmp924 - _tmp925;
-        let _tmp927: f64 = _tmp115 / _tmp5.powf((5_f64 / 1_f64));
-        let _tmp928: f64 = 4_f64 * _tmp927;
-        let _tmp929: f64 = _tmp739 * _tmp928;
-        let _tmp930: f64 = _tmp647 * _tmp929;
-        let _tmp931: f64 = _tmp113 * _tmp822;
-        let _tmp932: f64 = _tmp308 * _tmp931;
-        let _tmp933: f64 = _tmp418 * _tmp647;
-        let _tmp934: f64 = _tmp932 * _tmp933;
-        let _tmp935: f64 = _tmp295 * _tmp581;
-        let _tmp936: f64 = _tmp647 * _tmp935;
-        let _tmp937: f64 =
-            -_tmp165 * _tmp926 + _tmp364 * _tmp670 + _tmp364 * _tmp672 - _tmp930 - _tmp934
-                + _tmp936;
-        let _tmp938: f64 = _tmp226 * _tmp928;
-        let _tmp939: f64 = _tmp739 * _tmp938;
-        let _tmp940: f64 = _tmp840 * x[3];
-        let _tmp941: f64 = _tmp932 * _tmp940;
-        let _tmp942: f64 = _tmp295 * _tmp833;
-        let _tmp943: f64 = _tmp214 * _tmp295;
-        let _tmp944: f64 = _tmp115 * _tmp308;
-        let _tmp945: f64 = _tmp213 * _tmp944;
-        let _tmp946: f64 = _tmp298 * _tmp311;
-        let _tmp947: f64 = _tmp42 * _tmp946;
-        let _tmp948: f64 = -_tmp163 * _tmp926 + _tmp364 * _tmp678 + _tmp364 * _tmp679 + _tmp926
-            - _tmp939
-            - _tmp941
-            + _tmp942
-            - _tmp943
-            + _tmp945
-            + _tmp947;
-        let _tmp949: f64 = _tmp374 * _tmp683;
-        let _tmp950: f64 = _tmp662 * _tmp929;
-        let _tmp951: f64 = _tmp418 * _tmp662;
-        let _tmp952: f64 = _tmp932 * _tmp951;
-        let _tmp953: f64 = _tmp662 * _tmp935;
-        let _tmp954: f64 =
-            -_tmp167 * _tmp926 + _tmp364 * _tmp674 + _tmp364 * _tmp676 - _tmp950 - _tmp952
-                + _tmp953;
-        let _tmp955: f64 = -_tmp153
-            * (_tmp135 * _tmp954
-                + _tmp142 * _tmp948
-                + _tmp149 * _tmp937
-                + _tmp314 * _tmp819
-                + _tmp369 * _tmp681
-                + _tmp949)
-            - _tmp318 * _tmp702
-            + _tmp375 * _tmp687
-            - _tmp375 * _tmp921
-            + _tmp75 * (-_tmp155 * _tmp937 + _tmp157 * _tmp948);
-        let _tmp956: f64 = 2_f64 * _tmp650;
-        let _tmp957: f64 = _tmp57 * _tmp956;
-        let _tmp958: f64 = _tmp364 * _tmp646;
-        let _tmp959: f64 = _tmp215 * _tmp220;
-        let _tmp960: f64 = 4_f64 * _tmp40 * _tmp44;
-        let _tmp961: f64 = _tmp41.powf((2_f64 / 1_f64));
-        let _tmp962: f64 = _tmp224 * _tmp961;
-        let _tmp963: f64 = _tmp49 * _tmp900 * _tmp962;
-        let _tmp964: f64 = _tmp219 * _tmp220;
-        let _tmp965: f64 = 2_f64 * _tmp6;
-        let _tmp966: f64 = _tmp39 * _tmp961 * _tmp965 * p[7];
-        let _tmp967: f64 = _tmp217 * _tmp897;
-        let _tmp968: f64 = -_tmp960 + _tmp963 - _tmp964 + _tmp966 - _tmp967;
-        let _tmp969: f64 = _tmp116 * _tmp418;
-        let _tmp970: f64 = _tmp225 * _tmp40 * _tmp969;
-        let _tmp971: f64 = _tmp220 * _tmp3 * _tmp823 * _tmp961 * p[7].powf((3_f64 / 1_f64));
-        let _tmp972: f64 = _tmp962 * _tmp969;
-        let _tmp973: f64 = -_tmp163 * _tmp968 + _tmp959 + _tmp968 - _tmp970 - _tmp971 + _tmp972;
-        let _tmp974: f64 = -_tmp364 * _tmp957 + _tmp840 * _tmp958 + _tmp973;
-        let _tmp975: f64 = _tmp430 * _tmp574;
-        let _tmp976: f64 = _tmp647 * _tmp975;
-        let _tmp977: f64 = _tmp220 * _tmp233;
-        let _tmp978: f64 = _tmp430 * _tmp823 * _tmp962;
-        let _tmp979: f64 = _tmp21 * _tmp978;
-        let _tmp980: f64 = -_tmp165 * _tmp968 - _tmp977 - _tmp979;
-        let _tmp981: f64 = _tmp364 * _tmp976 + _tmp980;
-        let _tmp982: f64 = _tmp374.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp983: f64 = _tmp662 * _tmp975;
-        let _tmp984: f64 = _tmp220 * _tmp240;
-        let _tmp985: f64 = _tmp7 * _tmp978;
-        let _tmp986: f64 = -_tmp167 * _tmp968 - _tmp984 - _tmp985;
-        let _tmp987: f64 = _tmp364 * _tmp983 + _tmp986;
-        let _tmp988: f64 = _tmp142 * _tmp831;
-        let _tmp989: f64 = _tmp142 * _tmp834;
-        let _tmp990: f64 = _tmp347 * _tmp705;
-        let _tmp991: f64 = _tmp135 * _tmp826;
-        let _tmp992: f64 = _tmp340 * _tmp819;
-        let _tmp993: f64 = _tmp149 * _tmp845;
-        let _tmp994: f64 = _tmp369 * _tmp814 - _tmp990 + _tmp991 - _tmp992 + _tmp993;
-        let _tmp995: f64 = _tmp157 * _tmp834;
-        let _tmp996: f64 = _tmp155 * _tmp845;
-        let _tmp997: f64 = -_tmp996;
-        let _tmp998: f64 = _tmp157 * _tmp831;
-        let _tmp999: f64 = _tmp452 * _tmp596;
-        let _tmp1000: f64 = _tmp375 * _tmp999 - _tmp377 * _tmp455 - _tmp452 * _tmp702;
-        let _tmp1001: f64 = (1_f64 / 2_f64) * _tmp598;
-        let _tmp1002: f64 = -_tmp825;
-        let _tmp1003: f64 = _tmp255 * _tmp826;
-        let _tmp1004: f64 = _tmp1002 + _tmp1003 + _tmp828;
-        let _tmp1005: f64 = _tmp255 * _tmp831;
-        let _tmp1006: f64 = _tmp255 * _tmp834;
-        let _tmp1007: f64 = _tmp839 - _tmp841;
-        let _tmp1008: f64 = -_tmp1005 + _tmp1006 + _tmp1007 + _tmp836;
-        let _tmp1009: f64 = _tmp255 * _tmp845;
-        let _tmp1010: f64 = -_tmp851 + _tmp852;
-        let _tmp1011: f64 = _tmp1009 + _tmp1010 + _tmp844 - _tmp847;
-        let _tmp1012: f64 = _tmp374 * _tmp589;
-        let _tmp1013: f64 = -_tmp1001 * _tmp375
-            - _tmp153
-                * (_tmp1004 * _tmp135
-                    + _tmp1008 * _tmp142
-                    + _tmp1011 * _tmp149
-                    + _tmp1012
-                    + _tmp259 * _tmp819
-                    + _tmp369 * _tmp591)
-            - _tmp278 * _tmp702
-            + _tmp375 * _tmp597
-            + _tmp75 * (_tmp1008 * _tmp157 - _tmp1011 * _tmp155);
-        let _tmp1014: f64 = _tmp296 * _tmp42;
-        let _tmp1015: f64 = _tmp1014 * _tmp430;
-        let _tmp1016: f64 = _tmp115 * (-_tmp1015 + _tmp213);
-        let _tmp1017: f64 = _tmp217 * _tmp650;
-        let _tmp1018: f64 = _tmp220 * _tmp425;
-        let _tmp1019: f64 = _tmp423 * _tmp900;
-        let _tmp1020: f64 = _tmp1019 * _tmp43;
-        let _tmp1021: f64 = -_tmp1017 - _tmp1018 - _tmp1020 + _tmp897;
-        let _tmp1022: f64 = _tmp1021 * x[3];
-        let _tmp1023: f64 = _tmp1022 + _tmp364;
-        let _tmp1024: f64 = _tmp3 * _tmp927;
-        let _tmp1025: f64 = _tmp1024 * _tmp840;
-        let _tmp1026: f64 = _tmp427 * _tmp833;
-        let _tmp1027: f64 = _tmp214 * _tmp427;
-        let _tmp1028: f64 = _tmp433 * _tmp931;
-        let _tmp1029: f64 = _tmp1028 * _tmp940;
-        let _tmp1030: f64 = _tmp311 * _tmp418;
-        let _tmp1031: f64 = _tmp1014 * _tmp1030;
-        let _tmp1032: f64 = _tmp213 * _tmp434;
-        let _tmp1033: f64 = _tmp1021 + _tmp1026 - _tmp1027 - _tmp1029
-            + _tmp1031
-            + _tmp1032
-            + _tmp364 * _tmp725
-            + _tmp364 * _tmp726;
-        let _tmp1034: f64 = _tmp1016 * _tmp52 - _tmp1023 * _tmp58 - _tmp1025 + _tmp1033;
-        let _tmp1035: f64 = _tmp430 * _tmp927;
-        let _tmp1036: f64 = _tmp1035 * _tmp647;
-        let _tmp1037: f64 = _tmp1028 * _tmp933;
-        let _tmp1038: f64 = _tmp427 * _tmp581;
-        let _tmp1039: f64 = _tmp1038 * _tmp647;
-        let _tmp1040: f64 = -_tmp1037 + _tmp1039 + _tmp364 * _tmp717 + _tmp364 * _tmp719;
-        let _tmp1041: f64 = _tmp1016 * _tmp50 - _tmp1023 * _tmp60 - _tmp1036 + _tmp1040;
-        let _tmp1042: f64 = _tmp1035 * _tmp662;
-        let _tmp1043: f64 = _tmp1028 * _tmp951;
-        let _tmp1044: f64 = _tmp1038 * _tmp662;
-        let _tmp1045: f64 = -_tmp1043 + _tmp1044 + _tmp364 * _tmp711 + _tmp364 * _tmp713;
-        let _tmp1046: f64 = _tmp1016 * _tmp54 - _tmp1023 * _tmp64 - _tmp1042 + _tmp1045;
-        let _tmp1047: f64 = _tmp374 * _tmp723;
-        let _tmp1048: f64 = _tmp1047 + _tmp366 * _tmp722 + _tmp440 * _tmp703;
-        let _tmp1049: f64 = (1_f64 / 2_f64) * _tmp733;
-        let _tmp1050: f64 = -_tmp1049 * _tmp375 + _tmp375 * _tmp441 * _tmp596 - _tmp441 * _tmp702;
-        let _tmp1051: f64 = (1_f64 / 2_f64) * _tmp566;
-        let _tmp1052: f64 = _tmp1051 * _tmp375;
-        let _tmp1053: f64 = _tmp917 * x[7] + _tmp918 * x[6] + _tmp919 * x[8] + _tmp920 * x[9];
-        let _tmp1054: f64 = _tmp339 * _tmp834;
-        let _tmp1055: f64 = _tmp1054 * _tmp157;
-        let _tmp1056: f64 = _tmp339 * _tmp996;
-        let _tmp1057: f64 = -_tmp1056;
-        let _tmp1058: f64 = _tmp339 * _tmp831;
-        let _tmp1059: f64 = _tmp1058 * _tmp157;
-        let _tmp1060: f64 = _tmp1058 * _tmp142;
-        let _tmp1061: f64 = _tmp1054 * _tmp142;
-        let _tmp1062: f64 = _tmp339 * _tmp991;
-        let _tmp1063: f64 = _tmp339 * _tmp990;
-        let _tmp1064: f64 = _tmp339 * _tmp993;
-        let _tmp1065: f64 = _tmp1062 - _tmp1063 + _tmp1064 - _tmp339 * _tmp992 + _tmp369 * _tmp789;
-        let _tmp1066: f64 = -_tmp345 * _tmp377 - _tmp350 * _tmp702 + _tmp375 * _tmp784;
-        let _tmp1067: f64 = _tmp558 * _tmp606;
-        let _tmp1068: f64 = _tmp197 * _tmp872;
-        let _tmp1069: f64 = _tmp615 * _tmp823;
-        let _tmp1070: f64 = _tmp1069 * _tmp933;
-        let _tmp1071: f64 = -_tmp1070;
-        let _tmp1072: f64 = _tmp364 * _tmp619;
-        let _tmp1073: f64 = _tmp1068 + _tmp1071 + _tmp1072;
-        let _tmp1074: f64 = _tmp364 * _tmp617;
-        let _tmp1075: f64 = _tmp197 * _tmp859;
-        let _tmp1076: f64 = _tmp197 * _tmp862;
-        let _tmp1077: f64 = _tmp739 * _tmp823;
-        let _tmp1078: f64 = _tmp1077 * _tmp14 * _tmp840;
-        let _tmp1079: f64 = _tmp116 * _tmp42;
-        let _tmp1080: f64 = _tmp1079 * _tmp615;
-        let _tmp1081: f64 = -_tmp1078 + _tmp1080;
-        let _tmp1082: f64 = _tmp1074 - _tmp1075 + _tmp1076 + _tmp1081;
-        let _tmp1083: f64 = (1_f64 / 2_f64) * _tmp624;
-        let _tmp1084: f64 = _tmp364 * _tmp608;
-        let _tmp1085: f64 = _tmp364 * _tmp611;
-        let _tmp1086: f64 = _tmp197 * _tmp867;
-        let _tmp1087: f64 = _tmp1079 * _tmp14 * x[3];
-        let _tmp1088: f64 = 2_f64 * _tmp1;
-        let _tmp1089: f64 = _tmp1088 * _tmp112 * _tmp13;
-        let _tmp1090: f64 = _tmp1077 * _tmp1089 * _tmp42;
-        let _tmp1091: f64 = _tmp1087 - _tmp1090;
-        let _tmp1092: f64 = -_tmp1084 + _tmp1085 + _tmp1086 + _tmp1091;
-        let _tmp1093: f64 = _tmp374 * _tmp621;
-        let _tmp1094: f64 = _tmp200 * _tmp588;
-        let _tmp1095: f64 = -_tmp1083 * _tmp375
-            - _tmp153
-                * (_tmp1073 * _tmp149
-                    + _tmp1082 * _tmp142
-                    + _tmp1092 * _tmp135
-                    + _tmp1093
-                    + _tmp1094 * _tmp366
-                    + _tmp202 * _tmp703)
-            - _tmp203 * _tmp702
-            + _tmp375 * _tmp627
-            + _tmp75 * (-_tmp1073 * _tmp155 + _tmp1082 * _tmp157);
-        let _tmp1096: f64 = _tmp242 * _tmp705;
-        let _tmp1097: f64 = _tmp960 - _tmp963 + _tmp964 - _tmp966 + _tmp967;
-        let _tmp1098: f64 = -_tmp1097 * _tmp163 + _tmp1097 - _tmp222 * _tmp651
-            + _tmp222 * _tmp653
-            + _tmp364 * _tmp651
-            - _tmp364 * _tmp653
-            - _tmp959
-            + _tmp970
-            + _tmp971
-            - _tmp972;
-        let _tmp1099: f64 = _tmp222 * _tmp646;
-        let _tmp1100: f64 =
-            -_tmp1097 * _tmp165 + _tmp1099 * _tmp647 - _tmp647 * _tmp958 + _tmp977 + _tmp979;
-        let _tmp1101: f64 =
-            -_tmp1097 * _tmp167 + _tmp1099 * _tmp662 - _tmp662 * _tmp958 + _tmp984 + _tmp985;
-        let _tmp1102: f64 = _tmp243 * _tmp596;
-        let _tmp1103: f64 = _tmp1102 * _tmp375
-            - _tmp153
-                * (_tmp1096
-                    + _tmp1098 * _tmp142
-                    + _tmp1100 * _tmp149
-                    + _tmp1101 * _tmp135
-                    + _tmp229 * _tmp819
-                    + _tmp234 * _tmp703)
-            - _tmp236 * _tmp377
-            - _tmp245 * _tmp371
-            + _tmp75 * (_tmp1098 * _tmp157 - _tmp1100 * _tmp155);
-        let _tmp1104: f64 = (1_f64 / 2_f64) * _tmp80;
-        let _tmp1105: f64 = _tmp1104 * _tmp376;
-        let _tmp1106: f64 = _tmp301 * _tmp311;
-        let _tmp1107: f64 = _tmp1014 * _tmp1106;
-        let _tmp1108: f64 = _tmp213 * _tmp400;
-        let _tmp1109: f64 = _tmp296 * x[4];
-        let _tmp1110: f64 = _tmp1109 * _tmp923;
-        let _tmp1111: f64 = _tmp217 * _tmp830;
-        let _tmp1112: f64 = _tmp220 * _tmp381;
-        let _tmp1113: f64 = -_tmp1110 - _tmp1111 - _tmp1112;
-        let _tmp1114: f64 = _tmp398 * _tmp931;
-        let _tmp1115: f64 = _tmp1114 * _tmp940;
-        let _tmp1116: f64 = _tmp577 * _tmp938;
-        let _tmp1117: f64 = _tmp389 * _tmp833;
-        let _tmp1118: f64 = _tmp389 * _tmp57;
-        let _tmp1119: f64 = _tmp1118 * _tmp213;
-        let _tmp1120: f64 =
-            _tmp1107 + _tmp1108 - _tmp1113 * _tmp163 + _tmp1113 - _tmp1115 - _tmp1116 + _tmp1117
-                - _tmp1119
-                + _tmp364 * _tmp794
-                + _tmp364 * _tmp795;
-        let _tmp1121: f64 = _tmp405 * _tmp705;
-        let _tmp1122: f64 = _tmp1113 * x[3];
-        let _tmp1123: f64 = _tmp389 * _tmp581;
-        let _tmp1124: f64 = _tmp1123 * _tmp647;
-        let _tmp1125: f64 = _tmp1114 * _tmp933;
-        let _tmp1126: f64 = _tmp577 * _tmp928;
-        let _tmp1127: f64 = _tmp1126 * _tmp647;
-        let _tmp1128: f64 = -_tmp1122 * _tmp60 + _tmp1124 - _tmp1125 - _tmp1127
-            + _tmp364 * _tmp798
-            + _tmp364 * _tmp800;
-        let _tmp1129: f64 = _tmp1123 * _tmp662;
-        let _tmp1130: f64 = _tmp1126 * _tmp662;
-        let _tmp1131: f64 = _tmp1114 * _tmp951;
-        let _tmp1132: f64 = -_tmp1122 * _tmp64 + _tmp1129 - _tmp1130 - _tmp1131
-            + _tmp364 * _tmp802
-            + _tmp364 * _tmp803;
-        let _tmp1133: f64 = _tmp152 * _tmp406;
-        let _tmp1134: f64 = -_tmp1133 * _tmp371
-            - _tmp153
-                * (_tmp1120 * _tmp142
-                    + _tmp1121
-                    + _tmp1128 * _tmp149
-                    + _tmp1132 * _tmp135
-                    + _tmp369 * _tmp805
-                    + _tmp399 * _tmp819)
-            + _tmp375 * _tmp810
-            - _tmp377 * _tmp410
-            + _tmp75 * (_tmp1120 * _tmp157 - _tmp1128 * _tmp155);
-        let _tmp1135: f64 = (1_f64 / 2_f64) * _tmp755;
-        let _tmp1136: f64 = _tmp150 * _tmp596;
-        let _tmp1137: f64 = _tmp131 * _tmp867;
-        let _tmp1138: f64 = -_tmp1087 + _tmp1090;
-        let _tmp1139: f64 = _tmp1084 - _tmp1085 + _tmp1137 + _tmp1138;
-        let _tmp1140: f64 = _tmp131 * _tmp859;
-        let _tmp1141: f64 = _tmp131 * _tmp862;
-        let _tmp1142: f64 = _tmp1078 - _tmp1080;
-        let _tmp1143: f64 = -_tmp1074 - _tmp1140 + _tmp1141 + _tmp1142;
-        let _tmp1144: f64 = _tmp131 * _tmp872;
-        let _tmp1145: f64 = _tmp1070 - _tmp1072 + _tmp1144;
-        let _tmp1146: f64 = _tmp374 * _tmp752;
-        let _tmp1147: f64 = -_tmp1135 * _tmp375 + _tmp1136 * _tmp375
-            - _tmp150 * _tmp702
-            - _tmp153
-                * (_tmp1139 * _tmp135
-                    + _tmp1143 * _tmp142
-                    + _tmp1145 * _tmp149
-                    + _tmp1146
-                    + _tmp147 * _tmp703
-                    + _tmp366 * _tmp751)
-            + _tmp75 * (_tmp1143 * _tmp157 - _tmp1145 * _tmp155);
-        let _tmp1148: f64 = _tmp558 * (_tmp452 * _tmp553 - _tmp455 * _tmp555);
-        let _tmp1149: f64 = (1_f64 / 2_f64) * _tmp816;
-        let _tmp1150: f64 = _tmp4 * _tmp574;
-        let _tmp1151: f64 = _tmp1150 * _tmp585;
-        let _tmp1152: f64 = _tmp1151 * _tmp135;
-        let _tmp1153: f64 = _tmp347 * _tmp635;
-        let _tmp1154: f64 = _tmp4 * _tmp576;
-        let _tmp1155: f64 = _tmp266 * x[4];
-        let _tmp1156: f64 = _tmp1155 * _tmp57;
-        let _tmp1157: f64 = -_tmp1154 + _tmp1156;
-        let _tmp1158: f64 = _tmp1150 * _tmp580;
-        let _tmp1159: f64 = _tmp1158 * _tmp142;
-        let _tmp1160: f64 = _tmp461 * _tmp588;
-        let _tmp1161: f64 = _tmp1160 * _tmp340;
-        let _tmp1162: f64 = _tmp1158 * _tmp157;
-        let _tmp1163: f64 = -_tmp1149 * _tmp469
-            - _tmp153
-                * (-_tmp1152 - _tmp1153 + _tmp1157 * _tmp149 - _tmp1159 - _tmp1161
-                    + _tmp463 * _tmp814)
-            + _tmp452 * _tmp641
-            - _tmp452 * _tmp643
-            + _tmp75 * (-_tmp1157 * _tmp155 - _tmp1162);
-        let _tmp1164: f64 = _tmp51 * _tmp712;
-        let _tmp1165: f64 = _tmp1164 + _tmp798;
-        let _tmp1166: f64 = -_tmp1165 * _tmp155;
-        let _tmp1167: f64 = _tmp52 * _tmp712;
-        let _tmp1168: f64 = _tmp1167 * x[4];
-        let _tmp1169: f64 = _tmp1168 + _tmp795;
-        let _tmp1170: f64 = _tmp54 * _tmp712;
-        let _tmp1171: f64 = _tmp1170 * x[4];
-        let _tmp1172: f64 = _tmp1171 + _tmp802;
-        let _tmp1173: f64 = _tmp340 * _tmp722;
-        let _tmp1174: f64 = _tmp347 * _tmp723;
-        let _tmp1175: f64 = _tmp1165 * _tmp149 - _tmp1173 - _tmp1174 + _tmp440 * _tmp814;
-        let _tmp1176: f64 = (1_f64 / 2_f64) * _tmp441;
-        let _tmp1177: f64 = -_tmp1049 * _tmp452 - _tmp1176 * _tmp816 + _tmp441 * _tmp999;
-        let _tmp1178: f64 = _tmp526 * _tmp75;
-        let _tmp1179: f64 = _tmp121 * x[4];
-        let _tmp1180: f64 = _tmp1179 * _tmp57;
-        let _tmp1181: f64 = x[4] * x[5];
-        let _tmp1182: f64 = _tmp574 * _tmp609;
-        let _tmp1183: f64 = _tmp1181 * _tmp1182;
-        let _tmp1184: f64 = _tmp1180 - _tmp1183;
-        let _tmp1185: f64 = _tmp1181 * _tmp574;
-        let _tmp1186: f64 = _tmp14 * _tmp21;
-        let _tmp1187: f64 = _tmp1185 * _tmp1186;
-        let _tmp1188: f64 = _tmp1187 * _tmp149;
-        let _tmp1189: f64 = _tmp340 * _tmp751;
-        let _tmp1190: f64 = _tmp14 * _tmp35;
-        let _tmp1191: f64 = _tmp1185 * _tmp1190;
-        let _tmp1192: f64 = _tmp1191 * _tmp142;
-        let _tmp1193: f64 = _tmp347 * _tmp752;
-        let _tmp1194: f64 = -_tmp1188 - _tmp1189 - _tmp1192 - _tmp1193 + _tmp147 * _tmp814;
-        let _tmp1195: f64 = _tmp1191 * _tmp157;
-        let _tmp1196: f64 = _tmp1187 * _tmp155;
-        let _tmp1197: f64 = -_tmp1135 * _tmp452 - _tmp1149 * _tmp150
-            + _tmp150 * _tmp999
-            + _tmp75 * (-_tmp1195 + _tmp1196);
-        let _tmp1198: f64 = _tmp483 * _tmp527;
-        let _tmp1199: f64 = _tmp111 * _tmp457;
-        let _tmp1200: f64 =
-            -_tmp1198 * _tmp762 + _tmp1198 * _tmp763 - _tmp1199 * _tmp758 + _tmp1199 * _tmp760;
-        let _tmp1201: f64 =
-            -_tmp1198 * _tmp767 - _tmp1198 * _tmp768 + _tmp1199 * _tmp765 + _tmp1199 * _tmp766;
-        let _tmp1202: f64 =
-            _tmp1198 * _tmp765 - _tmp1198 * _tmp766 - _tmp1199 * _tmp767 + _tmp1199 * _tmp768;
-        let _tmp1203: f64 =
-            -_tmp1198 * _tmp758 - _tmp1198 * _tmp760 - _tmp1199 * _tmp762 - _tmp1199 * _tmp763;
-        let _tmp1204: f64 = _tmp1200 * x[6] + _tmp1201 * x[7] + _tmp1202 * x[8] + _tmp1203 * x[9];
-        let _tmp1205: f64 = -_tmp1180 + _tmp1183;
-        let _tmp1206: f64 = _tmp1094 * _tmp340;
-        let _tmp1207: f64 = _tmp347 * _tmp621;
-        let _tmp1208: f64 = _tmp1188 + _tmp1192 - _tmp1206 - _tmp1207 + _tmp202 * _tmp814;
-        let _tmp1209: f64 = -_tmp1083 * _tmp452 - _tmp1149 * _tmp203
-            + _tmp452 * _tmp627
-            + _tmp75 * (_tmp1195 - _tmp1196);
-        let _tmp1210: f64 = _tmp224 * _tmp40;
-        let _tmp1211: f64 = _tmp1210 * _tmp588;
-        let _tmp1212: f64 = _tmp1150 * _tmp1211;
-        let _tmp1213: f64 = _tmp1150 * _tmp695;
-        let _tmp1214: f64 = _tmp1213 * _tmp339;
-        let _tmp1215: f64 = (1_f64 / 2_f64) * _tmp783;
-        let _tmp1216: f64 = -_tmp1215 * _tmp452
-            - _tmp153 * (_tmp1212 * _tmp339 + _tmp1214 + _tmp451 * _tmp789)
-            + _tmp452 * _tmp784
-            - _tmp785 * _tmp816;
-        let _tmp1217: f64 = _tmp831 - _tmp834;
-        let _tmp1218: f64 = _tmp347 * _tmp660;
-        let _tmp1219: f64 = _tmp229 * _tmp588;
-        let _tmp1220: f64 = _tmp1219 * _tmp340;
-        let _tmp1221: f64 = -_tmp1218 - _tmp1220 + _tmp234 * _tmp814 - _tmp991 - _tmp993;
-        let _tmp1222: f64 = _tmp243 * _tmp999 - _tmp245 * _tmp455 - _tmp452 * _tmp655;
-        let _tmp1223: f64 = _tmp1051 * _tmp452;
-        let _tmp1224: f64 = _tmp354 * _tmp786;
-        let _tmp1225: f64 = _tmp355 * _tmp588;
-        let _tmp1226: f64 = _tmp1225 * _tmp340;
-        let _tmp1227: f64 = -_tmp153 * (_tmp1224 - _tmp1226 - _tmp354 * _tmp815)
-            + _tmp452 * _tmp690
-            - _tmp452 * _tmp914
-            - _tmp691 * _tmp816;
-        let _tmp1228: f64 = _tmp347 * _tmp589;
-        let _tmp1229: f64 = _tmp1154 - _tmp1156;
-        let _tmp1230: f64 = _tmp259 * _tmp588;
-        let _tmp1231: f64 = _tmp1230 * _tmp340;
-        let _tmp1232: f64 = -_tmp1001 * _tmp452
-            - _tmp1149 * _tmp278
-            - _tmp153
-                * (_tmp1152 + _tmp1159 - _tmp1228 + _tmp1229 * _tmp149 - _tmp1231
-                    + _tmp270 * _tmp814)
-            + _tmp452 * _tmp597
-            + _tmp75 * (_tmp1162 - _tmp1229 * _tmp155);
-        let _tmp1233: f64 = _tmp347 * _tmp745;
-        let _tmp1234: f64 = _tmp1185 * _tmp1211;
-        let _tmp1235: f64 = _tmp181 * _tmp814;
-        let _tmp1236: f64 = -_tmp153 * (-_tmp1233 + _tmp1234 - _tmp1235) + _tmp331 * _tmp999
-            - _tmp333 * _tmp455
-            - _tmp452 * _tmp744;
-        let _tmp1237: f64 = _tmp390 * _tmp57;
-        let _tmp1238: f64 = _tmp1237 * _tmp395;
-        let _tmp1239: f64 = _tmp52 * _tmp793;
-        let _tmp1240: f64 = _tmp1239 * x[4];
-        let _tmp1241: f64 = _tmp1238 + _tmp1240 + _tmp727;
-        let _tmp1242: f64 = _tmp395 * _tmp710;
-        let _tmp1243: f64 = _tmp54 * x[4];
-        let _tmp1244: f64 = _tmp1243 * _tmp793;
-        let _tmp1245: f64 = _tmp1242 + _tmp1244 + _tmp714;
-        let _tmp1246: f64 = _tmp396 * _tmp57;
-        let _tmp1247: f64 = _tmp51 * _tmp793;
-        let _tmp1248: f64 = _tmp1246 + _tmp1247 + _tmp720;
-        let _tmp1249: f64 = _tmp399 * _tmp588;
-        let _tmp1250: f64 = _tmp1249 * _tmp340;
-        let _tmp1251: f64 = _tmp347 * _tmp807;
-        let _tmp1252: f64 = _tmp1248 * _tmp149 - _tmp1250 - _tmp1251 + _tmp451 * _tmp805;
-        let _tmp1253: f64 = -_tmp1248 * _tmp155;
-        let _tmp1254: f64 = (1_f64 / 2_f64) * _tmp812;
-        let _tmp1255: f64 = -_tmp1254 * _tmp452 + _tmp452 * _tmp810 - _tmp811 * _tmp816;
-        let _tmp1256: f64 = _tmp303 * _tmp57;
-        let _tmp1257: f64 = _tmp51 * _tmp668;
-        let _tmp1258: f64 = _tmp1256 + _tmp1257;
-        let _tmp1259: f64 = -_tmp1258 * _tmp155;
-        let _tmp1260: f64 = _tmp52 * _tmp668;
-        let _tmp1261: f64 = _tmp1260 * x[4];
-        let _tmp1262: f64 = _tmp302 * _tmp35;
-        let _tmp1263: f64 = _tmp1262 * _tmp57;
-        let _tmp1264: f64 = _tmp1261 + _tmp1263;
-        let _tmp1265: f64 = _tmp393 * _tmp57;
-        let _tmp1266: f64 = _tmp1243 * _tmp668;
-        let _tmp1267: f64 = _tmp1265 + _tmp1266;
-        let _tmp1268: f64 = _tmp314 * _tmp588;
-        let _tmp1269: f64 = _tmp1268 * _tmp340;
-        let _tmp1270: f64 = _tmp347 * _tmp683;
-        let _tmp1271: f64 = _tmp1258 * _tmp149 - _tmp1269 - _tmp1270 + _tmp451 * _tmp681;
-        let _tmp1272: f64 = -_tmp1149 * _tmp318 + _tmp452 * _tmp687 - _tmp452 * _tmp921;
-        let _tmp1273: f64 = _tmp347 * _tmp737;
-        let _tmp1274: f64 = _tmp1234 * _tmp177;
-        let _tmp1275: f64 = -_tmp153 * (-_tmp1235 * _tmp177 - _tmp1273 + _tmp1274)
-            - _tmp185 * _tmp455
-            + _tmp452 * _tmp735
-            - _tmp452 * _tmp741;
-        let _tmp1276: f64 = -_tmp831 + _tmp834;
-        let _tmp1277: f64 = _tmp452 * _tmp603;
-        let _tmp1278: f64 = -_tmp236 * _tmp555 + _tmp243 * _tmp553;
-        let _tmp1279: f64 = _tmp1278 * _tmp558;
-        let _tmp1280: f64 = _tmp181 * _tmp658;
-        let _tmp1281: f64 = _tmp178 * _tmp660;
-        let _tmp1282: f64 = _tmp1219 * _tmp179;
-        let _tmp1283: f64 = -_tmp1280 * _tmp177 + _tmp1281 - _tmp1282 * _tmp177 - _tmp869 - _tmp874;
-        let _tmp1284: f64 = -_tmp185 * _tmp236 - _tmp191 * _tmp245 + _tmp243 * _tmp735;
-        let _tmp1285: f64 = _tmp487 * _tmp75;
-        let _tmp1286: f64 = _tmp897 - _tmp901;
-        let _tmp1287: f64 = _tmp1286 * _tmp165;
-        let _tmp1288: f64 = _tmp1286 * _tmp167;
-        let _tmp1289: f64 = -_tmp1286 * _tmp163 + _tmp1286 + _tmp907 - _tmp908;
-        let _tmp1290: f64 = _tmp354 * _tmp661;
-        let _tmp1291: f64 = _tmp1225 * _tmp229 + _tmp1289 * _tmp142 - _tmp1290 - _tmp354 * _tmp659;
-        let _tmp1292: f64 = _tmp1289 * _tmp157;
-        let _tmp1293: f64 = -_tmp236 * _tmp915 + _tmp243 * _tmp690 - _tmp243 * _tmp914;
-        let _tmp1294: f64 = -_tmp1099 * _tmp840 + _tmp222 * _tmp957 + _tmp973;
-        let _tmp1295: f64 = -_tmp222 * _tmp976 + _tmp980;
-        let _tmp1296: f64 = _tmp242.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp1297: f64 = -_tmp222 * _tmp983 + _tmp986;
-        let _tmp1298: f64 = _tmp222 * _tmp586;
-        let _tmp1299: f64 = -_tmp1003 + _tmp1298 + _tmp825;
-        let _tmp1300: f64 = _tmp222 * _tmp583;
-        let _tmp1301: f64 = _tmp1005 - _tmp1006 + _tmp1300 + _tmp842;
-        let _tmp1302: f64 = _tmp222 * _tmp578;
-        let _tmp1303: f64 = _tmp222 * _tmp573;
-        let _tmp1304: f64 = -_tmp1009 + _tmp1302 - _tmp1303 + _tmp853;
-        let _tmp1305: f64 = _tmp242 * _tmp589;
-        let _tmp1306: f64 = _tmp111
-            * (-_tmp1001 * _tmp243
-                - _tmp153
-                    * (_tmp1219 * _tmp259
-                        + _tmp1299 * _tmp135
-                        + _tmp1301 * _tmp142
-                        + _tmp1304 * _tmp149
-                        + _tmp1305
-                        + _tmp234 * _tmp591)
-                + _tmp243 * _tmp597
-                - _tmp278 * _tmp655
-                + _tmp75 * (_tmp1301 * _tmp157 - _tmp1304 * _tmp155));
-        let _tmp1307: f64 = _tmp1051 * _tmp631;
-        let _tmp1308: f64 = _tmp1002 - _tmp1298 - _tmp827;
-        let _tmp1309: f64 = _tmp1007 - _tmp1300 + _tmp832 - _tmp835;
-        let _tmp1310: f64 = _tmp1010 - _tmp1302 + _tmp1303 - _tmp846;
-        let _tmp1311: f64 = _tmp242 * _tmp635;
-        let _tmp1312: f64 = -_tmp153
-            * (_tmp1219 * _tmp461
-                + _tmp1308 * _tmp135
-                + _tmp1309 * _tmp142
-                + _tmp1310 * _tmp149
-                + _tmp1311
-                + _tmp234 * _tmp637)
-            - _tmp236 * _tmp818
-            + _tmp243 * _tmp641
-            - _tmp243 * _tmp643
-            + _tmp75 * (_tmp1309 * _tmp157 - _tmp1310 * _tmp155);
-        let _tmp1313: f64 = _tmp1051 * _tmp782;
-        let _tmp1314: f64 = _tmp1218 * _tmp339;
-        let _tmp1315: f64 =
-            -_tmp1062 - _tmp1064 - _tmp1220 * _tmp339 - _tmp1314 + _tmp234 * _tmp789;
-        let _tmp1316: f64 = _tmp243 * _tmp784 - _tmp245 * _tmp345 - _tmp350 * _tmp655;
-        let _tmp1317: f64 = _tmp1017 + _tmp1018 + _tmp1020 + _tmp898;
-        let _tmp1318: f64 = _tmp1317 * x[3];
-        let _tmp1319: f64 = _tmp1318 + _tmp222;
-        let _tmp1320: f64 = _tmp115 * (_tmp1015 - _tmp213);
-        let _tmp1321: f64 = _tmp1037 - _tmp1039 + _tmp222 * _tmp717 + _tmp222 * _tmp719;
-        let _tmp1322: f64 = _tmp1036 - _tmp1319 * _tmp60 + _tmp1320 * _tmp50 + _tmp1321;
-        let _tmp1323: f64 = -_tmp1026 + _tmp1027 + _tmp1029 - _tmp1031 - _tmp1032
-            + _tmp1317
-            + _tmp222 * _tmp725
-            + _tmp222 * _tmp726;
-        let _tmp1324: f64 = _tmp1025 - _tmp1319 * _tmp58 + _tmp1320 * _tmp52 + _tmp1323;
-        let _tmp1325: f64 = _tmp1043 - _tmp1044 + _tmp222 * _tmp711 + _tmp222 * _tmp713;
-        let _tmp1326: f64 = _tmp1042 - _tmp1319 * _tmp64 + _tmp1320 * _tmp54 + _tmp1325;
-        let _tmp1327: f64 = _tmp242 * _tmp723;
-        let _tmp1328: f64 = _tmp1327 + _tmp229 * _tmp722 + _tmp440 * _tmp658;
-        let _tmp1329: f64 = -_tmp1049 * _tmp243 + _tmp1102 * _tmp441 - _tmp441 * _tmp655;
-        let _tmp1330: f64 = _tmp922 + _tmp924 + _tmp925;
-        let _tmp1331: f64 =
-            -_tmp1330 * _tmp165 + _tmp222 * _tmp670 + _tmp222 * _tmp672 + _tmp930 + _tmp934
-                - _tmp936;
-        let _tmp1332: f64 = -_tmp1330 * _tmp163
-            + _tmp1330
-            + _tmp222 * _tmp678
-            + _tmp222 * _tmp679
-            + _tmp939
-            + _tmp941
-            - _tmp942
-            + _tmp943
-            - _tmp945
-            - _tmp947;
-        let _tmp1333: f64 = _tmp242 * _tmp683;
-        let _tmp1334: f64 =
-            -_tmp1330 * _tmp167 + _tmp222 * _tmp674 + _tmp222 * _tmp676 + _tmp950 + _tmp952
-                - _tmp953;
-        let _tmp1335: f64 = -_tmp153
-            * (_tmp1268 * _tmp229
-                + _tmp1331 * _tmp149
-                + _tmp1332 * _tmp142
-                + _tmp1333
-                + _tmp1334 * _tmp135
-                + _tmp234 * _tmp681)
-            + _tmp243 * _tmp687
-            - _tmp243 * _tmp921
-            - _tmp318 * _tmp655
-            + _tmp75 * (-_tmp1331 * _tmp155 + _tmp1332 * _tmp157);
-        let _tmp1336: f64 = _tmp222 * _tmp619;
-        let _tmp1337: f64 = -_tmp1068 + _tmp1070 + _tmp1336;
-        let _tmp1338: f64 = _tmp222 * _tmp617;
-        let _tmp1339: f64 = _tmp1075 - _tmp1076 + _tmp1142 + _tmp1338;
-        let _tmp1340: f64 = _tmp222 * _tmp608;
-        let _tmp1341: f64 = _tmp222 * _tmp611;
-        let _tmp1342: f64 = -_tmp1086 + _tmp1138 - _tmp1340 + _tmp1341;
-        let _tmp1343: f64 = _tmp242 * _tmp621;
-        let _tmp1344: f64 = -_tmp1083 * _tmp243
-            - _tmp153
-                * (_tmp1094 * _tmp229
-                    + _tmp1337 * _tmp149
-                    + _tmp1339 * _tmp142
-                    + _tmp1342 * _tmp135
-                    + _tmp1343
-                    + _tmp202 * _tmp658)
-            - _tmp203 * _tmp655
-            + _tmp243 * _tmp627
-            + _tmp75 * (-_tmp1337 * _tmp155 + _tmp1339 * _tmp157);
-        let _tmp1345: f64 = _tmp1051 * _tmp564;
-        let _tmp1346: f64 = _tmp1104 * _tmp244;
-        let _tmp1347: f64 =
-            _tmp248 * _tmp765 + _tmp248 * _tmp766 - _tmp489 * _tmp767 - _tmp489 * _tmp768;
-        let _tmp1348: f64 =
-            -_tmp248 * _tmp758 + _tmp248 * _tmp760 - _tmp489 * _tmp762 + _tmp489 * _tmp763;
-        let _tmp1349: f64 =
-            -_tmp248 * _tmp762 - _tmp248 * _tmp763 - _tmp489 * _tmp758 - _tmp489 * _tmp760;
-        let _tmp1350: f64 =
-            -_tmp248 * _tmp767 + _tmp248 * _tmp768 + _tmp489 * _tmp765 - _tmp489 * _tmp766;
-        let _tmp1351: f64 = _tmp1110 + _tmp1111 + _tmp1112;
-        let _tmp1352: f64 = -_tmp1107 - _tmp1108 + _tmp1115 + _tmp1116 - _tmp1117 + _tmp1119
-            - _tmp1351 * _tmp163
-            + _tmp1351
-            + _tmp222 * _tmp794
-            + _tmp222 * _tmp795;
-        let _tmp1353: f64 = _tmp405 * _tmp660;
-        let _tmp1354: f64 = _tmp1351 * x[3];
-        let _tmp1355: f64 = -_tmp1124 + _tmp1125 + _tmp1127 - _tmp1354 * _tmp60
-            + _tmp222 * _tmp798
-            + _tmp222 * _tmp800;
-        let _tmp1356: f64 = -_tmp1129 + _tmp1130 + _tmp1131 - _tmp1354 * _tmp64
-            + _tmp222 * _tmp802
-            + _tmp222 * _tmp803;
-        let _tmp1357: f64 = -_tmp1133 * _tmp236
-            - _tmp153
-                * (_tmp1219 * _tmp399
-                    + _tmp135 * _tmp1356
-                    + _tmp1352 * _tmp142
-                    + _tmp1353
-                    + _tmp1355 * _tmp149
-                    + _tmp234 * _tmp805)
-            + _tmp243 * _tmp810
-            - _tmp245 * _tmp410
-            + _tmp75 * (_tmp1352 * _tmp157 - _tmp1355 * _tmp155);
-        let _tmp1358: f64 = _tmp242 * _tmp745;
-        let _tmp1359: f64 = -_tmp1280 - _tmp1282 + _tmp1358 - _tmp868 - _tmp873;
-        let _tmp1360: f64 = _tmp1102 * _tmp331 - _tmp236 * _tmp333 - _tmp245 * _tmp335;
-        let _tmp1361: f64 = _tmp1091 - _tmp1137 + _tmp1340 - _tmp1341;
-        let _tmp1362: f64 = _tmp1081 + _tmp1140 - _tmp1141 - _tmp1338;
-        let _tmp1363: f64 = _tmp1071 - _tmp1144 - _tmp1336;
-        let _tmp1364: f64 = _tmp242 * _tmp752;
-        let _tmp1365: f64 = -_tmp1135 * _tmp243 + _tmp1136 * _tmp243
-            - _tmp150 * _tmp655
-            - _tmp153
-                * (_tmp135 * _tmp1361
-                    + _tmp1362 * _tmp142
-                    + _tmp1363 * _tmp149
-                    + _tmp1364
-                    + _tmp147 * _tmp658
-                    + _tmp229 * _tmp751)
-            + _tmp75 * (_tmp1362 * _tmp157 - _tmp1363 * _tmp155);
-        let _tmp1366: f64 = _tmp1347 * x[7] + _tmp1348 * x[6] + _tmp1349 * x[9] + _tmp1350 * x[8];
-        let _tmp1367: f64 = _tmp558 * (-_tmp272 * _tmp555 + _tmp278 * _tmp553);
-        let _tmp1368: f64 =
-            -_tmp281 * _tmp767 + _tmp281 * _tmp768 + _tmp525 * _tmp765 - _tmp525 * _tmp766;
-        let _tmp1369: f64 =
-            -_tmp281 * _tmp762 - _tmp281 * _tmp763 - _tmp525 * _tmp758 - _tmp525 * _tmp760;
-        let _tmp1370: f64 =
-            -_tmp281 * _tmp758 + _tmp281 * _tmp760 - _tmp525 * _tmp762 + _tmp525 * _tmp763;
-        let _tmp1371: f64 =
-            _tmp281 * _tmp765 + _tmp281 * _tmp766 - _tmp525 * _tmp767 - _tmp525 * _tmp768;
-        let _tmp1372: f64 = _tmp278 * _tmp603;
-        let _tmp1373: f64 = _tmp277 * _tmp723;
-        let _tmp1374: f64 = _tmp574 * x[4];
-        let _tmp1375: f64 = _tmp1374 * _tmp427;
-        let _tmp1376: f64 = _tmp1375 * _tmp585;
-        let _tmp1377: f64 = _tmp301 * _tmp585;
-        let _tmp1378: f64 = _tmp1028 * _tmp1377;
-        let _tmp1379: f64 = _tmp296 * x[3];
-        let _tmp1380: f64 = _tmp251 * _tmp26;
-        let _tmp1381: f64 = 2_f64 * _tmp1380;
-        let _tmp1382: f64 = _tmp1381 * _tmp261;
-        let _tmp1383: f64 = _tmp1382 * _tmp263;
-        let _tmp1384: f64 = _tmp1379 * _tmp1383;
-        let _tmp1385: f64 = _tmp249 * _tmp420;
-        let _tmp1386: f64 = _tmp252 * _tmp572;
-        let _tmp1387: f64 = -_tmp1384 - _tmp1385 - _tmp1386;
-        let _tmp1388: f64 = _tmp1126 * _tmp585;
-        let _tmp1389: f64 =
-            _tmp1171 * _tmp255 + _tmp1376 - _tmp1378 - _tmp1387 * _tmp347 - _tmp1388
-                + _tmp255 * _tmp802;
-        let _tmp1390: f64 = _tmp301 * _tmp580;
-        let _tmp1391: f64 = _tmp1028 * _tmp1390;
-        let _tmp1392: f64 = _tmp1126 * _tmp580;
-        let _tmp1393: f64 = _tmp1375 * _tmp580;
-        let _tmp1394: f64 = _tmp1168 * _tmp255 - _tmp1387 * _tmp340 - _tmp1391 - _tmp1392
-            + _tmp1393
-            + _tmp255 * _tmp795;
-        let _tmp1395: f64 = _tmp263 * _tmp928;
-        let _tmp1396: f64 = _tmp1395 * _tmp261;
-        let _tmp1397: f64 = _tmp1396 * _tmp577;
-        let _tmp1398: f64 = _tmp849 * x[4];
-        let _tmp1399: f64 = _tmp1028 * _tmp1398;
-        let _tmp1400: f64 = _tmp296 * _tmp30;
-        let _tmp1401: f64 = _tmp1030 * _tmp1400;
-        let _tmp1402: f64 = _tmp266 * _tmp434;
-        let _tmp1403: f64 = _tmp267 * _tmp427;
-        let _tmp1404: f64 = _tmp576 * x[4];
-        let _tmp1405: f64 = _tmp1404 * _tmp427;
-        let _tmp1406: f64 =
-            _tmp1164 * _tmp255 - _tmp1387 * _tmp269 + _tmp1387 - _tmp1397 - _tmp1399
-                + _tmp1401
-                + _tmp1402
-                - _tmp1403
-                + _tmp1405
-                + _tmp255 * _tmp798;
-        let _tmp1407: f64 = -_tmp1049 * _tmp278
-            - _tmp1176 * _tmp598
-            - _tmp153
-                * (_tmp135 * _tmp1389
-                    + _tmp1373
-                    + _tmp1394 * _tmp142
-                    + _tmp1406 * _tmp149
-                    + _tmp259 * _tmp722
-                    + _tmp440 * _tmp591)
-            + _tmp441 * _tmp597
-            + _tmp75 * (_tmp1394 * _tmp157 - _tmp1406 * _tmp155);
-        let _tmp1408: f64 = _tmp1158 * _tmp339;
-        let _tmp1409: f64 = _tmp1408 * _tmp157;
-        let _tmp1410: f64 = _tmp1381 * _tmp31;
-        let _tmp1411: f64 = _tmp249 * _tmp31;
-        let _tmp1412: f64 = -_tmp1411;
-        let _tmp1413: f64 = _tmp1410 + _tmp1412;
-        let _tmp1414: f64 = _tmp1413 * _tmp340;
-        let _tmp1415: f64 = _tmp1156 * _tmp339;
-        let _tmp1416: f64 = _tmp1154 * _tmp339;
-        let _tmp1417: f64 = -_tmp1413 * _tmp269 + _tmp1413 - _tmp1415 + _tmp1416;
-        let _tmp1418: f64 = -_tmp1417 * _tmp155;
-        let _tmp1419: f64 = _tmp1151 * _tmp339;
-        let _tmp1420: f64 = _tmp135 * _tmp1419;
-        let _tmp1421: f64 = _tmp1413 * _tmp347;
-        let _tmp1422: f64 = _tmp1408 * _tmp142;
-        let _tmp1423: f64 = _tmp1228 * _tmp339;
-        let _tmp1424: f64 = -_tmp1231 * _tmp339 + _tmp1417 * _tmp149 - _tmp1423 + _tmp270 * _tmp789;
-        let _tmp1425: f64 = -_tmp1215 * _tmp278 + _tmp350 * _tmp597 - _tmp598 * _tmp785;
-        let _tmp1426: f64 = _tmp1051 * _tmp278;
-        let _tmp1427: f64 = _tmp1368 * x[8] + _tmp1369 * x[9] + _tmp1370 * x[6] + _tmp1371 * x[7];
-        let _tmp1428: f64 = _tmp261 * _tmp4;
-        let _tmp1429: f64 = _tmp1428 * _tmp848 * _tmp927;
-        let _tmp1430: f64 = _tmp1400 * _tmp395;
-        let _tmp1431: f64 = -_tmp1430 + _tmp266;
-        let _tmp1432: f64 = _tmp1381 * _tmp383;
-        let _tmp1433: f64 = _tmp1432 * _tmp31;
-        let _tmp1434: f64 = _tmp249 * _tmp385;
-        let _tmp1435: f64 = _tmp1155 * _tmp252;
-        let _tmp1436: f64 = _tmp1411 - _tmp1433 - _tmp1434 - _tmp1435;
-        let _tmp1437: f64 = _tmp1436 * x[4];
-        let _tmp1438: f64 = _tmp1437 + _tmp255;
-        let _tmp1439: f64 = _tmp1114 * _tmp1398;
-        let _tmp1440: f64 = _tmp1404 * _tmp389;
-        let _tmp1441: f64 = _tmp267 * _tmp389;
-        let _tmp1442: f64 = _tmp266 * _tmp400;
-        let _tmp1443: f64 = _tmp1106 * _tmp1400;
-        let _tmp1444: f64 =
-            _tmp1246 * _tmp255 + _tmp1247 * _tmp255 + _tmp1436 - _tmp1439 + _tmp1440 - _tmp1441
-                + _tmp1442
-                + _tmp1443;
-        let _tmp1445: f64 = -_tmp1429 + _tmp1431 * _tmp315 - _tmp1438 * _tmp60 + _tmp1444;
-        let _tmp1446: f64 = _tmp395 * _tmp580;
-        let _tmp1447: f64 = _tmp1446 * _tmp927;
-        let _tmp1448: f64 = _tmp1114 * _tmp1390;
-        let _tmp1449: f64 = _tmp35 * _tmp389;
-        let _tmp1450: f64 = _tmp1374 * _tmp1449 * _tmp30;
-        let _tmp1451: f64 = _tmp1238 * _tmp255 + _tmp1240 * _tmp255 - _tmp1448 + _tmp1450;
-        let _tmp1452: f64 = _tmp1431 * _tmp313 - _tmp1438 * _tmp58 - _tmp1447 + _tmp1451;
-        let _tmp1453: f64 = _tmp395 * _tmp585;
-        let _tmp1454: f64 = _tmp1453 * _tmp927;
-        let _tmp1455: f64 = _tmp1114 * _tmp1377;
-        let _tmp1456: f64 = _tmp1374 * _tmp389 * _tmp585;
-        let _tmp1457: f64 = _tmp1242 * _tmp255 + _tmp1244 * _tmp255 - _tmp1455 + _tmp1456;
-        let _tmp1458: f64 = _tmp1431 * _tmp309 - _tmp1438 * _tmp64 - _tmp1454 + _tmp1457;
-        let _tmp1459: f64 = _tmp405 * _tmp589;
-        let _tmp1460: f64 = _tmp1249 * _tmp259 + _tmp1459 + _tmp270 * _tmp805;
-        let _tmp1461: f64 = -_tmp1254 * _tmp278 + _tmp406 * _tmp597 - _tmp598 * _tmp811;
-        let _tmp1462: f64 = _tmp523 * _tmp75;
-        let _tmp1463: f64 = _tmp29.powf((2_f64 / 1_f64));
-        let _tmp1464: f64 = _tmp262 * _tmp301;
-        let _tmp1465: f64 = _tmp1463 * _tmp1464;
-        let _tmp1466: f64 = _tmp1463 * _tmp823;
-        let _tmp1467: f64 = _tmp1466 * _tmp249 * _tmp4 * p[8].powf((3_f64 / 1_f64));
-        let _tmp1468: f64 = _tmp249 * _tmp268;
-        let _tmp1469: f64 = _tmp1464 * _tmp28 * _tmp29;
-        let _tmp1470: f64 = 4_f64 * _tmp28 * _tmp32;
-        let _tmp1471: f64 = _tmp1382 * _tmp1463 * _tmp49;
-        let _tmp1472: f64 = _tmp249 * _tmp254;
-        let _tmp1473: f64 = _tmp1463 * _tmp27 * _tmp965 * p[8];
-        let _tmp1474: f64 = _tmp1411 * _tmp252;
-        let _tmp1475: f64 = _tmp1470 - _tmp1471 + _tmp1472 - _tmp1473 + _tmp1474;
-        let _tmp1476: f64 = -_tmp1154 * _tmp255 + _tmp1154 * _tmp459 + _tmp1156 * _tmp255
-            - _tmp1156 * _tmp459
-            - _tmp1465
-            + _tmp1467
-            - _tmp1468
-            + _tmp1469
-            - _tmp1475 * _tmp269
-            + _tmp1475;
-        let _tmp1477: f64 = _tmp277 * _tmp635;
-        let _tmp1478: f64 = _tmp1466 * _tmp261 * _tmp395;
-        let _tmp1479: f64 = _tmp1478 * _tmp35;
-        let _tmp1480: f64 = _tmp249 * _tmp258;
-        let _tmp1481: f64 =
-            -_tmp1158 * _tmp255 + _tmp1158 * _tmp459 - _tmp1475 * _tmp340 + _tmp1479 + _tmp1480;
-        let _tmp1482: f64 = _tmp1478 * _tmp7;
-        let _tmp1483: f64 = _tmp249 * _tmp275;
-        let _tmp1484: f64 =
-            -_tmp1151 * _tmp255 + _tmp1151 * _tmp459 - _tmp1475 * _tmp347 + _tmp1482 + _tmp1483;
-        let _tmp1485: f64 = -_tmp1001 * _tmp469
-            - _tmp153
-                * (_tmp1160 * _tmp259
-                    + _tmp135 * _tmp1484
-                    + _tmp142 * _tmp1481
-                    + _tmp1476 * _tmp149
-                    + _tmp1477
-                    + _tmp463 * _tmp591)
-            - _tmp278 * _tmp643
-            + _tmp469 * _tmp597
-            + _tmp75 * (-_tmp1476 * _tmp155 + _tmp1481 * _tmp157);
-        let _tmp1486: f64 = _tmp1181 * _tmp576;
-        let _tmp1487: f64 = _tmp1486 * _tmp149;
-        let _tmp1488: f64 = _tmp266 * x[5];
-        let _tmp1489: f64 = _tmp1488 * _tmp57;
-        let _tmp1490: f64 = _tmp1489 * _tmp149;
-        let _tmp1491: f64 = _tmp181 * _tmp591;
-        let _tmp1492: f64 = _tmp1185 * _tmp580;
-        let _tmp1493: f64 = _tmp142 * _tmp1492;
-        let _tmp1494: f64 = _tmp330 * _tmp589;
-        let _tmp1495: f64 = _tmp1185 * _tmp585;
-        let _tmp1496: f64 = _tmp135 * _tmp1495;
-        let _tmp1497: f64 = _tmp1230 * _tmp179;
-        let _tmp1498: f64 = -_tmp1491 + _tmp1493 + _tmp1494 + _tmp1496 - _tmp1497;
-        let _tmp1499: f64 = _tmp1492 * _tmp157;
-        let _tmp1500: f64 = _tmp1486 * _tmp155;
-        let _tmp1501: f64 = _tmp1489 * _tmp155;
-        let _tmp1502: f64 = -_tmp1001 * _tmp331 - _tmp278 * _tmp744 + _tmp331 * _tmp597;
-        let _tmp1503: f64 = _tmp1183 * _tmp255;
-        let _tmp1504: f64 = _tmp131 * _tmp1495;
-        let _tmp1505: f64 = _tmp1180 * _tmp255;
-        let _tmp1506: f64 = _tmp1089 * _tmp1181 * _tmp824;
-        let _tmp1507: f64 = _tmp14 * _tmp838;
-        let _tmp1508: f64 = _tmp1506 - _tmp1507;
-        let _tmp1509: f64 = -_tmp1503 + _tmp1504 + _tmp1505 + _tmp1508;
-        let _tmp1510: f64 = _tmp277 * _tmp752;
-        let _tmp1511: f64 = _tmp1187 * _tmp255;
-        let _tmp1512: f64 = _tmp131 * _tmp1489;
-        let _tmp1513: f64 = _tmp131 * _tmp1486;
-        let _tmp1514: f64 = _tmp615 * _tmp837;
-        let _tmp1515: f64 = _tmp1181 * _tmp14 * _tmp850;
-        let _tmp1516: f64 = -_tmp1514 + _tmp1515;
-        let _tmp1517: f64 = -_tmp1511 - _tmp1512 + _tmp1513 + _tmp1516;
-        let _tmp1518: f64 = _tmp1191 * _tmp255;
-        let _tmp1519: f64 = _tmp1069 * _tmp1390;
-        let _tmp1520: f64 = _tmp131 * _tmp1492;
-        let _tmp1521: f64 = -_tmp1518 + _tmp1519 + _tmp1520;
-        let _tmp1522: f64 = -_tmp1001 * _tmp150 - _tmp1135 * _tmp278 + _tmp150 * _tmp597
-            - _tmp153
-                * (_tmp135 * _tmp1509
-                    + _tmp142 * _tmp1521
-                    + _tmp147 * _tmp591
-                    + _tmp149 * _tmp1517
-                    + _tmp1510
-                    + _tmp259 * _tmp751)
-            + _tmp75 * (-_tmp1517 * _tmp155 + _tmp1521 * _tmp157);
-        let _tmp1523: f64 = _tmp1446 * _tmp574;
-        let _tmp1524: f64 = -_tmp1470 + _tmp1471 - _tmp1472 + _tmp1473 - _tmp1474;
-        let _tmp1525: f64 = -_tmp1479 - _tmp1480 - _tmp1524 * _tmp340;
-        let _tmp1526: f64 = _tmp1523 * _tmp255 + _tmp1525;
-        let _tmp1527: f64 = 2_f64 * _tmp1155;
-        let _tmp1528: f64 = _tmp1527 * _tmp57;
-        let _tmp1529: f64 = _tmp4 * _tmp575 * _tmp848;
-        let _tmp1530: f64 =
-            _tmp1465 - _tmp1467 + _tmp1468 - _tmp1469 - _tmp1524 * _tmp269 + _tmp1524;
-        let _tmp1531: f64 = -_tmp1528 * _tmp255 + _tmp1529 * _tmp255 + _tmp1530;
-        let _tmp1532: f64 = _tmp277.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp1533: f64 = _tmp1453 * _tmp574;
-        let _tmp1534: f64 = -_tmp1482 - _tmp1483 - _tmp1524 * _tmp347;
-        let _tmp1535: f64 = _tmp1533 * _tmp255 + _tmp1534;
-        let _tmp1536: f64 = _tmp1486 * _tmp177;
-        let _tmp1537: f64 = _tmp149 * _tmp1536;
-        let _tmp1538: f64 = _tmp1489 * _tmp177;
-        let _tmp1539: f64 = _tmp149 * _tmp1538;
-        let _tmp1540: f64 = _tmp1496 * _tmp177;
-        let _tmp1541: f64 = _tmp1493 * _tmp177;
-        let _tmp1542: f64 = _tmp178 * _tmp589;
-        let _tmp1543: f64 =
-            -_tmp1491 * _tmp177 - _tmp1497 * _tmp177 + _tmp1540 + _tmp1541 + _tmp1542;
-        let _tmp1544: f64 = _tmp1536 * _tmp155;
-        let _tmp1545: f64 = _tmp1499 * _tmp177;
-        let _tmp1546: f64 = _tmp1538 * _tmp155;
-        let _tmp1547: f64 = -_tmp1001 * _tmp183 + _tmp278 * _tmp735 - _tmp278 * _tmp741;
-        let _tmp1548: f64 = _tmp149 * _tmp578;
-        let _tmp1549: f64 = _tmp149 * _tmp573;
-        let _tmp1550: f64 = _tmp155 * _tmp578;
-        let _tmp1551: f64 = _tmp155 * _tmp573;
-        let _tmp1552: f64 = _tmp1181 * _tmp1396;
-        let _tmp1553: f64 = _tmp266 * _tmp944;
-        let _tmp1554: f64 = _tmp30 * _tmp946;
-        let _tmp1555: f64 = _tmp1398 * _tmp932;
-        let _tmp1556: f64 = _tmp267 * _tmp295;
-        let _tmp1557: f64 = _tmp1383 * _tmp297;
-        let _tmp1558: f64 = _tmp249 * _tmp288;
-        let _tmp1559: f64 = _tmp1488 * _tmp252;
-        let _tmp1560: f64 = -_tmp1557 - _tmp1558 - _tmp1559;
-        let _tmp1561: f64 = _tmp1404 * _tmp295;
-        let _tmp1562: f64 =
-            _tmp1256 * _tmp255 + _tmp1257 * _tmp255 - _tmp1552 + _tmp1553 + _tmp1554
-                - _tmp1555
-                - _tmp1556
-                - _tmp1560 * _tmp269
-                + _tmp1560
-                + _tmp1561;
-        let _tmp1563: f64 = _tmp1374 * _tmp295;
-        let _tmp1564: f64 = _tmp1563 * _tmp585;
-        let _tmp1565: f64 = _tmp1377 * _tmp932;
-        let _tmp1566: f64 = _tmp1181 * _tmp928;
-        let _tmp1567: f64 = _tmp1566 * _tmp585;
-        let _tmp1568: f64 = _tmp1265 * _tmp255 + _tmp1266 * _tmp255 - _tmp1560 * _tmp347 + _tmp1564
-            - _tmp1565
-            - _tmp1567;
-        let _tmp1569: f64 = _tmp1563 * _tmp580;
-        let _tmp1570: f64 = _tmp1566 * _tmp580;
-        let _tmp1571: f64 = _tmp1390 * _tmp932;
-        let _tmp1572: f64 = _tmp1261 * _tmp255 + _tmp1263 * _tmp255 - _tmp1560 * _tmp340 + _tmp1569
-            - _tmp1570
-            - _tmp1571;
-        let _tmp1573: f64 = _tmp277 * _tmp683;
-        let _tmp1574: f64 = -_tmp1001 * _tmp318
-            - _tmp153
-                * (_tmp1268 * _tmp259
-                    + _tmp135 * _tmp1568
-                    + _tmp142 * _tmp1572
-                    + _tmp149 * _tmp1562
-                    + _tmp1573
-                    + _tmp270 * _tmp681)
-            - _tmp278 * _tmp921
-            + _tmp318 * _tmp597
-            + _tmp75 * (-_tmp155 * _tmp1562 + _tmp157 * _tmp1572);
-        let _tmp1575: f64 = _tmp354 * _tmp578;
-        let _tmp1576: f64 = _tmp155 * _tmp1575;
-        let _tmp1577: f64 = _tmp354 * _tmp573;
-        let _tmp1578: f64 = _tmp155 * _tmp1577;
-        let _tmp1579: f64 = _tmp354 * _tmp584;
-        let _tmp1580: f64 = _tmp149 * _tmp1575;
-        let _tmp1581: f64 = _tmp149 * _tmp1577;
-        let _tmp1582: f64 = _tmp354 * _tmp587;
-        let _tmp1583: f64 = _tmp354 * _tmp590;
-        let _tmp1584: f64 = _tmp354 * _tmp594;
-        let _tmp1585: f64 = _tmp1225 * _tmp259 + _tmp1582 - _tmp1583 + _tmp1584 - _tmp354 * _tmp592;
-        let _tmp1586: f64 = -_tmp278 * _tmp914 + _tmp356 * _tmp597 - _tmp598 * _tmp691;
-        let _tmp1587: f64 = _tmp1489 * _tmp197;
-        let _tmp1588: f64 = _tmp1486 * _tmp197;
-        let _tmp1589: f64 = _tmp1514 - _tmp1515;
-        let _tmp1590: f64 = _tmp1511 - _tmp1587 + _tmp1588 + _tmp1589;
-        let _tmp1591: f64 = -_tmp1519;
-        let _tmp1592: f64 = _tmp1492 * _tmp197;
-        let _tmp1593: f64 = _tmp1518 + _tmp1591 + _tmp1592;
-        let _tmp1594: f64 = _tmp1495 * _tmp197;
-        let _tmp1595: f64 = -_tmp1506 + _tmp1507;
-        let _tmp1596: f64 = _tmp1503 - _tmp1505 + _tmp1594 + _tmp1595;
-        let _tmp1597: f64 = _tmp277 * _tmp621;
-        let _tmp1598: f64 = -_tmp1001 * _tmp203
-            - _tmp1083 * _tmp278
-            - _tmp153
-                * (_tmp1094 * _tmp259
-                    + _tmp135 * _tmp1596
-                    + _tmp142 * _tmp1593
-                    + _tmp149 * _tmp1590
-                    + _tmp1597
-                    + _tmp202 * _tmp591)
-            + _tmp203 * _tmp597
-            + _tmp75 * (-_tmp155 * _tmp1590 + _tmp157 * _tmp1593);
-        let _tmp1599: f64 = -_tmp1523 * _tmp459 + _tmp1525;
-        let _tmp1600: f64 = _tmp1528 * _tmp459 - _tmp1529 * _tmp459 + _tmp1530;
-        let _tmp1601: f64 = _tmp468.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp1602: f64 = -_tmp1533 * _tmp459 + _tmp1534;
-        let _tmp1603: f64 = -_tmp465 * _tmp555 + _tmp469 * _tmp553;
-        let _tmp1604: f64 = _tmp1603 * _tmp558;
-        let _tmp1605: f64 = _tmp1187 * _tmp459;
-        let _tmp1606: f64 = _tmp1512 - _tmp1513 + _tmp1589 - _tmp1605;
-        let _tmp1607: f64 = _tmp1191 * _tmp459;
-        let _tmp1608: f64 = -_tmp1520 + _tmp1591 - _tmp1607;
-        let _tmp1609: f64 = _tmp1183 * _tmp459;
-        let _tmp1610: f64 = _tmp1180 * _tmp459;
-        let _tmp1611: f64 = -_tmp1504 + _tmp1595 - _tmp1609 + _tmp1610;
-        let _tmp1612: f64 = _tmp468 * _tmp752;
-        let _tmp1613: f64 = -_tmp1135 * _tmp469 + _tmp150 * _tmp641
-            - _tmp150 * _tmp643
-            - _tmp153
-                * (_tmp135 * _tmp1611
-                    + _tmp142 * _tmp1608
-                    + _tmp147 * _tmp637
-                    + _tmp149 * _tmp1606
-                    + _tmp1612
-                    + _tmp461 * _tmp751)
-            + _tmp75 * (-_tmp155 * _tmp1606 + _tmp157 * _tmp1608);
-        let _tmp1614: f64 =
-            -_tmp472 * _tmp767 + _tmp472 * _tmp768 + _tmp537 * _tmp765 - _tmp537 * _tmp766;
-        let _tmp1615: f64 =
-            -_tmp472 * _tmp762 - _tmp472 * _tmp763 - _tmp537 * _tmp758 - _tmp537 * _tmp760;
-        let _tmp1616: f64 =
-            -_tmp472 * _tmp758 + _tmp472 * _tmp760 - _tmp537 * _tmp762 + _tmp537 * _tmp763;
-        let _tmp1617: f64 =
-            _tmp472 * _tmp765 + _tmp472 * _tmp766 - _tmp537 * _tmp767 - _tmp537 * _tmp768;
-        let _tmp1618: f64 = _tmp1430 - _tmp266;
-        let _tmp1619: f64 = _tmp1412 + _tmp1433 + _tmp1434 + _tmp1435;
-        let _tmp1620: f64 = _tmp1619 * x[4];
-        let _tmp1621: f64 = _tmp1620 + _tmp459;
-        let _tmp1622: f64 = _tmp1246 * _tmp459 + _tmp1247 * _tmp459 + _tmp1439 - _tmp1440
-            + _tmp1441
-            - _tmp1442
-            - _tmp1443
-            + _tmp1619;
-        let _tmp1623: f64 = _tmp1429 + _tmp1618 * _tmp315 - _tmp1621 * _tmp60 + _tmp1622;
-        let _tmp1624: f64 = _tmp1238 * _tmp459 + _tmp1240 * _tmp459 + _tmp1448 - _tmp1450;
-        let _tmp1625: f64 = _tmp1447 + _tmp1618 * _tmp313 - _tmp1621 * _tmp58 + _tmp1624;
-        let _tmp1626: f64 = _tmp1242 * _tmp459 + _tmp1244 * _tmp459 + _tmp1455 - _tmp1456;
-        let _tmp1627: f64 = _tmp1454 + _tmp1618 * _tmp309 - _tmp1621 * _tmp64 + _tmp1626;
-        let _tmp1628: f64 = _tmp405 * _tmp635;
-        let _tmp1629: f64 = _tmp1160 * _tmp399 + _tmp1628 + _tmp463 * _tmp805;
-        let _tmp1630: f64 = -_tmp1254 * _tmp469 + _tmp469 * _tmp810 - _tmp642 * _tmp811;
-        let _tmp1631: f64 = _tmp80 * _tmp818;
-        let _tmp1632: f64 = _tmp1384 + _tmp1385 + _tmp1386;
-        let _tmp1633: f64 = _tmp1164 * _tmp459 + _tmp1397 + _tmp1399 - _tmp1401 - _tmp1402
-            + _tmp1403
-            - _tmp1405
-            - _tmp1632 * _tmp269
-            + _tmp1632
-            + _tmp459 * _tmp798;
-        let _tmp1634: f64 =
-            _tmp1168 * _tmp459 + _tmp1391 + _tmp1392 - _tmp1393 - _tmp1632 * _tmp340
-                + _tmp459 * _tmp795;
-        let _tmp1635: f64 = _tmp468 * _tmp723;
-        let _tmp1636: f64 = _tmp1171 * _tmp459 - _tmp1376 + _tmp1378 + _tmp1388
-            - _tmp1632 * _tmp347
-            + _tmp459 * _tmp802;
-        let _tmp1637: f64 = -_tmp1049 * _tmp469
-            - _tmp153
-                * (_tmp135 * _tmp1636
-                    + _tmp142 * _tmp1634
-                    + _tmp149 * _tmp1633
-                    + _tmp1635
-                    + _tmp440 * _tmp637
-                    + _tmp461 * _tmp722)
-            + _tmp441 * _tmp641
-            - _tmp441 * _tmp643
-            + _tmp75 * (-_tmp155 * _tmp1633 + _tmp157 * _tmp1634);
-        let _tmp1638: f64 = _tmp1508 - _tmp1594 + _tmp1609 - _tmp1610;
-        let _tmp1639: f64 = _tmp468 * _tmp621;
-        let _tmp1640: f64 = _tmp1516 + _tmp1587 - _tmp1588 + _tmp1605;
-        let _tmp1641: f64 = _tmp1519 - _tmp1592 + _tmp1607;
-        let _tmp1642: f64 = -_tmp1083 * _tmp469
-            - _tmp153
-                * (_tmp1094 * _tmp461
-                    + _tmp135 * _tmp1638
-                    + _tmp142 * _tmp1641
-                    + _tmp149 * _tmp1640
-                    + _tmp1639
-                    + _tmp202 * _tmp637)
-            - _tmp203 * _tmp643
-            + _tmp469 * _tmp627
-            + _tmp75 * (-_tmp155 * _tmp1640 + _tmp157 * _tmp1641);
-        let _tmp1643: f64 = -_tmp1499;
-        let _tmp1644: f64 = _tmp330 * _tmp635;
-        let _tmp1645: f64 = _tmp181 * _tmp637;
-        let _tmp1646: f64 = _tmp1160 * _tmp179;
-        let _tmp1647: f64 = -_tmp1493 - _tmp1496 + _tmp1644 - _tmp1645 - _tmp1646;
-        let _tmp1648: f64 = _tmp331 * _tmp641 - _tmp331 * _tmp643 - _tmp335 * _tmp818;
-        let _tmp1649: f64 = _tmp1557 + _tmp1558 + _tmp1559;
-        let _tmp1650: f64 =
-            _tmp1256 * _tmp459 + _tmp1257 * _tmp459 + _tmp1552 - _tmp1553 - _tmp1554
-                + _tmp1555
-                + _tmp1556
-                - _tmp1561
-                - _tmp1649 * _tmp269
-                + _tmp1649;
-        let _tmp1651: f64 =
-            _tmp1265 * _tmp459 + _tmp1266 * _tmp459 - _tmp1564 + _tmp1565 + _tmp1567
-                - _tmp1649 * _tmp347;
-        let _tmp1652: f64 =
-            _tmp1261 * _tmp459 + _tmp1263 * _tmp459 - _tmp1569 + _tmp1570 + _tmp1571
-                - _tmp1649 * _tmp340;
-        let _tmp1653: f64 = _tmp468 * _tmp683;
-        let _tmp1654: f64 = -_tmp153
-            * (_tmp1268 * _tmp461
-                + _tmp135 * _tmp1651
-                + _tmp142 * _tmp1652
-                + _tmp149 * _tmp1650
-                + _tmp1653
-                + _tmp463 * _tmp681)
-            - _tmp318 * _tmp643
-            + _tmp469 * _tmp687
-            - _tmp469 * _tmp921
-            + _tmp75 * (-_tmp155 * _tmp1650 + _tmp157 * _tmp1652);
-        let _tmp1655: f64 = _tmp535 * _tmp75;
-        let _tmp1656: f64 = _tmp178 * _tmp635;
-        let _tmp1657: f64 =
-            -_tmp1540 - _tmp1541 - _tmp1645 * _tmp177 - _tmp1646 * _tmp177 + _tmp1656;
-        let _tmp1658: f64 = -_tmp1545;
-        let _tmp1659: f64 = -_tmp183 * _tmp643 - _tmp191 * _tmp818 + _tmp469 * _tmp735;
-        let _tmp1660: f64 = -_tmp1579;
-        let _tmp1661: f64 = _tmp354 * _tmp636;
-        let _tmp1662: f64 = _tmp1225 * _tmp461 - _tmp1582 - _tmp1584 - _tmp1661 - _tmp354 * _tmp638;
-        let _tmp1663: f64 = _tmp356 * _tmp641 - _tmp356 * _tmp643 - _tmp469 * _tmp914;
-        let _tmp1664: f64 = -_tmp1410 + _tmp1411;
-        let _tmp1665: f64 = _tmp1664 * _tmp340;
-        let _tmp1666: f64 = _tmp1415 - _tmp1416 - _tmp1664 * _tmp269 + _tmp1664;
-        let _tmp1667: f64 = -_tmp155 * _tmp1666;
-        let _tmp1668: f64 = _tmp1664 * _tmp347;
-        let _tmp1669: f64 = _tmp1153 * _tmp339;
-        let _tmp1670: f64 = -_tmp1161 * _tmp339 + _tmp149 * _tmp1666 - _tmp1669 + _tmp463 * _tmp789;
-        let _tmp1671: f64 = -_tmp1215 * _tmp469 + _tmp350 * _tmp641 - _tmp350 * _tmp643;
-        let _tmp1672: f64 = _tmp1614 * x[8] + _tmp1615 * x[9] + _tmp1616 * x[6] + _tmp1617 * x[7];
-        let _tmp1673: f64 = 4_f64 * _tmp327;
-        let _tmp1674: f64 = _tmp1673 * x[7];
-        let _tmp1675: f64 = -_tmp548 * _tmp96;
-        let _tmp1676: f64 = _tmp327 * _tmp781;
-        let _tmp1677: f64 = 2_f64 * _tmp1676;
-        let _tmp1678: f64 = _tmp327 * _tmp630;
-        let _tmp1679: f64 = 2_f64 * _tmp1678;
-        let _tmp1680: f64 = (1_f64 / 2_f64) * x[10] * x[6] - (1_f64 / 2_f64) * x[11] * x[9]
-            + (1_f64 / 2_f64) * x[12] * x[8];
-        let _tmp1681: f64 = _tmp111 * _tmp337;
-        let _tmp1682: f64 = _tmp121 * x[5];
-        let _tmp1683: f64 = 2_f64 * _tmp1682;
-        let _tmp1684: f64 = _tmp1683 * _tmp57;
-        let _tmp1685: f64 = _tmp2 * _tmp574;
-        let _tmp1686: f64 = _tmp1685 * _tmp197;
-        let _tmp1687: f64 = _tmp117 * x[5];
-        let _tmp1688: f64 = _tmp12 * _tmp128 * _tmp1687;
-        let _tmp1689: f64 = _tmp13.powf((2_f64 / 1_f64));
-        let _tmp1690: f64 = _tmp1689 * _tmp823;
-        let _tmp1691: f64 = _tmp1088 * _tmp1690 * _tmp2 * p[9].powf((3_f64 / 1_f64));
-        let _tmp1692: f64 = _tmp128 * _tmp65;
-        let _tmp1693: f64 = _tmp1088 * _tmp127;
-        let _tmp1694: f64 = _tmp124 * _tmp18;
-        let _tmp1695: f64 = 2_f64 * _tmp1694;
-        let _tmp1696: f64 = _tmp112 * _tmp1695;
-        let _tmp1697: f64 = _tmp1689 * _tmp1696 * _tmp49;
-        let _tmp1698: f64 = _tmp11 * _tmp1689 * _tmp965 * p[9];
-        let _tmp1699: f64 = _tmp125 * _tmp129;
-        let _tmp1700: f64 = 4_f64 * _tmp12 * _tmp16;
-        let _tmp1701: f64 = -_tmp1693 + _tmp1697 + _tmp1698 - _tmp1699 - _tmp1700;
-        let _tmp1702: f64 = 2_f64 * _tmp1687 * _tmp1689;
-        let _tmp1703: f64 =
-            -_tmp132 * _tmp1701 - _tmp1688 - _tmp1691 + _tmp1692 + _tmp1701 + _tmp1702;
-        let _tmp1704: f64 = _tmp1089 * _tmp1686 - _tmp1684 * _tmp197 + _tmp1703;
-        let _tmp1705: f64 = _tmp197 * _tmp574;
-        let _tmp1706: f64 = _tmp1190 * _tmp304;
-        let _tmp1707: f64 = _tmp128 * x[5];
-        let _tmp1708: f64 = _tmp136 * _tmp1707 * _tmp7;
-        let _tmp1709: f64 = _tmp112 * _tmp1690 * _tmp304;
-        let _tmp1710: f64 = _tmp1709 * _tmp35;
-        let _tmp1711: f64 = -_tmp1701 * _tmp179 - _tmp1708 - _tmp1710;
-        let _tmp1712: f64 = _tmp1705 * _tmp1706 + _tmp1711;
-        let _tmp1713: f64 = _tmp198.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp1714: f64 = _tmp1186 * _tmp304;
-        let _tmp1715: f64 = _tmp1709 * _tmp21;
-        let _tmp1716: f64 = _tmp1707 * _tmp21 * _tmp238;
-        let _tmp1717: f64 = -_tmp1701 * _tmp181 - _tmp1715 - _tmp1716;
-        let _tmp1718: f64 = _tmp1705 * _tmp1714 + _tmp1717;
-        let _tmp1719: f64 = _tmp558 * (_tmp203 * _tmp553 - _tmp207 * _tmp555);
-        let _tmp1720: f64 = _tmp574 * _tmp615;
-        let _tmp1721: f64 = _tmp1720 * _tmp35;
-        let _tmp1722: f64 = _tmp1721 * _tmp427;
-        let _tmp1723: f64 = 2_f64 * _tmp48;
-        let _tmp1724: f64 = _tmp1723 * _tmp821;
-        let _tmp1725: f64 = _tmp1724 * _tmp433;
-        let _tmp1726: f64 = _tmp113 * _tmp615;
-        let _tmp1727: f64 = _tmp1726 * _tmp35;
-        let _tmp1728: f64 = _tmp1725 * _tmp1727;
-        let _tmp1729: f64 = _tmp1190 * _tmp929;
-        let _tmp1730: f64 = _tmp1695 * _tmp609;
-        let _tmp1731: f64 = _tmp1379 * _tmp1730;
-        let _tmp1732: f64 = _tmp125 * _tmp607;
-        let _tmp1733: f64 = _tmp11 * _tmp128;
-        let _tmp1734: f64 = _tmp1733 * _tmp675;
-        let _tmp1735: f64 = -_tmp1731 - _tmp1732 - _tmp1734;
-        let _tmp1736: f64 = _tmp1167 * x[5];
-        let _tmp1737: f64 = _tmp1722 - _tmp1728 - _tmp1729 - _tmp1735 * _tmp179
-            + _tmp1736 * _tmp197
-            + _tmp197 * _tmp679;
-        let _tmp1738: f64 = _tmp1726 * _tmp21;
-        let _tmp1739: f64 = _tmp1725 * _tmp1738;
-        let _tmp1740: f64 = _tmp1186 * _tmp929;
-        let _tmp1741: f64 = _tmp718 * x[5];
-        let _tmp1742: f64 = _tmp1720 * _tmp21;
-        let _tmp1743: f64 = _tmp1742 * _tmp427;
-        let _tmp1744: f64 = -_tmp1735 * _tmp181 - _tmp1739 - _tmp1740
-            + _tmp1741 * _tmp197
-            + _tmp1743
-            + _tmp197 * _tmp672;
-        let _tmp1745: f64 = _tmp198 * _tmp723;
-        let _tmp1746: f64 = _tmp14 * _tmp296;
-        let _tmp1747: f64 = _tmp1030 * _tmp1746;
-        let _tmp1748: f64 = _tmp121 * _tmp434;
-        let _tmp1749: f64 = _tmp610 * _tmp928 * x[3];
-        let _tmp1750: f64 = _tmp55 * _tmp712;
-        let _tmp1751: f64 = _tmp122 * _tmp427;
-        let _tmp1752: f64 = _tmp1182 * x[5];
-        let _tmp1753: f64 = _tmp1752 * _tmp427;
-        let _tmp1754: f64 = _tmp1089 * x[5];
-        let _tmp1755: f64 = _tmp1028 * _tmp1754;
-        let _tmp1756: f64 = -_tmp132 * _tmp1735 + _tmp1735 + _tmp1747 + _tmp1748 - _tmp1749
-            + _tmp1750 * _tmp197
-            - _tmp1751
-            + _tmp1753
-            - _tmp1755
-            + _tmp197 * _tmp674;
-        let _tmp1757: f64 = -_tmp1049 * _tmp203
-            - _tmp1176 * _tmp624
-            - _tmp153
-                * (_tmp135 * _tmp1756
-                    + _tmp142 * _tmp1737
-                    + _tmp149 * _tmp1744
-                    + _tmp1745
-                    + _tmp200 * _tmp722
-                    + _tmp202 * _tmp729)
-            + _tmp441 * _tmp627
-            + _tmp75 * (-_tmp155 * _tmp1744 + _tmp157 * _tmp1737);
-        let _tmp1758: f64 = _tmp1186 * _tmp1566;
-        let _tmp1759: f64 = _tmp1742 * _tmp389;
-        let _tmp1760: f64 = _tmp1109 * _tmp1730;
-        let _tmp1761: f64 = _tmp1179 * _tmp125;
-        let _tmp1762: f64 = _tmp11 * _tmp13 * _tmp301 * _tmp54;
-        let _tmp1763: f64 = -_tmp1760 - _tmp1761 - _tmp1762;
-        let _tmp1764: f64 = _tmp799 * x[5];
-        let _tmp1765: f64 = _tmp1724 * _tmp398;
-        let _tmp1766: f64 = _tmp1738 * _tmp1765;
-        let _tmp1767: f64 = _tmp1256 * _tmp197 - _tmp1758 + _tmp1759 - _tmp1763 * _tmp181
-            + _tmp1764 * _tmp197
-            - _tmp1766;
-        let _tmp1768: f64 = _tmp1239 * x[5];
-        let _tmp1769: f64 = _tmp1727 * _tmp1765;
-        let _tmp1770: f64 = _tmp1190 * _tmp1566;
-        let _tmp1771: f64 = _tmp1449 * _tmp1720;
-        let _tmp1772: f64 =
-            _tmp1263 * _tmp197 - _tmp1763 * _tmp179 + _tmp1768 * _tmp197 - _tmp1769 - _tmp1770
-                + _tmp1771;
-        let _tmp1773: f64 = _tmp1566 * _tmp609;
-        let _tmp1774: f64 = _tmp1752 * _tmp389;
-        let _tmp1775: f64 = _tmp1114 * _tmp1754;
-        let _tmp1776: f64 = _tmp1106 * _tmp1746;
-        let _tmp1777: f64 = _tmp55 * _tmp793;
-        let _tmp1778: f64 = _tmp121 * _tmp400;
-        let _tmp1779: f64 = _tmp1118 * _tmp121;
-        let _tmp1780: f64 =
-            _tmp1265 * _tmp197 - _tmp132 * _tmp1763 + _tmp1763 - _tmp1773 + _tmp1774 - _tmp1775
-                + _tmp1776
-                + _tmp1777 * _tmp197
-                + _tmp1778
-                - _tmp1779;
-        let _tmp1781: f64 = _tmp405 * _tmp621;
-        let _tmp1782: f64 = -_tmp1254 * _tmp203
-            - _tmp153
-                * (_tmp1094 * _tmp399
-                    + _tmp135 * _tmp1780
-                    + _tmp142 * _tmp1772
-                    + _tmp149 * _tmp1767
-                    + _tmp1781
-                    + _tmp202 * _tmp805)
-            + _tmp406 * _tmp627
-            - _tmp624 * _tmp811
-            + _tmp75 * (-_tmp155 * _tmp1767 + _tmp157 * _tmp1772);
-        let _tmp1783: f64 = 2_f64 * _tmp15;
-        let _tmp1784: f64 = _tmp1694 * _tmp1783;
-        let _tmp1785: f64 = _tmp1784 * _tmp284;
-        let _tmp1786: f64 = _tmp125 * _tmp1682;
-        let _tmp1787: f64 = _tmp1733 * _tmp55;
-        let _tmp1788: f64 = _tmp129 - _tmp1785 - _tmp1786 - _tmp1787;
-        let _tmp1789: f64 = _tmp1788 * x[5];
-        let _tmp1790: f64 = _tmp1789 + _tmp197;
-        let _tmp1791: f64 = _tmp1746 * _tmp304;
-        let _tmp1792: f64 = _tmp121 - _tmp1791;
-        let _tmp1793: f64 = _tmp1714 * _tmp927;
-        let _tmp1794: f64 = _tmp669 * x[5];
-        let _tmp1795: f64 = _tmp304 * _tmp716;
-        let _tmp1796: f64 = _tmp1724 * _tmp308;
-        let _tmp1797: f64 = _tmp1738 * _tmp1796;
-        let _tmp1798: f64 = _tmp1742 * _tmp295;
-        let _tmp1799: f64 = _tmp1794 * _tmp197 + _tmp1795 * _tmp197 - _tmp1797 + _tmp1798;
-        let _tmp1800: f64 = -_tmp1790 * _tmp60 + _tmp1792 * _tmp315 - _tmp1793 + _tmp1799;
-        let _tmp1801: f64 = _tmp1706 * _tmp927;
-        let _tmp1802: f64 = _tmp1721 * _tmp295;
-        let _tmp1803: f64 = _tmp1260 * x[5];
-        let _tmp1804: f64 = _tmp1727 * _tmp1796;
-        let _tmp1805: f64 = _tmp1237 * _tmp304;
-        let _tmp1806: f64 = _tmp1802 + _tmp1803 * _tmp197 - _tmp1804 + _tmp1805 * _tmp197;
-        let _tmp1807: f64 = -_tmp1790 * _tmp58 + _tmp1792 * _tmp313 - _tmp1801 + _tmp1806;
-        let _tmp1808: f64 = _tmp1089 * _tmp2 * _tmp927;
-        let _tmp1809: f64 = _tmp121 * _tmp944;
-        let _tmp1810: f64 = _tmp14 * _tmp946;
-        let _tmp1811: f64 = _tmp306 * _tmp57;
-        let _tmp1812: f64 = _tmp122 * _tmp295;
-        let _tmp1813: f64 = _tmp55 * _tmp668;
-        let _tmp1814: f64 = _tmp1752 * _tmp295;
-        let _tmp1815: f64 = _tmp1754 * _tmp932;
-        let _tmp1816: f64 = _tmp1788 + _tmp1809 + _tmp1810 + _tmp1811 * _tmp197 - _tmp1812
-            + _tmp1813 * _tmp197
-            + _tmp1814
-            - _tmp1815;
-        let _tmp1817: f64 = -_tmp1790 * _tmp64 + _tmp1792 * _tmp309 - _tmp1808 + _tmp1816;
-        let _tmp1818: f64 = _tmp198 * _tmp683;
-        let _tmp1819: f64 = _tmp1094 * _tmp314 + _tmp1818 + _tmp202 * _tmp681;
-        let _tmp1820: f64 = -_tmp1083 * _tmp318 - _tmp203 * _tmp921 + _tmp318 * _tmp627;
-        let _tmp1821: f64 = _tmp354 * _tmp611;
-        let _tmp1822: f64 = _tmp135 * _tmp1821;
-        let _tmp1823: f64 = _tmp354 * _tmp608;
-        let _tmp1824: f64 = _tmp135 * _tmp1823;
-        let _tmp1825: f64 = _tmp354 * _tmp618;
-        let _tmp1826: f64 = _tmp354 * _tmp620;
-        let _tmp1827: f64 = _tmp354 * _tmp622;
-        let _tmp1828: f64 = _tmp1094 * _tmp355 + _tmp1825 + _tmp1826 - _tmp1827 - _tmp354 * _tmp614;
-        let _tmp1829: f64 = _tmp354 * _tmp625;
-        let _tmp1830: f64 = _tmp354 * _tmp626;
-        let _tmp1831: f64 = -_tmp203 * _tmp914 + _tmp356 * _tmp627 - _tmp624 * _tmp691
-            + _tmp75 * (_tmp1829 - _tmp1830);
-        let _tmp1832: f64 =
-            -_tmp210 * _tmp762 - _tmp210 * _tmp763 - _tmp517 * _tmp758 - _tmp517 * _tmp760;
-        let _tmp1833: f64 =
-            -_tmp210 * _tmp767 + _tmp210 * _tmp768 + _tmp517 * _tmp765 - _tmp517 * _tmp766;
-        let _tmp1834: f64 =
-            -_tmp210 * _tmp758 + _tmp210 * _tmp760 - _tmp517 * _tmp762 + _tmp517 * _tmp763;
-        let _tmp1835: f64 =
-            _tmp210 * _tmp765 + _tmp210 * _tmp766 - _tmp517 * _tmp767 - _tmp517 * _tmp768;
-        let _tmp1836: f64 = _tmp1693 - _tmp1697 - _tmp1698 + _tmp1699 + _tmp1700;
-        let _tmp1837: f64 = _tmp131 * _tmp1685;
-        let _tmp1838: f64 =
-            -_tmp1186 * _tmp1686 + _tmp1186 * _tmp1837 + _tmp1715 + _tmp1716 - _tmp181 * _tmp1836;
-        let _tmp1839: f64 =
-            -_tmp1190 * _tmp1686 + _tmp1190 * _tmp1837 + _tmp1708 + _tmp1710 - _tmp179 * _tmp1836;
-        let _tmp1840: f64 = _tmp1682 * _tmp57;
-        let _tmp1841: f64 = _tmp1685 * _tmp609;
-        let _tmp1842: f64 =
-            -_tmp131 * _tmp1840 + _tmp131 * _tmp1841 - _tmp132 * _tmp1836 + _tmp1688 + _tmp1691
-                - _tmp1692
-                - _tmp1702
-                + _tmp1836
-                + _tmp1840 * _tmp197
-                - _tmp1841 * _tmp197;
-        let _tmp1843: f64 = _tmp133 * _tmp621;
-        let _tmp1844: f64 = -_tmp1083 * _tmp150 - _tmp1135 * _tmp203 + _tmp150 * _tmp627
-            - _tmp153
-                * (_tmp135 * _tmp1842
-                    + _tmp142 * _tmp1839
-                    + _tmp147 * _tmp613
-                    + _tmp149 * _tmp1838
-                    + _tmp1843
-                    + _tmp200 * _tmp751)
-            + _tmp75 * (-_tmp155 * _tmp1838 + _tmp157 * _tmp1839);
-        let _tmp1845: f64 = _tmp203 * _tmp603;
-        let _tmp1846: f64 = _tmp1685 * _tmp177;
-        let _tmp1847: f64 = _tmp1190 * _tmp1846;
-        let _tmp1848: f64 = _tmp142 * _tmp1847;
-        let _tmp1849: f64 = -_tmp129;
-        let _tmp1850: f64 = _tmp1784 + _tmp1849;
-        let _tmp1851: f64 = _tmp179 * _tmp1850;
-        let _tmp1852: f64 = _tmp1186 * _tmp1846;
-        let _tmp1853: f64 = _tmp149 * _tmp1852;
-        let _tmp1854: f64 = _tmp181 * _tmp1850;
-        let _tmp1855: f64 = _tmp177 * _tmp1841;
-        let _tmp1856: f64 = _tmp177 * _tmp1840;
-        let _tmp1857: f64 = -_tmp132 * _tmp1850 + _tmp1850 + _tmp1855 - _tmp1856;
-        let _tmp1858: f64 = _tmp178 * _tmp621;
-        let _tmp1859: f64 = _tmp1094 * _tmp179;
-        let _tmp1860: f64 = _tmp181 * _tmp613;
-        let _tmp1861: f64 = _tmp135 * _tmp1857 - _tmp177 * _tmp1859 - _tmp177 * _tmp1860 + _tmp1858;
-        let _tmp1862: f64 = _tmp155 * _tmp1852;
-        let _tmp1863: f64 = _tmp157 * _tmp1847;
-        let _tmp1864: f64 = -_tmp185 * _tmp207 + _tmp203 * _tmp735 - _tmp203 * _tmp741;
-        let _tmp1865: f64 = _tmp1180 * _tmp135;
-        let _tmp1866: f64 = _tmp1183 * _tmp135;
-        let _tmp1867: f64 = _tmp1183 * _tmp339;
-        let _tmp1868: f64 = _tmp135 * _tmp1867;
-        let _tmp1869: f64 = _tmp1180 * _tmp339;
-        let _tmp1870: f64 = _tmp135 * _tmp1869;
-        let _tmp1871: f64 = _tmp1192 * _tmp339;
-        let _tmp1872: f64 = _tmp1207 * _tmp339;
-        let _tmp1873: f64 = _tmp1188 * _tmp339;
-        let _tmp1874: f64 =
-            -_tmp1206 * _tmp339 + _tmp1871 - _tmp1872 + _tmp1873 + _tmp202 * _tmp789;
-        let _tmp1875: f64 = _tmp1195 * _tmp339;
-        let _tmp1876: f64 = _tmp1196 * _tmp339;
-        let _tmp1877: f64 = -_tmp1215 * _tmp203 + _tmp350 * _tmp627 - _tmp624 * _tmp785
-            + _tmp75 * (_tmp1875 - _tmp1876);
-        let _tmp1878: f64 = _tmp1832 * x[9] + _tmp1833 * x[8] + _tmp1834 * x[6] + _tmp1835 * x[7];
-        let _tmp1879: f64 = _tmp515 * _tmp75;
-        let _tmp1880: f64 = _tmp1186 * _tmp1685;
-        let _tmp1881: f64 = _tmp149 * _tmp1880;
-        let _tmp1882: f64 = _tmp1190 * _tmp1685;
-        let _tmp1883: f64 = _tmp142 * _tmp1882;
-        let _tmp1884: f64 = _tmp330 * _tmp621;
-        let _tmp1885: f64 = -_tmp1840 + _tmp1841;
-        let _tmp1886: f64 = _tmp155 * _tmp1880;
-        let _tmp1887: f64 = _tmp157 * _tmp1882;
-        let _tmp1888: f64 = -_tmp1083 * _tmp331
-            - _tmp153 * (_tmp135 * _tmp1885 - _tmp1859 - _tmp1860 + _tmp1881 + _tmp1883 + _tmp1884)
-            - _tmp203 * _tmp744
-            + _tmp331 * _tmp627
-            + _tmp75 * (-_tmp1886 + _tmp1887);
-        let _tmp1889: f64 = _tmp135 * _tmp608;
-        let _tmp1890: f64 = _tmp135 * _tmp611;
-        let _tmp1891: f64 = _tmp860 - _tmp863;
-        let _tmp1892: f64 = _tmp183 * _tmp553 - _tmp191 * _tmp555;
-        let _tmp1893: f64 = _tmp1892 * _tmp558;
-        let _tmp1894: f64 = -_tmp860 + _tmp863;
-        let _tmp1895: f64 = _tmp177 * _tmp1794;
-        let _tmp1896: f64 = _tmp1695 * _tmp284;
-        let _tmp1897: f64 = -_tmp1682 - _tmp1896;
-        let _tmp1898: f64 = _tmp1897 * x[5];
-        let _tmp1899: f64 = _tmp177 + _tmp1898;
-        let _tmp1900: f64 = _tmp177 * _tmp1795;
-        let _tmp1901: f64 = _tmp1895 - _tmp1899 * _tmp60 + _tmp1900;
-        let _tmp1902: f64 = _tmp177 * _tmp1805;
-        let _tmp1903: f64 = _tmp177 * _tmp1803;
-        let _tmp1904: f64 = -_tmp1899 * _tmp58 + _tmp1902 + _tmp1903;
-        let _tmp1905: f64 = _tmp177 * _tmp1811 + _tmp177 * _tmp1813 + _tmp1897;
-        let _tmp1906: f64 = -_tmp1899 * _tmp64 + _tmp1905;
-        let _tmp1907: f64 = _tmp178 * _tmp683;
-        let _tmp1908: f64 = _tmp1268 * _tmp179;
-        let _tmp1909: f64 = _tmp181 * _tmp681;
-        let _tmp1910: f64 = -_tmp177 * _tmp1908 - _tmp177 * _tmp1909 + _tmp1907;
-        let _tmp1911: f64 = -_tmp185 * _tmp322 + _tmp318 * _tmp735 - _tmp318 * _tmp741;
-        let _tmp1912: f64 =
-            -_tmp194 * _tmp767 + _tmp194 * _tmp768 + _tmp497 * _tmp765 - _tmp497 * _tmp766;
-        let _tmp1913: f64 =
-            -_tmp194 * _tmp762 - _tmp194 * _tmp763 - _tmp497 * _tmp758 - _tmp497 * _tmp760;
-        let _tmp1914: f64 =
-            -_tmp194 * _tmp758 + _tmp194 * _tmp760 - _tmp497 * _tmp762 + _tmp497 * _tmp763;
-        let _tmp1915: f64 =
-            _tmp194 * _tmp765 + _tmp194 * _tmp766 - _tmp497 * _tmp767 - _tmp497 * _tmp768;
-        let _tmp1916: f64 = _tmp1847 - _tmp1851;
-        let _tmp1917: f64 = _tmp1852 - _tmp1854;
-        let _tmp1918: f64 = _tmp1211 * _tmp1685;
-        let _tmp1919: f64 = _tmp1685 * _tmp261 * _tmp692;
-        let _tmp1920: f64 = _tmp178 * _tmp745;
-        let _tmp1921: f64 = -_tmp153 * (_tmp177 * _tmp1918 + _tmp177 * _tmp1919 + _tmp1920)
-            - _tmp185 * _tmp335
-            - _tmp191 * _tmp333
-            + _tmp331 * _tmp735;
-        let _tmp1922: f64 = _tmp1104 * _tmp184;
-        let _tmp1923: f64 = _tmp177 * _tmp672;
-        let _tmp1924: f64 = -_tmp1695 * _tmp675 - _tmp607;
-        let _tmp1925: f64 = _tmp181 * _tmp1924;
-        let _tmp1926: f64 = _tmp1741 * _tmp177;
-        let _tmp1927: f64 = _tmp1923 - _tmp1925 + _tmp1926;
-        let _tmp1928: f64 = _tmp179 * _tmp1924;
-        let _tmp1929: f64 = _tmp1736 * _tmp177;
-        let _tmp1930: f64 = _tmp177 * _tmp679;
-        let _tmp1931: f64 = -_tmp1928 + _tmp1929 + _tmp1930;
-        let _tmp1932: f64 = -_tmp132 * _tmp1924 + _tmp1750 * _tmp177 + _tmp177 * _tmp674 + _tmp1924;
-        let _tmp1933: f64 = _tmp178 * _tmp723;
-        let _tmp1934: f64 = _tmp181 * _tmp729;
-        let _tmp1935: f64 = _tmp179 * _tmp722;
-        let _tmp1936: f64 = _tmp135 * _tmp1932 - _tmp177 * _tmp1934 - _tmp177 * _tmp1935 + _tmp1933;
-        let _tmp1937: f64 = -_tmp185 * _tmp445 + _tmp441 * _tmp735 - _tmp441 * _tmp741;
-        let _tmp1938: f64 = _tmp62 * p[0];
-        let _tmp1939: f64 = 4_f64 * _tmp1938;
-        let _tmp1940: f64 = _tmp177.powf((2_f64 / 1_f64));
-        let _tmp1941: f64 = -_tmp132 * _tmp1695 + _tmp1695;
-        let _tmp1942: f64 = 4_f64 * _tmp59;
-        let _tmp1943: f64 = _tmp1942 * p[0];
-        let _tmp1944: f64 = _tmp178.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp1945: f64 = _tmp1536 - _tmp1538;
-        let _tmp1946: f64 = _tmp354 * _tmp740;
-        let _tmp1947: f64 = _tmp354 * _tmp738;
-        let _tmp1948: f64 = _tmp1225 * _tmp179;
-        let _tmp1949: f64 = -_tmp153 * (_tmp177 * _tmp1946 - _tmp177 * _tmp1948 - _tmp1947)
-            - _tmp183 * _tmp914
-            - _tmp191 * _tmp915
-            + _tmp356 * _tmp735;
-        let _tmp1950: f64 = _tmp495 * _tmp75;
-        let _tmp1951: f64 = _tmp1273 * _tmp339;
-        let _tmp1952: f64 = _tmp181 * _tmp789;
-        let _tmp1953: f64 = -_tmp153 * (_tmp1274 * _tmp339 - _tmp177 * _tmp1952 - _tmp1951)
-            - _tmp185 * _tmp345
-            + _tmp350 * _tmp735
-            - _tmp350 * _tmp741;
-        let _tmp1954: f64 = -_tmp1179 - _tmp1243 * _tmp1695;
-        let _tmp1955: f64 = _tmp181 * _tmp1954;
-        let _tmp1956: f64 = _tmp1256 * _tmp177;
-        let _tmp1957: f64 = _tmp1764 * _tmp177;
-        let _tmp1958: f64 = -_tmp1955 + _tmp1956 + _tmp1957;
-        let _tmp1959: f64 = _tmp1263 * _tmp177;
-        let _tmp1960: f64 = _tmp1768 * _tmp177;
-        let _tmp1961: f64 = _tmp179 * _tmp1954;
-        let _tmp1962: f64 = _tmp1959 + _tmp1960 - _tmp1961;
-        let _tmp1963: f64 = _tmp405 * _tmp737;
-        let _tmp1964: f64 = _tmp1265 * _tmp177 - _tmp132 * _tmp1954 + _tmp177 * _tmp1777 + _tmp1954;
-        let _tmp1965: f64 = _tmp1249 * _tmp179;
-        let _tmp1966: f64 = _tmp181 * _tmp805;
-        let _tmp1967: f64 = _tmp135 * _tmp1964 - _tmp177 * _tmp1965 - _tmp177 * _tmp1966 + _tmp1963;
-        let _tmp1968: f64 = -_tmp185 * _tmp410 + _tmp406 * _tmp735 - _tmp406 * _tmp741;
-        let _tmp1969: f64 = _tmp129 - _tmp1784;
-        let _tmp1970: f64 = _tmp179 * _tmp1969;
-        let _tmp1971: f64 = -_tmp1847 - _tmp1970;
-        let _tmp1972: f64 = _tmp181 * _tmp1969;
-        let _tmp1973: f64 = -_tmp1852 - _tmp1972;
-        let _tmp1974: f64 = -_tmp132 * _tmp1969 - _tmp1855 + _tmp1856 + _tmp1969;
-        let _tmp1975: f64 = _tmp178 * _tmp752;
-        let _tmp1976: f64 = _tmp179 * _tmp751;
-        let _tmp1977: f64 = _tmp181 * _tmp749;
-        let _tmp1978: f64 = _tmp135 * _tmp1974 - _tmp177 * _tmp1976 - _tmp177 * _tmp1977 + _tmp1975;
-        let _tmp1979: f64 = _tmp150 * _tmp735 - _tmp150 * _tmp741 - _tmp159 * _tmp185;
-        let _tmp1980: f64 = -_tmp1536 + _tmp1538;
-        let _tmp1981: f64 = _tmp1912 * x[8] + _tmp1913 * x[9] + _tmp1914 * x[6] + _tmp1915 * x[7];
-        let _tmp1982: f64 = _tmp149 * _tmp60;
-        let _tmp1983: f64 = _tmp354 * _tmp713;
-        let _tmp1984: f64 = _tmp354 * _tmp719;
-        let _tmp1985: f64 = 4_f64 * _tmp710;
-        let _tmp1986: f64 = _tmp1985 * _tmp66;
-        let _tmp1987: f64 = _tmp3 * p[0];
-        let _tmp1988: f64 = _tmp1986 * _tmp1987;
-        let _tmp1989: f64 = _tmp135 * _tmp64;
-        let _tmp1990: f64 = -_tmp1019 - _tmp650;
-        let _tmp1991: f64 = _tmp1990 * x[3];
-        let _tmp1992: f64 = 4_f64 * _tmp716;
-        let _tmp1993: f64 = _tmp1992 * _tmp62;
-        let _tmp1994: f64 = _tmp1987 * _tmp1993;
-        let _tmp1995: f64 = _tmp1990 + _tmp354 * _tmp725 + _tmp354 * _tmp726;
-        let _tmp1996: f64 = -_tmp1991 * _tmp58 + _tmp1995 - _tmp354 * _tmp58;
-        let _tmp1997: f64 = _tmp354 * _tmp724;
-        let _tmp1998: f64 = -_tmp1997 - _tmp354 * _tmp730 + _tmp355 * _tmp722;
-        let _tmp1999: f64 = _tmp155 * _tmp60;
-        let _tmp2000: f64 = _tmp354 * _tmp717;
-        let _tmp2001: f64 = _tmp441 * _tmp690 - _tmp441 * _tmp914 - _tmp691 * _tmp733;
-        let _tmp2002: f64 = _tmp441 * _tmp553 - _tmp445 * _tmp555;
-        let _tmp2003: f64 = _tmp2002 * _tmp558;
-        let _tmp2004: f64 = _tmp1796 * _tmp433;
-        let _tmp2005: f64 = _tmp1019 * _tmp52;
-        let _tmp2006: f64 = _tmp39 * _tmp42;
-        let _tmp2007: f64 = _tmp298 * x[3];
-        let _tmp2008: f64 = _tmp2005 * x[5] - _tmp2006 * _tmp2007 + _tmp217 * _tmp300 + _tmp858;
-        let _tmp2009: f64 = _tmp11 * _tmp14;
-        let _tmp2010: f64 = _tmp125 * _tmp429 + _tmp1896 * _tmp675 - _tmp2007 * _tmp2009 + _tmp607;
-        let _tmp2011: f64 = _tmp27 * _tmp30;
-        let _tmp2012: f64 = _tmp1382 * _tmp28;
-        let _tmp2013: f64 =
-            _tmp113 * _tmp2012 * _tmp739 - _tmp2007 * _tmp2011 + _tmp252 * _tmp316 * x[3];
-        let _tmp2014: f64 = _tmp2008 * x[3] + _tmp2010 * x[5] + _tmp2013 * x[4] + _tmp294 + _tmp422;
-        let _tmp2015: f64 = _tmp295 * _tmp57;
-        let _tmp2016: f64 = 6_f64 * _tmp113;
-        let _tmp2017: f64 = _tmp2016 * _tmp21;
-        let _tmp2018: f64 = _tmp427 * _tmp57;
-        let _tmp2019: f64 = _tmp2016 * _tmp35;
-        let _tmp2020: f64 = _tmp2019 * _tmp3;
-        let _tmp2021: f64 = _tmp2017 * x[4];
-        let _tmp2022: f64 = 6_f64 * _tmp7;
-        let _tmp2023: f64 = _tmp113 * _tmp2022;
-        let _tmp2024: f64 = _tmp2 * _tmp2023;
-        let _tmp2025: f64 =
-            _tmp2020 * x[5] + _tmp2021 * _tmp739 + _tmp2024 * x[3] - _tmp299 - _tmp419;
-        let _tmp2026: f64 = -_tmp2004 * _tmp50 + _tmp2013 - _tmp2014 * _tmp60 + _tmp2015 * _tmp439
-            - _tmp2017 * _tmp311 * _tmp739
-            + _tmp2018 * _tmp316
-            + _tmp2025 * _tmp315
-            + _tmp295 * _tmp718
-            - _tmp316 * _tmp434
-            + _tmp427 * _tmp669
-            - _tmp439 * _tmp944;
-        let _tmp2027: f64 = _tmp2019 * x[3];
-        let _tmp2028: f64 = _tmp2027 * _tmp311;
-        let _tmp2029: f64 = _tmp295 * _tmp52;
-        let _tmp2030: f64 = _tmp1260 * _tmp427 - _tmp2004 * _tmp52 + _tmp2008 - _tmp2014 * _tmp58
-            + _tmp2015 * _tmp437
-            + _tmp2018 * _tmp299
-            + _tmp2025 * _tmp313
-            - _tmp2028 * x[5]
-            + _tmp2029 * _tmp712
-            - _tmp299 * _tmp434
-            - _tmp437 * _tmp944;
-        let _tmp2031: f64 = _tmp2023 * x[5];
-        let _tmp2032: f64 = _tmp2031 * _tmp311;
-        let _tmp2033: f64 = _tmp54 * _tmp668;
-        let _tmp2034: f64 = _tmp1170 * _tmp295 - _tmp2004 * _tmp54 + _tmp2010 - _tmp2014 * _tmp64
-            + _tmp2015 * _tmp419
-            + _tmp2018 * _tmp310
-            + _tmp2025 * _tmp309
-            - _tmp2032 * x[3]
-            + _tmp2033 * _tmp427
-            - _tmp310 * _tmp434
-            - _tmp419 * _tmp944;
-        let _tmp2035: f64 = _tmp435 * _tmp683;
-        let _tmp2036: f64 = -_tmp1049 * _tmp318
-            - _tmp1176 * _tmp688
-            - _tmp153
-                * (_tmp135 * _tmp2034
-                    + _tmp142 * _tmp2030
-                    + _tmp149 * _tmp2026
-                    + _tmp2035
-                    + _tmp314 * _tmp722
-                    + _tmp440 * _tmp681)
-            + _tmp441 * _tmp687
-            + _tmp75 * (-_tmp155 * _tmp2026 + _tmp157 * _tmp2030);
-        let _tmp2037: f64 = _tmp1381 * _tmp50;
-        let _tmp2038: f64 = -_tmp2037 * x[3] - _tmp572;
-        let _tmp2039: f64 = _tmp2038 * _tmp340;
-        let _tmp2040: f64 = _tmp1168 * _tmp339;
-        let _tmp2041: f64 = _tmp2038 * _tmp347;
-        let _tmp2042: f64 = _tmp1171 * _tmp339;
-        let _tmp2043: f64 = 4_f64 * _tmp436;
-        let _tmp2044: f64 = _tmp59 * p[0];
-        let _tmp2045: f64 = _tmp57 * x[4];
-        let _tmp2046: f64 = _tmp2043 * _tmp2044 * _tmp2045;
-        let _tmp2047: f64 = _tmp1986 * _tmp577 * p[0];
-        let _tmp2048: f64 = _tmp1174 * _tmp339;
-        let _tmp2049: f64 = _tmp1164 * _tmp339 - _tmp2038 * _tmp269 + _tmp2038 + _tmp339 * _tmp798;
-        let _tmp2050: f64 = -_tmp1173 * _tmp339 + _tmp149 * _tmp2049 - _tmp2048 + _tmp440 * _tmp789;
-        let _tmp2051: f64 = -_tmp155 * _tmp2049;
-        let _tmp2052: f64 = _tmp339 * _tmp795;
-        let _tmp2053: f64 = -_tmp1215 * _tmp441 + _tmp441 * _tmp784 - _tmp733 * _tmp785;
-        let _tmp2054: f64 = _tmp441 * _tmp603;
-        let _tmp2055: f64 = _tmp133 * _tmp723;
-        let _tmp2056: f64 = _tmp1731 + _tmp1732 + _tmp1734;
-        let _tmp2057: f64 = _tmp131 * _tmp1741 + _tmp131 * _tmp672 + _tmp1739 + _tmp1740
-            - _tmp1743
-            - _tmp181 * _tmp2056;
-        let _tmp2058: f64 =
-            _tmp131 * _tmp1750 + _tmp131 * _tmp674 - _tmp132 * _tmp2056 - _tmp1747 - _tmp1748
-                + _tmp1749
-                + _tmp1751
-                - _tmp1753
-                + _tmp1755
-                + _tmp2056;
-        let _tmp2059: f64 = _tmp131 * _tmp1736 + _tmp131 * _tmp679 - _tmp1722 + _tmp1728 + _tmp1729
-            - _tmp179 * _tmp2056;
-        let _tmp2060: f64 = -_tmp1049 * _tmp150 - _tmp1135 * _tmp441 + _tmp1136 * _tmp441
-            - _tmp153
-                * (_tmp135 * _tmp2058
-                    + _tmp140 * _tmp722
-                    + _tmp142 * _tmp2059
-                    + _tmp147 * _tmp729
-                    + _tmp149 * _tmp2057
-                    + _tmp2055)
-            + _tmp75 * (-_tmp155 * _tmp2057 + _tmp157 * _tmp2059);
-        let _tmp2061: f64 = _tmp1176 * _tmp566;
-        let _tmp2062: f64 = _tmp2061 * _tmp448 - _tmp326 * p[18];
-        let _tmp2063: f64 = -_tmp1982;
-        let _tmp2064: f64 = -_tmp1989;
-        let _tmp2065: f64 = _tmp532 * _tmp75;
-        let _tmp2066: f64 = 4_f64 * _tmp1024;
-        let _tmp2067: f64 = _tmp2066 * _tmp647;
-        let _tmp2068: f64 = -_tmp1022 * _tmp60 + _tmp1040 - _tmp2067 + _tmp232 - _tmp368;
-        let _tmp2069: f64 = _tmp652 * _tmp928;
-        let _tmp2070: f64 = -_tmp1022 * _tmp58 + _tmp1033 - _tmp2069 + _tmp227 - _tmp365;
-        let _tmp2071: f64 = _tmp2066 * _tmp662;
-        let _tmp2072: f64 = -_tmp1022 * _tmp64 + _tmp1045 - _tmp2071 + _tmp239 - _tmp373;
-        let _tmp2073: f64 = _tmp1237 * _tmp1723;
-        let _tmp2074: f64 = _tmp113 * _tmp3;
-        let _tmp2075: f64 = _tmp1400 * _tmp27;
-        let _tmp2076: f64 = _tmp252 * _tmp394;
-        let _tmp2077: f64 = _tmp287 - _tmp289;
-        let _tmp2078: f64 =
-            _tmp2012 * _tmp2074 - _tmp2075 * _tmp430 + _tmp2076 * _tmp430 + _tmp2077;
-        let _tmp2079: f64 = _tmp125 * _tmp305;
-        let _tmp2080: f64 = _tmp11 * _tmp1746;
-        let _tmp2081: f64 = _tmp12 * _tmp1696;
-        let _tmp2082: f64 = _tmp282 - _tmp387;
-        let _tmp2083: f64 =
-            _tmp2074 * _tmp2081 + _tmp2079 * _tmp430 - _tmp2080 * _tmp430 + _tmp2082;
-        let _tmp2084: f64 = -_tmp1015 * _tmp39 - _tmp217 * _tmp432
-            + _tmp291
-            + _tmp423.powf((2_f64 / 1_f64)) * _tmp900
-            + _tmp956;
-        let _tmp2085: f64 = _tmp2078 * x[4] + _tmp2083 * x[5] + _tmp2084 * x[3] + _tmp291 * _tmp418
-            - 2_f64 * _tmp424
-            - _tmp896;
-        let _tmp2086: f64 = 2_f64 * _tmp427;
-        let _tmp2087: f64 = _tmp1724 * _tmp433.powf((2_f64 / 1_f64));
-        let _tmp2088: f64 = -_tmp401;
-        let _tmp2089: f64 = -_tmp310;
-        let _tmp2090: f64 = _tmp2019 * x[3].powf((3_f64 / 1_f64))
-            + _tmp2021 * _tmp3
-            + _tmp2031 * _tmp3
-            + _tmp2088
-            + _tmp2089
-            - 6_f64 * _tmp436;
-        let _tmp2091: f64 =
-            _tmp1167 * _tmp2086 + _tmp2018 * _tmp2043 - _tmp2020 * _tmp311 - _tmp2043 * _tmp434
-                + _tmp2073
-                + _tmp2084
-                - _tmp2085 * _tmp58
-                - _tmp2087 * _tmp52
-                + _tmp2090 * _tmp313;
-        let _tmp2092: f64 = _tmp1723 * _tmp716;
-        let _tmp2093: f64 = _tmp3 * _tmp311;
-        let _tmp2094: f64 = 4_f64 * _tmp434 * x[3];
-        let _tmp2095: f64 = _tmp427 * x[3];
-        let _tmp2096: f64 = _tmp1992 * _tmp2095 - _tmp2017 * _tmp2093 + _tmp2078
-            - _tmp2085 * _tmp60
-            + _tmp2086 * _tmp718
-            - _tmp2087 * _tmp50
-            + _tmp2090 * _tmp315
-            + _tmp2092
-            - _tmp2094 * _tmp394;
-        let _tmp2097: f64 = _tmp435.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp2098: f64 = _tmp1723 * _tmp710;
-        let _tmp2099: f64 = _tmp1170 * _tmp2086 + _tmp1985 * _tmp2095 - _tmp2023 * _tmp2093
-            + _tmp2083
-            - _tmp2085 * _tmp64
-            - _tmp2087 * _tmp54
-            + _tmp2090 * _tmp309
-            - _tmp2094 * _tmp305
-            + _tmp2098;
-        let _tmp2100: f64 = _tmp1725 * _tmp398;
-        let _tmp2101: f64 = _tmp1432 * _tmp50;
-        let _tmp2102: f64 = -_tmp2075 * _tmp820 + _tmp2101 * x[3] + _tmp252 * _tmp428 + _tmp572;
-        let _tmp2103: f64 =
-            _tmp113 * _tmp2081 * _tmp577 + _tmp125 * _tmp404 * x[3] - _tmp2080 * _tmp820;
-        let _tmp2104: f64 = _tmp1014 * _tmp39;
-        let _tmp2105: f64 = _tmp2005 * x[4] - _tmp2104 * _tmp820 + _tmp217 * _tmp392 + _tmp830;
-        let _tmp2106: f64 = _tmp2102 * x[4] + _tmp2103 * x[5] + _tmp2105 * x[3] + _tmp382 + _tmp421;
-        let _tmp2107: f64 = _tmp2017 * _tmp4;
-        let _tmp2108: f64 =
-            _tmp2020 * x[4] + _tmp2031 * _tmp577 + _tmp2107 * x[3] - _tmp391 - _tmp439;
-        let _tmp2109: f64 =
-            _tmp1118 * _tmp437 + _tmp1167 * _tmp389 + _tmp1239 * _tmp427 + _tmp2018 * _tmp391
-                - _tmp2028 * x[4]
-                - _tmp2100 * _tmp52
-                + _tmp2105
-                - _tmp2106 * _tmp58
-                + _tmp2108 * _tmp313
-                - _tmp391 * _tmp434
-                - _tmp400 * _tmp437;
-        let _tmp2110: f64 = _tmp389 * _tmp50;
-        let _tmp2111: f64 = _tmp2021 * _tmp311;
-        let _tmp2112: f64 = _tmp1118 * _tmp439 + _tmp2018 * _tmp401 - _tmp2100 * _tmp50 + _tmp2102
-            - _tmp2106 * _tmp60
-            + _tmp2108 * _tmp315
-            + _tmp2110 * _tmp712
-            - _tmp2111 * x[3]
-            - _tmp400 * _tmp439
-            - _tmp401 * _tmp434
-            + _tmp427 * _tmp799;
-        let _tmp2113: f64 = _tmp389 * _tmp54;
-        let _tmp2114: f64 = _tmp54 * _tmp793;
-        let _tmp2115: f64 = _tmp398 * _tmp54;
-        let _tmp2116: f64 = _tmp1118 * _tmp419 - _tmp1725 * _tmp2115 + _tmp2018 * _tmp404
-            - _tmp2023 * _tmp311 * _tmp577
-            + _tmp2103
-            - _tmp2106 * _tmp64
-            + _tmp2108 * _tmp309
-            + _tmp2113 * _tmp712
-            + _tmp2114 * _tmp427
-            - _tmp400 * _tmp419
-            - _tmp404 * _tmp434;
-        let _tmp2117: f64 = _tmp405 * _tmp723;
-        let _tmp2118: f64 = -_tmp1176 * _tmp812
-            - _tmp153
-                * (_tmp135 * _tmp2116
-                    + _tmp142 * _tmp2109
-                    + _tmp149 * _tmp2112
-                    + _tmp2117
-                    + _tmp399 * _tmp722
-                    + _tmp440 * _tmp805)
-            + _tmp441 * _tmp810
-            - _tmp733 * _tmp811
-            + _tmp75 * (-_tmp155 * _tmp2112 + _tmp157 * _tmp2109);
-        let _tmp2119: f64 = 4_f64 * _tmp297;
-        let _tmp2120: f64 = _tmp1938 * _tmp21 * _tmp2119;
-        let _tmp2121: f64 = _tmp2120 * _tmp671;
-        let _tmp2122: f64 = _tmp2119 * _tmp35;
-        let _tmp2123: f64 = _tmp2044 * _tmp2122;
-        let _tmp2124: f64 = _tmp2123 * _tmp671;
-        let _tmp2125: f64 = _tmp483 * _tmp533;
-        let _tmp2126: f64 =
-            -_tmp2125 * _tmp758 - _tmp2125 * _tmp760 - _tmp630 * _tmp762 - _tmp630 * _tmp763;
-        let _tmp2127: f64 =
-            _tmp2125 * _tmp765 - _tmp2125 * _tmp766 - _tmp630 * _tmp767 + _tmp630 * _tmp768;
-        let _tmp2128: f64 =
-            -_tmp2125 * _tmp762 + _tmp2125 * _tmp763 - _tmp630 * _tmp758 + _tmp630 * _tmp760;
-        let _tmp2129: f64 =
-            -_tmp2125 * _tmp767 - _tmp2125 * _tmp768 + _tmp630 * _tmp765 + _tmp630 * _tmp766;
-        let _tmp2130: f64 = -_tmp155 * _tmp672;
-        let _tmp2131: f64 = _tmp330 * _tmp723;
-        let _tmp2132: f64 = _tmp1750 + _tmp674;
-        let _tmp2133: f64 = _tmp135 * _tmp2132 - _tmp1934 - _tmp1935 + _tmp2131;
-        let _tmp2134: f64 = -_tmp333 * _tmp445 - _tmp441 * _tmp744 + _tmp441 * _tmp890;
-        let _tmp2135: f64 = _tmp2126 * x[9] + _tmp2127 * x[8] + _tmp2128 * x[6] + _tmp2129 * x[7];
-        let _tmp2136: f64 = -_tmp1318 * _tmp60 + _tmp1321 + _tmp2067 - _tmp231 - _tmp232;
-        let _tmp2137: f64 = -_tmp1318 * _tmp58 + _tmp1323 + _tmp2069 - _tmp223 - _tmp227;
-        let _tmp2138: f64 = -_tmp1318 * _tmp64 + _tmp1325 + _tmp2071 - _tmp239 - _tmp241;
-        let _tmp2139: f64 =
-            -_tmp363 * _tmp762 - _tmp363 * _tmp763 - _tmp522 * _tmp758 - _tmp522 * _tmp760;
-        let _tmp2140: f64 =
-            -_tmp363 * _tmp767 + _tmp363 * _tmp768 + _tmp522 * _tmp765 - _tmp522 * _tmp766;
-        let _tmp2141: f64 =
-            -_tmp363 * _tmp758 + _tmp363 * _tmp760 - _tmp522 * _tmp762 + _tmp522 * _tmp763;
-        let _tmp2142: f64 =
-            _tmp363 * _tmp765 + _tmp363 * _tmp766 - _tmp522 * _tmp767 - _tmp522 * _tmp768;
-        let _tmp2143: f64 = -_tmp1575 + _tmp1577;
-        let _tmp2144: f64 = _tmp558 * (_tmp356 * _tmp553 - _tmp360 * _tmp555);
-        let _tmp2145: f64 = _tmp1821 - _tmp1823;
-        let _tmp2146: f64 = _tmp354 * _tmp787;
-        let _tmp2147: f64 = -_tmp1215 * _tmp356
-            - _tmp153 * (-_tmp1226 * _tmp339 + _tmp2146 - _tmp354 * _tmp790)
-            + _tmp350 * _tmp690
-            - _tmp698 * _tmp785;
-        let _tmp2148: f64 = _tmp566 * _tmp691;
-        let _tmp2149: f64 = _tmp1991 + _tmp354;
-        let _tmp2150: f64 = _tmp1983 - _tmp2149 * _tmp64 + _tmp354 * _tmp711;
-        let _tmp2151: f64 = _tmp1984 + _tmp2000 - _tmp2149 * _tmp60;
-        let _tmp2152: f64 = _tmp1995 - _tmp2149 * _tmp58;
-        let _tmp2153: f64 = _tmp2139 * x[9] + _tmp2140 * x[8] + _tmp2141 * x[6] + _tmp2142 * x[7];
-        let _tmp2154: f64 = _tmp80 * _tmp915;
-        let _tmp2155: f64 = _tmp894 - _tmp906;
-        let _tmp2156: f64 = -_tmp903 + _tmp904;
-        let _tmp2157: f64 = -_tmp1288 - _tmp894;
-        let _tmp2158: f64 = -_tmp1287 - _tmp904;
-        let _tmp2159: f64 = _tmp354 * _tmp746;
-        let _tmp2160: f64 = -_tmp153 * (_tmp1946 - _tmp1948 - _tmp2159) + _tmp331 * _tmp690
-            - _tmp331 * _tmp914
-            - _tmp335 * _tmp915;
-        let _tmp2161: f64 = -_tmp1821 + _tmp1823;
-        let _tmp2162: f64 = _tmp354 * _tmp753;
-        let _tmp2163: f64 = -_tmp1825 - _tmp1826 - _tmp2162 - _tmp354 * _tmp750 + _tmp355 * _tmp751;
-        let _tmp2164: f64 = -_tmp1135 * _tmp356 + _tmp150 * _tmp690 - _tmp150 * _tmp914
-            + _tmp75 * (-_tmp1829 + _tmp1830);
-        let _tmp2165: f64 = _tmp354 * _tmp798;
-        let _tmp2166: f64 = _tmp354 * _tmp800;
-        let _tmp2167: f64 = _tmp52 * _tmp900;
-        let _tmp2168: f64 = -_tmp2167 * x[4] - _tmp830;
-        let _tmp2169: f64 = _tmp165 * _tmp2168;
-        let _tmp2170: f64 = _tmp2165 + _tmp2166 - _tmp2169;
-        let _tmp2171: f64 = _tmp354 * _tmp803;
-        let _tmp2172: f64 = _tmp167 * _tmp2168;
-        let _tmp2173: f64 = _tmp2171 - _tmp2172 + _tmp354 * _tmp802;
-        let _tmp2174: f64 = _tmp354 * _tmp808;
-        let _tmp2175: f64 = -_tmp163 * _tmp2168 + _tmp2168 + _tmp354 * _tmp794 + _tmp354 * _tmp795;
-        let _tmp2176: f64 = _tmp1225 * _tmp399 + _tmp142 * _tmp2175 - _tmp2174 - _tmp354 * _tmp806;
-        let _tmp2177: f64 = _tmp157 * _tmp2175;
-        let _tmp2178: f64 = _tmp356 * _tmp810 - _tmp691 * _tmp812 - _tmp698 * _tmp811;
-        let _tmp2179: f64 = _tmp1575 - _tmp1577;
-        let _tmp2180: f64 = _tmp354.powf((2_f64 / 1_f64));
-        let _tmp2181: f64 = _tmp2180 * _tmp696;
-        let _tmp2182: f64 = -_tmp163 * _tmp900 + _tmp900;
-        let _tmp2183: f64 = _tmp66 * p[0];
-        let _tmp2184: f64 = 4_f64 * _tmp2183;
-        let _tmp2185: f64 = _tmp167 * _tmp899;
-        let _tmp2186: f64 = -_tmp2167 * x[5] - _tmp858;
-        let _tmp2187: f64 = _tmp167 * _tmp2186;
-        let _tmp2188: f64 = _tmp354 * _tmp676;
-        let _tmp2189: f64 = -_tmp2187 + _tmp2188 + _tmp354 * _tmp674;
-        let _tmp2190: f64 = _tmp165 * _tmp2186;
-        let _tmp2191: f64 = _tmp354 * _tmp672;
-        let _tmp2192: f64 = _tmp354 * _tmp670;
-        let _tmp2193: f64 = -_tmp2190 + _tmp2191 + _tmp2192;
-        let _tmp2194: f64 = -_tmp163 * _tmp2186 + _tmp2186 + _tmp354 * _tmp678 + _tmp354 * _tmp679;
-        let _tmp2195: f64 = _tmp354 * _tmp684;
-        let _tmp2196: f64 = _tmp1225 * _tmp314 + _tmp142 * _tmp2194 - _tmp2195 - _tmp354 * _tmp682;
-        let _tmp2197: f64 = _tmp157 * _tmp2194;
-        let _tmp2198: f64 = -_tmp318 * _tmp914 + _tmp356 * _tmp687 - _tmp688 * _tmp691;
-        let _tmp2199: f64 = _tmp520 * _tmp75;
-        let _tmp2200: f64 = _tmp554 * _tmp80;
-        let _tmp2201: f64 = _tmp2200 * _tmp557;
-        let _tmp2202: f64 = _tmp483 * _tmp514;
-        let _tmp2203: f64 =
-            -_tmp196 * _tmp762 - _tmp196 * _tmp763 - _tmp2202 * _tmp758 - _tmp2202 * _tmp760
-                + _tmp765
-                + _tmp766;
-        let _tmp2204: f64 = -_tmp196 * _tmp767 + _tmp196 * _tmp768 + _tmp2202 * _tmp765
-            - _tmp2202 * _tmp766
-            + _tmp758
-            - _tmp760;
-        let _tmp2205: f64 = _tmp196 * _tmp765 + _tmp196 * _tmp766
-            - _tmp2202 * _tmp767
-            - _tmp2202 * _tmp768
-            - _tmp762
-            - _tmp763;
-        let _tmp2206: f64 = -_tmp196 * _tmp758 + _tmp196 * _tmp760 - _tmp2202 * _tmp762
-            + _tmp2202 * _tmp763
-            + _tmp767
-            - _tmp768;
-        let _tmp2207: f64 = _tmp406 * _tmp603;
-        let _tmp2208: f64 = _tmp509 * _tmp75;
-        let _tmp2209: f64 = _tmp498 * _tmp75;
-        let _tmp2210: f64 = _tmp1104 * _tmp332;
-        let _tmp2211: f64 = _tmp150 * _tmp603;
-        let _tmp2212: f64 = _tmp501 * _tmp75;
-        let _tmp2213: f64 = _tmp2203 * x[9] + _tmp2204 * x[8] + _tmp2205 * x[7] + _tmp2206 * x[6];
-        let _tmp2214: f64 = _tmp350 * _tmp603;
-        let _tmp2215: f64 = _tmp506 * _tmp75;
-        let _tmp2216: f64 = _tmp318 * _tmp603;
-        let _tmp2217: f64 = _tmp479 * _tmp75;
-        let _tmp2218: f64 = _tmp318 * _tmp553 - _tmp322 * _tmp555;
-        let _tmp2219: f64 = _tmp2218 * _tmp558;
-        let _tmp2220: f64 = _tmp1724 * _tmp308.powf((2_f64 / 1_f64));
-        let _tmp2221: f64 = _tmp2 * _tmp311;
-        let _tmp2222: f64 = _tmp113 * _tmp2;
-        let _tmp2223: f64 =
-            _tmp2012 * _tmp2222 - _tmp2075 * _tmp304 + _tmp2076 * _tmp304 + _tmp2077;
-        let _tmp2224: f64 = _tmp1210 * _tmp900;
-        let _tmp2225: f64 = _tmp217 * _tmp390;
-        let _tmp2226: f64 = _tmp291 - _tmp293;
-        let _tmp2227: f64 =
-            -_tmp2104 * _tmp304 + _tmp2222 * _tmp2224 + _tmp2225 * _tmp304 + _tmp2226;
-        let _tmp2228: f64 = -_tmp11 * _tmp1791 - _tmp125 * _tmp307
-            + _tmp1683
-            + _tmp1695 * _tmp284.powf((2_f64 / 1_f64))
-            + _tmp282;
-        let _tmp2229: f64 =
-            -_tmp1783 + _tmp2223 * x[4] + _tmp2227 * x[3] + _tmp2228 * x[5] + 2_f64 * _tmp283
-                - 2_f64 * _tmp285;
-        let _tmp2230: f64 = -_tmp437;
-        let _tmp2231: f64 = _tmp2 * _tmp2021 + _tmp2 * _tmp2027 - _tmp2022 * _tmp297
-            + _tmp2023 * x[5].powf((3_f64 / 1_f64))
-            + _tmp2088
-            + _tmp2230;
-        let _tmp2232: f64 =
-            _tmp2015 * _tmp2122 - _tmp2019 * _tmp2221 + 2_f64 * _tmp2029 * _tmp668 + _tmp2073
-                - _tmp2122 * _tmp944
-                - _tmp2220 * _tmp52
-                + _tmp2227
-                - _tmp2229 * _tmp58
-                + _tmp2231 * _tmp313;
-        let _tmp2233: f64 = _tmp2119 * _tmp944;
-        let _tmp2234: f64 = 2_f64 * _tmp295;
-        let _tmp2235: f64 = _tmp2015 * _tmp2119;
-        let _tmp2236: f64 = -_tmp2017 * _tmp2221 + _tmp2092 - _tmp21 * _tmp2233 + _tmp21 * _tmp2235
-            - _tmp2220 * _tmp50
-            + _tmp2223
-            - _tmp2229 * _tmp60
-            + _tmp2231 * _tmp315
-            + _tmp2234 * _tmp669;
-        let _tmp2237: f64 =
-            -_tmp2024 * _tmp311 + _tmp2033 * _tmp2234 + _tmp2098 - _tmp2220 * _tmp54 + _tmp2228
-                - _tmp2229 * _tmp64
-                + _tmp2231 * _tmp309
-                - _tmp2233 * _tmp7
-                + _tmp2235 * _tmp7;
-        let _tmp2238: f64 = 2_f64 * _tmp312.powf((2_f64 / 1_f64));
-        let _tmp2239: f64 = _tmp1051 * _tmp318;
-        let _tmp2240: f64 = _tmp1488 - _tmp2011 * _tmp302 + _tmp2101 * x[5] + _tmp252 * _tmp303;
-        let _tmp2241: f64 = _tmp1179 + _tmp1243 * _tmp1896 + _tmp125 * _tmp393 - _tmp2009 * _tmp302;
-        let _tmp2242: f64 = _tmp113 * _tmp1181 * _tmp2224 + _tmp1262 * _tmp217 - _tmp2006 * _tmp302;
-        let _tmp2243: f64 = _tmp2240 * x[4] + _tmp2241 * x[5] + _tmp2242 * x[3] + _tmp290 + _tmp388;
-        let _tmp2244: f64 =
-            _tmp1181 * _tmp2027 + _tmp2024 * x[4] + _tmp2107 * x[5] - _tmp316 - _tmp404;
-        let _tmp2245: f64 = _tmp1796 * _tmp398;
-        let _tmp2246: f64 = _tmp1118 * _tmp316 + _tmp2015 * _tmp401 + _tmp2110 * _tmp668
-            - _tmp2111 * x[5]
-            + _tmp2240
-            - _tmp2243 * _tmp60
-            + _tmp2244 * _tmp315
-            - _tmp2245 * _tmp50
-            + _tmp295 * _tmp799
-            - _tmp316 * _tmp400
-            - _tmp401 * _tmp944;
-        let _tmp2247: f64 = _tmp405 * _tmp683;
-        let _tmp2248: f64 = _tmp1118 * _tmp310 - _tmp1796 * _tmp2115 + _tmp2015 * _tmp404
-            - _tmp2032 * x[4]
-            + _tmp2113 * _tmp668
-            + _tmp2114 * _tmp295
-            + _tmp2241
-            - _tmp2243 * _tmp64
-            + _tmp2244 * _tmp309
-            - _tmp310 * _tmp400
-            - _tmp404 * _tmp944;
-        let _tmp2249: f64 = _tmp1118 * _tmp299 - _tmp1181 * _tmp2019 * _tmp311
-            + _tmp1260 * _tmp389
-            + _tmp2015 * _tmp391
-            + _tmp2029 * _tmp793
-            + _tmp2242
-            - _tmp2243 * _tmp58
-            + _tmp2244 * _tmp313
-            - _tmp2245 * _tmp52
-            - _tmp299 * _tmp400
-            - _tmp391 * _tmp944;
-        let _tmp2250: f64 = -_tmp1254 * _tmp318
-            - _tmp153
-                * (_tmp1268 * _tmp399
-                    + _tmp135 * _tmp2248
-                    + _tmp142 * _tmp2249
-                    + _tmp149 * _tmp2246
-                    + _tmp2247
-                    + _tmp317 * _tmp805)
-            + _tmp406 * _tmp687
-            - _tmp688 * _tmp811
-            + _tmp75 * (-_tmp155 * _tmp2246 + _tmp157 * _tmp2249);
-        let _tmp2251: f64 = _tmp2 * _tmp928;
-        let _tmp2252: f64 = _tmp1190 * _tmp2251;
-        let _tmp2253: f64 = _tmp137 - _tmp1789 * _tmp58 + _tmp1806 - _tmp199 - _tmp2252;
-        let _tmp2254: f64 = _tmp1186 * _tmp2251;
-        let _tmp2255: f64 = _tmp145 - _tmp1789 * _tmp60 + _tmp1799 - _tmp201 - _tmp2254;
-        let _tmp2256: f64 = _tmp2251 * _tmp609;
-        let _tmp2257: f64 = _tmp119 - _tmp1789 * _tmp64 + _tmp1816 - _tmp197 * _tmp64 - _tmp2256;
-        let _tmp2258: f64 = -_tmp1488 - _tmp2037 * x[5];
-        let _tmp2259: f64 = _tmp2258 * _tmp347;
-        let _tmp2260: f64 = _tmp2119 * _tmp2183;
-        let _tmp2261: f64 = _tmp2045 * _tmp7;
-        let _tmp2262: f64 = _tmp2260 * _tmp2261;
-        let _tmp2263: f64 = _tmp1261 * _tmp339;
-        let _tmp2264: f64 = _tmp2045 * _tmp2123;
-        let _tmp2265: f64 = _tmp2258 * _tmp340;
-        let _tmp2266: f64 = _tmp1266 * _tmp339;
-        let _tmp2267: f64 = _tmp1270 * _tmp339;
-        let _tmp2268: f64 = _tmp1256 * _tmp339 + _tmp1257 * _tmp339 - _tmp2258 * _tmp269 + _tmp2258;
-        let _tmp2269: f64 = -_tmp1269 * _tmp339 + _tmp149 * _tmp2268 - _tmp2267 + _tmp317 * _tmp789;
-        let _tmp2270: f64 = _tmp1263 * _tmp339;
-        let _tmp2271: f64 = -_tmp155 * _tmp2268;
-        let _tmp2272: f64 = -_tmp1215 * _tmp318 + _tmp350 * _tmp687 - _tmp688 * _tmp785;
-        let _tmp2273: f64 = _tmp1263 * _tmp157;
-        let _tmp2274: f64 = _tmp2239 * _tmp325 - _tmp326 * p[20];
-        let _tmp2275: f64 = _tmp480 * _tmp483;
-        let _tmp2276: f64 = _tmp157 * _tmp58;
-        let _tmp2277: f64 = _tmp142 * _tmp58;
-        let _tmp2278: f64 = -_tmp177 * _tmp64 - _tmp1898 * _tmp64 + _tmp1905;
-        let _tmp2279: f64 = _tmp2 * p[0];
-        let _tmp2280: f64 = _tmp1237 * _tmp1942;
-        let _tmp2281: f64 = _tmp2279 * _tmp2280;
-        let _tmp2282: f64 = _tmp1993 * _tmp2279;
-        let _tmp2283: f64 = _tmp671 * _tmp7;
-        let _tmp2284: f64 = _tmp2260 * _tmp2283;
-        let _tmp2285: f64 =
-            -_tmp2275 * _tmp758 - _tmp2275 * _tmp760 - _tmp563 * _tmp762 - _tmp563 * _tmp763;
-        let _tmp2286: f64 =
-            _tmp2275 * _tmp765 - _tmp2275 * _tmp766 - _tmp563 * _tmp767 + _tmp563 * _tmp768;
-        let _tmp2287: f64 =
-            -_tmp2275 * _tmp762 + _tmp2275 * _tmp763 - _tmp563 * _tmp758 + _tmp563 * _tmp760;
-        let _tmp2288: f64 =
-            -_tmp2275 * _tmp767 - _tmp2275 * _tmp768 + _tmp563 * _tmp765 + _tmp563 * _tmp766;
-        let _tmp2289: f64 = -_tmp2276;
-        let _tmp2290: f64 = -_tmp2277;
-        let _tmp2291: f64 = _tmp330 * _tmp683;
-        let _tmp2292: f64 = _tmp1811 + _tmp1813 + _tmp714;
-        let _tmp2293: f64 = _tmp135 * _tmp2292 - _tmp1908 - _tmp1909 + _tmp2291;
-        let _tmp2294: f64 = -_tmp318 * _tmp744 - _tmp322 * _tmp333 + _tmp331 * _tmp687;
-        let _tmp2295: f64 = _tmp2285 * x[9] + _tmp2286 * x[8] + _tmp2287 * x[6] + _tmp2288 * x[7];
-        let _tmp2296: f64 = _tmp1785 + _tmp1786 + _tmp1787 + _tmp1849;
-        let _tmp2297: f64 = _tmp2296 * x[5];
-        let _tmp2298: f64 = _tmp131 * _tmp1794 + _tmp131 * _tmp1795 + _tmp1797 - _tmp1798;
-        let _tmp2299: f64 = -_tmp143 - _tmp145 + _tmp2254 - _tmp2297 * _tmp60 + _tmp2298;
-        let _tmp2300: f64 =
-            _tmp131 * _tmp1811 + _tmp131 * _tmp1813 - _tmp1809 - _tmp1810 + _tmp1812 - _tmp1814
-                + _tmp1815
-                + _tmp2296;
-        let _tmp2301: f64 = -_tmp119 - _tmp131 * _tmp64 + _tmp2256 - _tmp2297 * _tmp64 + _tmp2300;
-        let _tmp2302: f64 = _tmp131 * _tmp1803 + _tmp131 * _tmp1805 - _tmp1802 + _tmp1804;
-        let _tmp2303: f64 = -_tmp137 - _tmp139 + _tmp2252 - _tmp2297 * _tmp58 + _tmp2302;
-        let _tmp2304: f64 = _tmp133 * _tmp683;
-        let _tmp2305: f64 = _tmp147 * _tmp681 + _tmp2304 + _tmp314 * _tmp751;
-        let _tmp2306: f64 = -_tmp1135 * _tmp318 + _tmp150 * _tmp687 - _tmp150 * _tmp921;
-        let _tmp2307: f64 = _tmp150 * _tmp553 - _tmp159 * _tmp555;
-        let _tmp2308: f64 = _tmp2307 * _tmp558;
-        let _tmp2309: f64 = _tmp1193 * _tmp339;
-        let _tmp2310: f64 =
-            -_tmp1189 * _tmp339 + _tmp147 * _tmp789 - _tmp1871 - _tmp1873 - _tmp2309;
-        let _tmp2311: f64 =
-            -_tmp1215 * _tmp150 + _tmp150 * _tmp784 + _tmp75 * (-_tmp1875 + _tmp1876)
-                - _tmp755 * _tmp785;
-        let _tmp2312: f64 = _tmp131 + _tmp2297;
-        let _tmp2313: f64 = -_tmp121 + _tmp1791;
-        let _tmp2314: f64 = _tmp1808 + _tmp2300 - _tmp2312 * _tmp64 + _tmp2313 * _tmp309;
-        let _tmp2315: f64 = _tmp1793 + _tmp2298 - _tmp2312 * _tmp60 + _tmp2313 * _tmp315;
-        let _tmp2316: f64 = _tmp1801 + _tmp2302 - _tmp2312 * _tmp58 + _tmp2313 * _tmp313;
-        let _tmp2317: f64 = _tmp131 * _tmp574;
-        let _tmp2318: f64 = -_tmp1714 * _tmp2317 + _tmp1717;
-        let _tmp2319: f64 = -_tmp1706 * _tmp2317 + _tmp1711;
-        let _tmp2320: f64 = -_tmp1089 * _tmp1837 + _tmp131 * _tmp1684 + _tmp1703;
-        let _tmp2321: f64 = _tmp133.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp2322: f64 =
-            -_tmp162 * _tmp767 + _tmp162 * _tmp768 + _tmp503 * _tmp765 - _tmp503 * _tmp766;
-        let _tmp2323: f64 =
-            -_tmp162 * _tmp762 - _tmp162 * _tmp763 - _tmp503 * _tmp758 - _tmp503 * _tmp760;
-        let _tmp2324: f64 =
-            -_tmp162 * _tmp758 + _tmp162 * _tmp760 - _tmp503 * _tmp762 + _tmp503 * _tmp763;
-        let _tmp2325: f64 =
-            _tmp162 * _tmp765 + _tmp162 * _tmp766 - _tmp503 * _tmp767 - _tmp503 * _tmp768;
-        let _tmp2326: f64 = _tmp330 * _tmp752;
-        let _tmp2327: f64 = _tmp1840 - _tmp1841;
-        let _tmp2328: f64 = _tmp1136 * _tmp331
-            - _tmp150 * _tmp744
-            - _tmp153 * (_tmp135 * _tmp2327 - _tmp1881 - _tmp1883 - _tmp1976 - _tmp1977 + _tmp2326)
-            - _tmp159 * _tmp333
-            + _tmp75 * (_tmp1886 - _tmp1887);
-        let _tmp2329: f64 = _tmp1760 + _tmp1761 + _tmp1762;
-        let _tmp2330: f64 = _tmp1263 * _tmp131 + _tmp131 * _tmp1768 + _tmp1769 + _tmp1770
-            - _tmp1771
-            - _tmp179 * _tmp2329;
-        let _tmp2331: f64 = _tmp1256 * _tmp131 + _tmp131 * _tmp1764 + _tmp1758 - _tmp1759
-            + _tmp1766
-            - _tmp181 * _tmp2329;
-        let _tmp2332: f64 = _tmp1265 * _tmp131 + _tmp131 * _tmp1777 - _tmp132 * _tmp2329 + _tmp1773
-            - _tmp1774
-            + _tmp1775
-            - _tmp1776
-            - _tmp1778
-            + _tmp1779
-            + _tmp2329;
-        let _tmp2333: f64 = _tmp405 * _tmp752;
-        let _tmp2334: f64 = -_tmp1254 * _tmp150 + _tmp150 * _tmp810
-            - _tmp153
-                * (_tmp135 * _tmp2332
-                    + _tmp142 * _tmp2330
-                    + _tmp147 * _tmp805
-                    + _tmp149 * _tmp2331
-                    + _tmp2333
-                    + _tmp399 * _tmp751)
-            + _tmp75 * (-_tmp155 * _tmp2331 + _tmp157 * _tmp2330)
-            - _tmp755 * _tmp811;
-        let _tmp2335: f64 = _tmp2322 * x[8] + _tmp2323 * x[9] + _tmp2324 * x[6] + _tmp2325 * x[7];
-        let _tmp2336: f64 = -_tmp345 * _tmp555 + _tmp350 * _tmp553;
-        let _tmp2337: f64 = _tmp2336 * _tmp558;
-        let _tmp2338: f64 = -_tmp1419 - _tmp1668;
-        let _tmp2339: f64 = -_tmp1408 - _tmp1665;
-        let _tmp2340: f64 = _tmp1054 - _tmp1058;
-        let _tmp2341: f64 = -_tmp1867 + _tmp1869;
-        let _tmp2342: f64 = _tmp566 * _tmp785;
-        let _tmp2343: f64 = -_tmp1155 - _tmp1432;
-        let _tmp2344: f64 = _tmp2343 * x[4];
-        let _tmp2345: f64 = _tmp2344 + _tmp339;
-        let _tmp2346: f64 = _tmp1240 * _tmp339;
-        let _tmp2347: f64 = _tmp1238 * _tmp339;
-        let _tmp2348: f64 = -_tmp2345 * _tmp58 + _tmp2346 + _tmp2347;
-        let _tmp2349: f64 = _tmp1246 * _tmp339 + _tmp1247 * _tmp339 + _tmp2343;
-        let _tmp2350: f64 = -_tmp2345 * _tmp60 + _tmp2349;
-        let _tmp2351: f64 = _tmp1244 * _tmp339;
-        let _tmp2352: f64 = _tmp1242 * _tmp339 - _tmp2345 * _tmp64 + _tmp2351;
-        let _tmp2353: f64 = _tmp1251 * _tmp339;
-        let _tmp2354: f64 = -_tmp1250 * _tmp339 - _tmp2353 + _tmp343 * _tmp805;
-        let _tmp2355: f64 = _tmp350 * _tmp810 - _tmp783 * _tmp811 - _tmp785 * _tmp812;
-        let _tmp2356: f64 = -_tmp2039 + _tmp2040 + _tmp2052;
-        let _tmp2357: f64 = -_tmp2041 + _tmp2042 + _tmp339 * _tmp802;
-        let _tmp2358: f64 = -_tmp1054 + _tmp1058;
-        let _tmp2359: f64 = _tmp1419 - _tmp1421;
-        let _tmp2360: f64 = _tmp1408 - _tmp1414;
-        let _tmp2361: f64 =
-            _tmp353 * _tmp765 + _tmp353 * _tmp766 - _tmp508 * _tmp767 - _tmp508 * _tmp768;
-        let _tmp2362: f64 =
-            -_tmp353 * _tmp758 + _tmp353 * _tmp760 - _tmp508 * _tmp762 + _tmp508 * _tmp763;
-        let _tmp2363: f64 =
-            -_tmp353 * _tmp762 - _tmp353 * _tmp763 - _tmp508 * _tmp758 - _tmp508 * _tmp760;
-        let _tmp2364: f64 =
-            -_tmp353 * _tmp767 + _tmp353 * _tmp768 + _tmp508 * _tmp765 - _tmp508 * _tmp766;
-        let _tmp2365: f64 = _tmp2361 * x[7] + _tmp2362 * x[6] + _tmp2363 * x[9] + _tmp2364 * x[8];
-        let _tmp2366: f64 = _tmp1265 * _tmp339 - _tmp2259 + _tmp2266;
-        let _tmp2367: f64 = _tmp2263 - _tmp2265 + _tmp2270;
-        let _tmp2368: f64 = -_tmp1381 * _tmp269 + _tmp1381;
-        let _tmp2369: f64 = _tmp339.powf((2_f64 / 1_f64));
-        let _tmp2370: f64 = _tmp1213 * _tmp2369;
-        let _tmp2371: f64 = _tmp1380 * _tmp347;
-        let _tmp2372: f64 = _tmp1233 * _tmp339;
-        let _tmp2373: f64 = -_tmp153 * (_tmp1234 * _tmp339 - _tmp1952 - _tmp2372)
-            + _tmp331 * _tmp784
-            - _tmp333 * _tmp345
-            - _tmp350 * _tmp744;
-        let _tmp2374: f64 = _tmp1867 - _tmp1869;
-        let _tmp2375: f64 = -_tmp548 * (_tmp97 - _tmp98);
-        let _tmp2376: f64 = _tmp327 * _tmp414;
-        let _tmp2377: f64 = (1_f64 / 2_f64) * x[10] * x[7]
-            + (1_f64 / 2_f64) * x[11] * x[8]
-            + (1_f64 / 2_f64) * x[12] * x[9];
-        let _tmp2378: f64 = -_tmp548 * (-_tmp101 - _tmp103);
-        let _tmp2379: f64 = -(1_f64 / 2_f64) * x[10] * x[8]
-            + (1_f64 / 2_f64) * x[11] * x[7]
-            + (1_f64 / 2_f64) * x[12] * x[6];
-        let _tmp2380: f64 = _tmp558 * (_tmp331 * _tmp553 - _tmp335 * _tmp555);
-        let _tmp2381: f64 = _tmp1263 + _tmp1768;
-        let _tmp2382: f64 = _tmp1256 + _tmp1764;
-        let _tmp2383: f64 = _tmp405 * _tmp745;
-        let _tmp2384: f64 = _tmp1265 + _tmp1777;
-        let _tmp2385: f64 = _tmp135 * _tmp2384 - _tmp1965 - _tmp1966 + _tmp2383;
-        let _tmp2386: f64 = -_tmp1133 * _tmp335 + _tmp331 * _tmp810 - _tmp333 * _tmp410;
-        let _tmp2387: f64 = _tmp859 - _tmp862;
-        let _tmp2388: f64 = -_tmp859 + _tmp862;
-        let _tmp2389: f64 = _tmp1741 + _tmp672;
-        let _tmp2390: f64 = _tmp1736 + _tmp679;
-        let _tmp2391: f64 = _tmp1051 * _tmp331;
-        let _tmp2392: f64 = _tmp483 * _tmp499;
-        let _tmp2393: f64 =
-            -_tmp1681 * _tmp762 - _tmp1681 * _tmp763 - _tmp2392 * _tmp758 - _tmp2392 * _tmp760;
-        let _tmp2394: f64 =
-            -_tmp1681 * _tmp767 + _tmp1681 * _tmp768 + _tmp2392 * _tmp765 - _tmp2392 * _tmp766;
-        let _tmp2395: f64 =
-            -_tmp1681 * _tmp758 + _tmp1681 * _tmp760 - _tmp2392 * _tmp762 + _tmp2392 * _tmp763;
-        let _tmp2396: f64 =
-            _tmp1681 * _tmp765 + _tmp1681 * _tmp766 - _tmp2392 * _tmp767 - _tmp2392 * _tmp768;
-        let _tmp2397: f64 = _tmp2393 * x[9] + _tmp2394 * x[8] + _tmp2395 * x[6] + _tmp2396 * x[7];
-        let _tmp2398: f64 = -_tmp1486 + _tmp1489;
-        let _tmp2399: f64 = _tmp330.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp2400: f64 = _tmp1486 - _tmp1489;
-        let _tmp2401: f64 = _tmp1803 + _tmp1805 + _tmp727;
-        let _tmp2402: f64 = _tmp1794 + _tmp1795 + _tmp720;
-        let _tmp2403: f64 = _tmp1395 * _tmp1428;
-        let _tmp2404: f64 = -_tmp1620 * _tmp60 + _tmp1622 + _tmp2403 - _tmp264 - _tmp459 * _tmp60;
-        let _tmp2405: f64 = _tmp4 * _tmp928;
-        let _tmp2406: f64 = _tmp2405 * _tmp580;
-        let _tmp2407: f64 = -_tmp1620 * _tmp58 + _tmp1624 + _tmp2406 - _tmp257 - _tmp460;
-        let _tmp2408: f64 = _tmp2405 * _tmp585;
-        let _tmp2409: f64 = -_tmp1620 * _tmp64 + _tmp1626 + _tmp2408 - _tmp274 - _tmp467;
-        let _tmp2410: f64 = _tmp2045 * _tmp2120;
-        let _tmp2411: f64 = _tmp483 * _tmp510;
-        let _tmp2412: f64 =
-            _tmp2411 * _tmp765 - _tmp2411 * _tmp766 - _tmp767 * _tmp781 + _tmp768 * _tmp781;
-        let _tmp2413: f64 =
-            -_tmp2411 * _tmp758 - _tmp2411 * _tmp760 - _tmp762 * _tmp781 - _tmp763 * _tmp781;
-        let _tmp2414: f64 =
-            -_tmp2411 * _tmp767 - _tmp2411 * _tmp768 + _tmp765 * _tmp781 + _tmp766 * _tmp781;
-        let _tmp2415: f64 =
-            -_tmp2411 * _tmp762 + _tmp2411 * _tmp763 - _tmp758 * _tmp781 + _tmp760 * _tmp781;
-        let _tmp2416: f64 = _tmp406 * _tmp553 - _tmp410 * _tmp555;
-        let _tmp2417: f64 = _tmp2416 * _tmp558;
-        let _tmp2418: f64 = -_tmp2344 * _tmp60 + _tmp2349 - _tmp339 * _tmp60;
-        let _tmp2419: f64 = _tmp4 * p[0];
-        let _tmp2420: f64 = _tmp1986 * _tmp2419;
-        let _tmp2421: f64 = _tmp2280 * _tmp2419;
-        let _tmp2422: f64 = _tmp394 * x[4];
-        let _tmp2423: f64 = _tmp1939 * _tmp2422 * _tmp671;
-        let _tmp2424: f64 = _tmp2412 * x[8] + _tmp2413 * x[9] + _tmp2414 * x[7] + _tmp2415 * x[6];
-        let _tmp2425: f64 = _tmp566 * _tmp811;
-        let _tmp2426: f64 = _tmp2425 * _tmp415 - _tmp326 * p[19];
-        let _tmp2427: f64 = -_tmp1437 * _tmp58 + _tmp1451 - _tmp2406 - _tmp256 + _tmp257;
-        let _tmp2428: f64 = -_tmp1437 * _tmp64 + _tmp1457 - _tmp2408 + _tmp274 - _tmp276;
-        let _tmp2429: f64 = -_tmp1437 * _tmp60 + _tmp1444 - _tmp2403 - _tmp255 * _tmp60 + _tmp264;
-        let _tmp2430: f64 = 4_f64 * _tmp1118;
-        let _tmp2431: f64 = _tmp1724 * _tmp398.powf((2_f64 / 1_f64));
-        let _tmp2432: f64 = _tmp2017 * x[4].powf((3_f64 / 1_f64))
-            + _tmp2027 * _tmp4
-            + _tmp2031 * _tmp4
-            + _tmp2089
-            + _tmp2230
-            - 6_f64 * _tmp2422;
-        let _tmp2433: f64 = 2_f64 * _tmp793;
-        let _tmp2434: f64 = 4_f64 * _tmp400;
-        let _tmp2435: f64 = _tmp113 * _tmp4;
-        let _tmp2436: f64 =
-            _tmp2079 * _tmp395 - _tmp2080 * _tmp395 + _tmp2081 * _tmp2435 + _tmp2082;
-        let _tmp2437: f64 =
-            -_tmp2104 * _tmp395 + _tmp2224 * _tmp2435 + _tmp2225 * _tmp395 + _tmp2226;
-        let _tmp2438: f64 = _tmp1381 * _tmp383.powf((2_f64 / 1_f64)) - _tmp1430 * _tmp27 + _tmp1527
-            - _tmp252 * _tmp397
-            + _tmp287;
-        let _tmp2439: f64 = _tmp2436 * x[5] + _tmp2437 * x[3] + _tmp2438 * x[4] + _tmp287 * _tmp301
-            - 2_f64 * _tmp31
-            - 2_f64 * _tmp384;
-        let _tmp2440: f64 =
-            _tmp2092 - _tmp2107 * _tmp311 + _tmp2110 * _tmp2433 + _tmp2422 * _tmp2430
-                - _tmp2422 * _tmp2434
-                - _tmp2431 * _tmp50
-                + _tmp2432 * _tmp315
-                + _tmp2438
-                - _tmp2439 * _tmp60;
-        let _tmp2441: f64 = _tmp2430 * x[4];
-        let _tmp2442: f64 = _tmp311 * _tmp4;
-        let _tmp2443: f64 = _tmp2434 * x[4];
-        let _tmp2444: f64 = 2_f64 * _tmp1239 * _tmp389 - _tmp2019 * _tmp2442 + _tmp2073
-            - _tmp2431 * _tmp52
-            + _tmp2432 * _tmp313
-            + _tmp2437
-            - _tmp2439 * _tmp58
-            + _tmp2441 * _tmp390
-            - _tmp2443 * _tmp390;
-        let _tmp2445: f64 = -_tmp2023 * _tmp2442 + _tmp2098 + _tmp2113 * _tmp2433
-            - _tmp2431 * _tmp54
-            + _tmp2432 * _tmp309
-            + _tmp2436
-            - _tmp2439 * _tmp64
-            + _tmp2441 * _tmp305
-            - _tmp2443 * _tmp305;
-        let _tmp2446: f64 = _tmp405.powf((2_f64 / 1_f64)) * _tmp588;
-        let _tmp2447: f64 = _tmp1673 * x[8];
-        let _tmp2448: f64 = (1_f64 / 2_f64) * x[10] * x[9] + (1_f64 / 2_f64) * x[11] * x[6]
-            - (1_f64 / 2_f64) * x[12] * x[7];
-        let _tmp2449: f64 = _tmp1199 * r[13]
-            + _tmp1680
-                * (-_tmp1674 * _tmp563 + _tmp1675 - _tmp1677 * x[6] + _tmp1679 * x[9]
-                    - _tmp773 * _tmp99)
-            + _tmp1681 * r[14]
-            - _tmp2377 * (-_tmp1676 * _tmp413 + _tmp2375 + _tmp2376 * _tmp630 - _tmp773 * _tmp96)
-            + _tmp2379 * (-_tmp107 * _tmp773 + _tmp1678 * _tmp413 + _tmp2376 * _tmp781 + _tmp2378)
-            + _tmp2448
-                * (-_tmp104 * _tmp773 - _tmp107 * _tmp548 + _tmp1677 * x[9] + _tmp1679 * x[6]
-                    - _tmp2447 * _tmp563)
-            + _tmp328
-                * (-_tmp1067 * _tmp2218
-                    + _tmp1335 * _tmp666
-                    + _tmp1574 * _tmp602
-                    + _tmp162
-                    + _tmp1654 * _tmp645
-                    + _tmp176
-                        * (-_tmp153
-                            * (_tmp135 * _tmp676
-                                + _tmp149 * _tmp670
-                                + _tmp2121
-                                + _tmp2284
-                                + _tmp685)
-                            + _tmp689
-                            + _tmp75 * (-_tmp155 * _tmp670 + _tmp2130 + _tmp686))
-                    + _tmp2036 * _tmp450
-                    - _tmp2216 * _tmp571
-                    + _tmp2217 * _tmp571
-                    - _tmp2218 * _tmp569
-                    - _tmp2219 * _tmp552
-                    - _tmp2219 * _tmp560
-                    - _tmp2219 * _tmp561
-                    - _tmp2219 * _tmp562
-                    - _tmp2219 * _tmp605
-                    - _tmp2219 * _tmp632
-                    - _tmp2219 * _tmp633
-                    - _tmp2219 * _tmp667
-                    - _tmp2219 * _tmp709
-                    - _tmp2219 * _tmp776
-                    - _tmp2219 * _tmp777
-                    - _tmp2219 * _tmp778
-                    - _tmp2219 * _tmp779
-                    - _tmp2219 * _tmp780
-                    + _tmp2239 * _tmp631
-                    + _tmp2239 * _tmp782
-                    + _tmp2250 * _tmp417
-                    + _tmp2274 * _tmp563
-                    - _tmp2275 * _tmp774
-                    - _tmp2295 * _tmp773
-                    + _tmp329
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2237
-                                + _tmp142 * _tmp2232
-                                + _tmp149 * _tmp2236
-                                + _tmp2238
-                                + _tmp314.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp317.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp318.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp318 * _tmp688
-                            + _tmp75 * (-_tmp155 * _tmp2236 + _tmp157 * _tmp2232))
-                    + _tmp338
-                        * (-_tmp153
-                            * (_tmp142 * _tmp1803
-                                + _tmp149 * _tmp1794
-                                + _tmp2063
-                                + _tmp2281
-                                + _tmp2282
-                                + _tmp2290
-                                + _tmp2293)
-                            + _tmp2294
-                            + _tmp75
-                                * (-_tmp155 * _tmp1794 - _tmp155 * _tmp1795
-                                    + _tmp157 * _tmp1803
-                                    + _tmp157 * _tmp1805
-                                    + _tmp1999
-                                    + _tmp2289))
-                    + _tmp458
-                        * (_tmp1272
-                            - _tmp153
-                                * (_tmp1261 * _tmp142
-                                    + _tmp1266 * _tmp135
-                                    + _tmp1271
-                                    + _tmp2262
-                                    + _tmp2264)
-                            + _tmp75 * (_tmp1259 + _tmp1261 * _tmp157 + _tmp2273))
-                    - _tmp548
-                        * (_tmp2285 * x[8] - _tmp2286 * x[9] + _tmp2287 * x[7] - _tmp2288 * x[6])
-                    + _tmp629
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2257
-                                + _tmp142 * _tmp2253
-                                + _tmp149 * _tmp2255
-                                + _tmp1819)
-                            + _tmp1820
-                            + _tmp75 * (-_tmp155 * _tmp2255 + _tmp157 * _tmp2253))
-                    + _tmp700
-                        * (-_tmp153
-                            * (-_tmp135 * _tmp2187 + _tmp135 * _tmp2188 - _tmp149 * _tmp2190
-                                + _tmp149 * _tmp2192
-                                + _tmp2121 * _tmp354
-                                + _tmp2196
-                                + _tmp2284 * _tmp354)
-                            + _tmp2198
-                            + _tmp75
-                                * (_tmp155 * _tmp2190 - _tmp155 * _tmp2191 - _tmp155 * _tmp2192
-                                    + _tmp2197))
-                    + _tmp708 * _tmp955
-                    + _tmp743
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2278 + _tmp142 * _tmp1903 + _tmp149 * _tmp1895
-                                - _tmp177 * _tmp1982
-                                - _tmp177 * _tmp2277
-                                + _tmp177 * _tmp2281
-                                + _tmp177 * _tmp2282
-                                - _tmp1898 * _tmp1982
-                                - _tmp1898 * _tmp2277
-                                + _tmp1910)
-                            + _tmp1911
-                            + _tmp75
-                                * (-_tmp155 * _tmp1895 - _tmp155 * _tmp1900
-                                    + _tmp157 * _tmp1902
-                                    + _tmp157 * _tmp1903
-                                    + _tmp177 * _tmp1999
-                                    - _tmp177 * _tmp2276
-                                    + _tmp1898 * _tmp1999
-                                    - _tmp1898 * _tmp2276))
-                    + _tmp757
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2301
-                                + _tmp142 * _tmp2303
-                                + _tmp149 * _tmp2299
-                                + _tmp2305)
-                            + _tmp2306
-                            + _tmp75 * (-_tmp155 * _tmp2299 + _tmp157 * _tmp2303))
-                    + _tmp792
-                        * (-_tmp153
-                            * (-_tmp135 * _tmp2259 + _tmp135 * _tmp2266 + _tmp142 * _tmp2263
-                                - _tmp142 * _tmp2265
-                                + _tmp2262 * _tmp339
-                                + _tmp2264 * _tmp339
-                                + _tmp2269)
-                            + _tmp2272
-                            + _tmp75
-                                * (_tmp157 * _tmp2263 - _tmp157 * _tmp2265
-                                    + _tmp157 * _tmp2270
-                                    + _tmp2271)))
-            + _tmp416
-                * (_tmp1134 * _tmp708
-                    + _tmp1357 * _tmp666
-                    + _tmp176
-                        * (-_tmp153
-                            * (_tmp135 * _tmp803
-                                + _tmp149 * _tmp800
-                                + _tmp2047
-                                + _tmp2423
-                                + _tmp809)
-                            + _tmp75 * (-_tmp155 * _tmp798 - _tmp155 * _tmp800 + _tmp797)
-                            + _tmp813)
-                    + _tmp1782 * _tmp629
-                    + _tmp2118 * _tmp450
-                    - _tmp2207 * _tmp571
-                    + _tmp2208 * _tmp571
-                    + _tmp2250 * _tmp329
-                    + _tmp2334 * _tmp757
-                    - _tmp2411 * _tmp774
-                    - _tmp2416 * _tmp569
-                    - _tmp2417 * _tmp552
-                    - _tmp2417 * _tmp560
-                    - _tmp2417 * _tmp561
-                    - _tmp2417 * _tmp562
-                    - _tmp2417 * _tmp605
-                    - _tmp2417 * _tmp606
-                    - _tmp2417 * _tmp632
-                    - _tmp2417 * _tmp633
-                    - _tmp2417 * _tmp667
-                    - _tmp2417 * _tmp709
-                    - _tmp2417 * _tmp776
-                    - _tmp2417 * _tmp777
-                    - _tmp2417 * _tmp778
-                    - _tmp2417 * _tmp779
-                    - _tmp2417 * _tmp780
-                    - _tmp2424 * _tmp773
-                    + _tmp2425 * _tmp564
-                    + _tmp2425 * _tmp631
-                    + _tmp2426 * _tmp781
-                    + _tmp338
-                        * (-_tmp153
-                            * (_tmp142 * _tmp1768
-                                + _tmp149 * _tmp1764
-                                + _tmp2264
-                                + _tmp2385
-                                + _tmp2410)
-                            + _tmp2386
-                            + _tmp75
-                                * (-_tmp1256 * _tmp155 - _tmp155 * _tmp1764
-                                    + _tmp157 * _tmp1768
-                                    + _tmp2273))
-                    + _tmp417
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2445
-                                + _tmp142 * _tmp2444
-                                + _tmp149 * _tmp2440
-                                + _tmp2446
-                                + _tmp399.powf((2_f64 / 1_f64)) * _tmp588
-                                + 2_f64 * _tmp402.powf((2_f64 / 1_f64)))
-                            + _tmp406.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp406 * _tmp812
-                            + _tmp75 * (-_tmp155 * _tmp2440 + _tmp157 * _tmp2444))
-                    + _tmp458
-                        * (_tmp1255
-                            - _tmp153
-                                * (_tmp1240 * _tmp142
-                                    + _tmp1244 * _tmp135
-                                    + _tmp1252
-                                    + _tmp2064
-                                    + _tmp2290
-                                    + _tmp2420
-                                    + _tmp2421)
-                            + _tmp75
-                                * (_tmp1238 * _tmp157 + _tmp1240 * _tmp157 + _tmp1253 + _tmp2289))
-                    + _tmp472
-                    - _tmp548
-                        * (-_tmp2412 * x[9] + _tmp2413 * x[8] - _tmp2414 * x[6] + _tmp2415 * x[7])
-                    + _tmp602
-                        * (_tmp1461
-                            - _tmp153
-                                * (_tmp135 * _tmp2428
-                                    + _tmp142 * _tmp2427
-                                    + _tmp1460
-                                    + _tmp149 * _tmp2429)
-                            + _tmp75 * (-_tmp155 * _tmp2429 + _tmp157 * _tmp2427))
-                    + _tmp645
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2409
-                                + _tmp142 * _tmp2407
-                                + _tmp149 * _tmp2404
-                                + _tmp1629)
-                            + _tmp1630
-                            + _tmp75 * (-_tmp155 * _tmp2404 + _tmp157 * _tmp2407))
-                    + _tmp700
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2171 - _tmp135 * _tmp2172 + _tmp149 * _tmp2166
-                                - _tmp149 * _tmp2169
-                                + _tmp2047 * _tmp354
-                                + _tmp2176
-                                + _tmp2423 * _tmp354)
-                            + _tmp2178
-                            + _tmp75
-                                * (-_tmp155 * _tmp2165 - _tmp155 * _tmp2166
-                                    + _tmp155 * _tmp2169
-                                    + _tmp2177))
-                    + _tmp743
-                        * (-_tmp153
-                            * (_tmp142 * _tmp1960 - _tmp142 * _tmp1961 - _tmp149 * _tmp1955
-                                + _tmp149 * _tmp1957
-                                + _tmp177 * _tmp2264
-                                + _tmp177 * _tmp2410
-                                + _tmp1967)
-                            + _tmp1968
-                            + _tmp75
-                                * (_tmp155 * _tmp1955 - _tmp155 * _tmp1956 - _tmp155 * _tmp1957
-                                    + _tmp157 * _tmp1959
-                                    + _tmp157 * _tmp1960
-                                    - _tmp157 * _tmp1961))
-                    + _tmp792
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2351 + _tmp142 * _tmp2346 + _tmp149 * _tmp2418
-                                - _tmp1989 * _tmp2344
-                                - _tmp1989 * _tmp339
-                                - _tmp2277 * _tmp2344
-                                - _tmp2277 * _tmp339
-                                + _tmp2354
-                                + _tmp2420 * _tmp339
-                                + _tmp2421 * _tmp339)
-                            + _tmp2355
-                            + _tmp75
-                                * (-_tmp155 * _tmp2418 + _tmp157 * _tmp2346 + _tmp157 * _tmp2347
-                                    - _tmp2276 * _tmp2344
-                                    - _tmp2276 * _tmp339)))
-            + _tmp449
-                * (_tmp1407 * _tmp602
-                    + _tmp1637 * _tmp645
-                    + _tmp1757 * _tmp629
-                    + _tmp176
-                        * (-_tmp153
-                            * (_tmp135 * _tmp713
-                                + _tmp149 * _tmp719
-                                + _tmp1988
-                                + _tmp1994
-                                + _tmp2063
-                                + _tmp2064
-                                + _tmp731)
-                            + _tmp734
-                            + _tmp75
-                                * (-_tmp155 * _tmp717 - _tmp155 * _tmp719 + _tmp1999 + _tmp732))
-                    - _tmp2002 * _tmp569
-                    - _tmp2003 * _tmp552
-                    - _tmp2003 * _tmp560
-                    - _tmp2003 * _tmp561
-                    - _tmp2003 * _tmp562
-                    - _tmp2003 * _tmp605
-                    - _tmp2003 * _tmp606
-                    - _tmp2003 * _tmp632
-                    - _tmp2003 * _tmp633
-                    - _tmp2003 * _tmp667
-                    - _tmp2003 * _tmp709
-                    - _tmp2003 * _tmp776
-                    - _tmp2003 * _tmp777
-                    - _tmp2003 * _tmp778
-                    - _tmp2003 * _tmp779
-                    - _tmp2003 * _tmp780
-                    + _tmp2036 * _tmp329
-                    - _tmp2054 * _tmp571
-                    + _tmp2060 * _tmp757
-                    + _tmp2061 * _tmp564
-                    + _tmp2061 * _tmp782
-                    + _tmp2062 * _tmp630
-                    + _tmp2065 * _tmp571
-                    + _tmp2118 * _tmp417
-                    - _tmp2125 * _tmp774
-                    - _tmp2135 * _tmp773
-                    + _tmp248
-                    + _tmp338
-                        * (-_tmp153
-                            * (_tmp142 * _tmp1736
-                                + _tmp149 * _tmp1741
-                                + _tmp2121
-                                + _tmp2124
-                                + _tmp2133)
-                            + _tmp2134
-                            + _tmp75
-                                * (-_tmp155 * _tmp1741
-                                    + _tmp157 * _tmp1736
-                                    + _tmp157 * _tmp679
-                                    + _tmp2130))
-                    + _tmp450
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2099
-                                + _tmp142 * _tmp2091
-                                + _tmp149 * _tmp2096
-                                + _tmp2097
-                                + 2_f64 * _tmp438.powf((2_f64 / 1_f64))
-                                + _tmp440.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp441.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp441 * _tmp733
-                            + _tmp75 * (-_tmp155 * _tmp2096 + _tmp157 * _tmp2091))
-                    + _tmp458
-                        * (_tmp1177
-                            - _tmp153
-                                * (_tmp1168 * _tmp142
-                                    + _tmp1171 * _tmp135
-                                    + _tmp1175
-                                    + _tmp2046
-                                    + _tmp2047)
-                            + _tmp75 * (_tmp1166 + _tmp1168 * _tmp157 + _tmp157 * _tmp795))
-                    - _tmp548
-                        * (_tmp2126 * x[8] - _tmp2127 * x[9] + _tmp2128 * x[7] - _tmp2129 * x[6])
-                    + _tmp666
-                        * (_tmp1329
-                            - _tmp153
-                                * (_tmp1328
-                                    + _tmp135 * _tmp2138
-                                    + _tmp142 * _tmp2137
-                                    + _tmp149 * _tmp2136)
-                            + _tmp75 * (-_tmp155 * _tmp2136 + _tmp157 * _tmp2137))
-                    + _tmp700
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1983 + _tmp142 * _tmp1996 + _tmp149 * _tmp1984
-                                - _tmp1982 * _tmp1991
-                                - _tmp1982 * _tmp354
-                                + _tmp1988 * _tmp354
-                                - _tmp1989 * _tmp1991
-                                - _tmp1989 * _tmp354
-                                + _tmp1994 * _tmp354
-                                + _tmp1998)
-                            + _tmp2001
-                            + _tmp75
-                                * (-_tmp155 * _tmp1984 - _tmp155 * _tmp2000
-                                    + _tmp157 * _tmp1996
-                                    + _tmp1991 * _tmp1999
-                                    + _tmp1999 * _tmp354))
-                    + _tmp708
-                        * (_tmp1050
-                            - _tmp153
-                                * (_tmp1048
-                                    + _tmp135 * _tmp2072
-                                    + _tmp142 * _tmp2070
-                                    + _tmp149 * _tmp2068)
-                            + _tmp75 * (-_tmp155 * _tmp2068 + _tmp157 * _tmp2070))
-                    + _tmp743
-                        * (-_tmp153
-                            * (-_tmp142 * _tmp1928 + _tmp142 * _tmp1929 - _tmp149 * _tmp1925
-                                + _tmp149 * _tmp1926
-                                + _tmp177 * _tmp2121
-                                + _tmp177 * _tmp2124
-                                + _tmp1936)
-                            + _tmp1937
-                            + _tmp75
-                                * (-_tmp155 * _tmp1923 + _tmp155 * _tmp1925
-                                    - _tmp155 * _tmp1926
-                                    - _tmp157 * _tmp1928
-                                    + _tmp157 * _tmp1929
-                                    + _tmp157 * _tmp1930))
-                    + _tmp792
-                        * (-_tmp153
-                            * (-_tmp135 * _tmp2041 + _tmp135 * _tmp2042 - _tmp142 * _tmp2039
-                                + _tmp142 * _tmp2040
-                                + _tmp2046 * _tmp339
-                                + _tmp2047 * _tmp339
-                                + _tmp2050)
-                            + _tmp2053
-                            + _tmp75
-                                * (-_tmp157 * _tmp2039
-                                    + _tmp157 * _tmp2040
-                                    + _tmp157 * _tmp2052
-                                    + _tmp2051)))
-            + _tmp761 * r[12]
-            + r[10]
-                * (-_tmp1148 * _tmp552
-                    - _tmp1148 * _tmp560
-                    - _tmp1148 * _tmp561
-                    - _tmp1148 * _tmp562
-                    - _tmp1148 * _tmp568
-                    - _tmp1148 * _tmp605
-                    - _tmp1148 * _tmp606
-                    - _tmp1148 * _tmp632
-                    - _tmp1148 * _tmp633
-                    - _tmp1148 * _tmp667
-                    - _tmp1148 * _tmp709
-                    - _tmp1148 * _tmp776
-                    - _tmp1148 * _tmp777
-                    - _tmp1148 * _tmp778
-                    - _tmp1148 * _tmp779
-                    - _tmp1148 * _tmp780
-                    + _tmp1163 * _tmp645
-                    + _tmp1178 * _tmp571
-                    - _tmp1204 * _tmp773
-                    + _tmp1216 * _tmp792
-                    + _tmp1223 * _tmp564
-                    + _tmp1223 * _tmp631
-                    + _tmp1223 * _tmp782
-                    + _tmp1227 * _tmp700
-                    + _tmp1232 * _tmp602
-                    + _tmp1236 * _tmp338
-                    + _tmp1275 * _tmp743
-                    - _tmp1277 * _tmp571
-                    + _tmp176 * _tmp817
-                    + _tmp329
-                        * (_tmp1272
-                            - _tmp153 * (_tmp1264 * _tmp142 + _tmp1267 * _tmp135 + _tmp1271)
-                            + _tmp75 * (_tmp1259 + _tmp1264 * _tmp157))
-                    + _tmp353
-                    + _tmp417
-                        * (_tmp1255
-                            - _tmp153 * (_tmp1241 * _tmp142 + _tmp1245 * _tmp135 + _tmp1252)
-                            + _tmp75 * (_tmp1241 * _tmp157 + _tmp1253))
-                    + _tmp450
-                        * (_tmp1177
-                            - _tmp153 * (_tmp1169 * _tmp142 + _tmp1172 * _tmp135 + _tmp1175)
-                            + _tmp75 * (_tmp1166 + _tmp1169 * _tmp157))
-                    + _tmp458
-                        * (-_tmp153
-                            * (_tmp1212 + _tmp1213 + _tmp451.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp452.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp452 * _tmp816)
-                    - _tmp527 * _tmp775
-                    - _tmp548
-                        * (_tmp1200 * x[7] - _tmp1201 * x[6] - _tmp1202 * x[9] + _tmp1203 * x[8])
-                    + _tmp629 * (_tmp1209 - _tmp153 * (_tmp1205 * _tmp135 + _tmp1208))
-                    + _tmp666
-                        * (_tmp1222 - _tmp153 * (_tmp1217 * _tmp142 + _tmp1221)
-                            + _tmp75 * (_tmp1217 * _tmp157 + _tmp996))
-                    + _tmp708
-                        * (_tmp1000 - _tmp153 * (_tmp1276 * _tmp142 + _tmp994)
-                            + _tmp75 * (_tmp1276 * _tmp157 + _tmp997))
-                    + _tmp757 * (_tmp1197 - _tmp153 * (_tmp1184 * _tmp135 + _tmp1194)))
-            + r[11]
-                * (_tmp1236 * _tmp458
-                    + _tmp176 * _tmp747
-                    + _tmp1888 * _tmp629
-                    + _tmp1921 * _tmp743
-                    + _tmp194
-                    + _tmp2160 * _tmp700
-                    + _tmp2209 * _tmp571
-                    - _tmp2210 * _tmp571
-                    + _tmp2328 * _tmp757
-                    + _tmp2373 * _tmp792
-                    - _tmp2380 * _tmp552
-                    - _tmp2380 * _tmp560
-                    - _tmp2380 * _tmp561
-                    - _tmp2380 * _tmp562
-                    - _tmp2380 * _tmp568
-                    - _tmp2380 * _tmp605
-                    - _tmp2380 * _tmp606
-                    - _tmp2380 * _tmp632
-                    - _tmp2380 * _tmp633
-                    - _tmp2380 * _tmp667
-                    - _tmp2380 * _tmp709
-                    - _tmp2380 * _tmp776
-                    - _tmp2380 * _tmp777
-                    - _tmp2380 * _tmp778
-                    - _tmp2380 * _tmp779
-                    - _tmp2380 * _tmp780
-                    + _tmp2391 * _tmp564
-                    + _tmp2391 * _tmp631
-                    + _tmp2391 * _tmp782
-                    - _tmp2397 * _tmp773
-                    + _tmp329
-                        * (-_tmp153 * (_tmp142 * _tmp2401 + _tmp149 * _tmp2402 + _tmp2293)
-                            + _tmp2294
-                            + _tmp75 * (-_tmp155 * _tmp2402 + _tmp157 * _tmp2401))
-                    + _tmp338
-                        * (-_tmp153 * (_tmp1918 + _tmp1919 + _tmp2399)
-                            + _tmp331.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp332 * _tmp335)
-                    + _tmp417
-                        * (-_tmp153 * (_tmp142 * _tmp2381 + _tmp149 * _tmp2382 + _tmp2385)
-                            + _tmp2386
-                            + _tmp75 * (-_tmp155 * _tmp2382 + _tmp157 * _tmp2381))
-                    + _tmp450
-                        * (-_tmp153 * (_tmp142 * _tmp2390 + _tmp149 * _tmp2389 + _tmp2133)
-                            + _tmp2134
-                            + _tmp75 * (-_tmp155 * _tmp2389 + _tmp157 * _tmp2390))
-                    - _tmp499 * _tmp775
-                    - _tmp548
-                        * (_tmp2393 * x[8] - _tmp2394 * x[9] + _tmp2395 * x[7] - _tmp2396 * x[6])
-                    + _tmp602
-                        * (_tmp1502 - _tmp153 * (_tmp149 * _tmp2400 + _tmp1498)
-                            + _tmp75 * (_tmp1499 - _tmp155 * _tmp2400))
-                    + _tmp645
-                        * (-_tmp153 * (_tmp149 * _tmp2398 + _tmp1647)
-                            + _tmp1648
-                            + _tmp75 * (-_tmp155 * _tmp2398 + _tmp1643))
-                    + _tmp666
-                        * (_tmp1360 - _tmp153 * (_tmp1359 + _tmp142 * _tmp2387)
-                            + _tmp75 * (_tmp157 * _tmp2387 + _tmp877))
-                    + _tmp708
-                        * (-_tmp153 * (_tmp142 * _tmp2388 + _tmp886)
-                            + _tmp75 * (_tmp157 * _tmp2388 + _tmp888)
-                            + _tmp891))
-            + r[16]
-                * (_tmp151 * _tmp481 * _tmp557 * _tmp74 * r[16]
-                    + _tmp176 * (_tmp570 - _tmp604)
-                    + _tmp2201 * _tmp552
-                    + _tmp2201 * _tmp560
-                    + _tmp2201 * _tmp561
-                    + _tmp2201 * _tmp562
-                    + _tmp2201 * _tmp568
-                    + _tmp2201 * _tmp605
-                    + _tmp2201 * _tmp606
-                    + _tmp2201 * _tmp632
-                    + _tmp2201 * _tmp633
-                    + _tmp2201 * _tmp667
-                    + _tmp2201 * _tmp709
-                    + _tmp2201 * _tmp776
-                    + _tmp2201 * _tmp777
-                    + _tmp2201 * _tmp778
-                    + _tmp2201 * _tmp780
-                    - _tmp2213 * _tmp773
-                    + _tmp329 * (-_tmp2216 + _tmp2217)
-                    + _tmp338 * (_tmp2209 - _tmp2210)
-                    + _tmp417 * (-_tmp2207 + _tmp2208)
-                    + _tmp450 * (-_tmp2054 + _tmp2065)
-                    + _tmp458 * (_tmp1178 - _tmp1277)
-                    + _tmp513 * _tmp571 * _tmp75
-                    - _tmp514 * _tmp775
-                    - _tmp548
-                        * (_tmp2203 * x[8] - _tmp2204 * x[9] - _tmp2205 * x[6] + _tmp2206 * x[7])
-                    + _tmp602 * (-_tmp1372 + _tmp1462)
-                    + _tmp629 * (-_tmp1845 + _tmp1879)
-                    + _tmp645 * (-_tmp1631 + _tmp1655)
-                    + _tmp666 * (_tmp1285 - _tmp1346)
-                    + _tmp700 * (-_tmp2154 + _tmp2199)
-                    + _tmp708 * (-_tmp1105 + _tmp892)
-                    + _tmp743 * (-_tmp1922 + _tmp1950)
-                    + _tmp757 * (-_tmp2211 + _tmp2212)
-                    + _tmp792 * (-_tmp2214 + _tmp2215))
-            + r[17] * (_tmp196 - _tmp211)
-            + r[3]
-                * (_tmp1013 * _tmp602
-                    + _tmp1052 * _tmp564
-                    + _tmp1052 * _tmp631
-                    + _tmp1052 * _tmp782
-                    - _tmp1053 * _tmp773
-                    - _tmp1067 * _tmp857
-                    + _tmp1095 * _tmp629
-                    + _tmp1103 * _tmp666
-                    - _tmp1105 * _tmp571
-                    + _tmp1134 * _tmp417
-                    + _tmp1147 * _tmp757
-                    + _tmp176 * _tmp707
-                    + _tmp329 * _tmp955
-                    + _tmp338
-                        * (-_tmp153 * (-_tmp883 + _tmp884 + _tmp886)
-                            + _tmp75 * (_tmp887 + _tmp888 - _tmp889)
-                            + _tmp891)
-                    + _tmp450
-                        * (_tmp1050
-                            - _tmp153
-                                * (_tmp1034 * _tmp142
-                                    + _tmp1041 * _tmp149
-                                    + _tmp1046 * _tmp135
-                                    + _tmp1048)
-                            + _tmp75 * (_tmp1034 * _tmp157 - _tmp1041 * _tmp155))
-                    + _tmp458
-                        * (_tmp1000 - _tmp153 * (-_tmp988 + _tmp989 + _tmp994)
-                            + _tmp75 * (_tmp995 + _tmp997 - _tmp998))
-                    - _tmp492 * _tmp774
-                    - _tmp548
-                        * (-_tmp917 * x[6] + _tmp918 * x[7] - _tmp919 * x[9] + _tmp920 * x[8])
-                    - _tmp552 * _tmp882
-                    - _tmp560 * _tmp882
-                    - _tmp561 * _tmp882
-                    - _tmp562 * _tmp882
-                    - _tmp569 * _tmp857
-                    + _tmp571 * _tmp892
-                    - _tmp605 * _tmp882
-                    - _tmp632 * _tmp882
-                    - _tmp633 * _tmp882
-                    + _tmp645 * _tmp856
-                    - _tmp667 * _tmp882
-                    + _tmp700
-                        * (-_tmp153
-                            * (-_tmp135 * _tmp906 - _tmp149 * _tmp903
-                                + _tmp895
-                                + _tmp905
-                                + _tmp911)
-                            + _tmp75 * (_tmp155 * _tmp903 + _tmp912 - _tmp913)
-                            + _tmp916)
-                    + _tmp708
-                        * (-_tmp153
-                            * (_tmp135 * _tmp987
-                                + _tmp142 * _tmp974
-                                + _tmp149 * _tmp981
-                                + _tmp366.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp369.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp982)
-                            - _tmp371 * _tmp376
-                            + _tmp375.powf((2_f64 / 1_f64)) * _tmp596
-                            + _tmp75 * (-_tmp155 * _tmp981 + _tmp157 * _tmp974))
-                    - _tmp709 * _tmp882
-                    + _tmp743
-                        * (-_tmp153 * (-_tmp861 + _tmp864 + _tmp875)
-                            + _tmp75 * (_tmp876 + _tmp879 - _tmp880)
-                            + _tmp881)
-                    - _tmp776 * _tmp882
-                    - _tmp777 * _tmp882
-                    - _tmp778 * _tmp882
-                    - _tmp779 * _tmp882
-                    - _tmp780 * _tmp882
-                    + _tmp792
-                        * (_tmp1066 - _tmp153 * (-_tmp1060 + _tmp1061 + _tmp1065)
-                            + _tmp75 * (_tmp1055 + _tmp1057 - _tmp1059)))
-            + r[4]
-                * (_tmp1013 * _tmp708 + _tmp1232 * _tmp458 + _tmp1306 * x[3]
-                    - _tmp1367 * _tmp552
-                    - _tmp1367 * _tmp560
-                    - _tmp1367 * _tmp561
-                    - _tmp1367 * _tmp562
-                    - _tmp1367 * _tmp568
-                    - _tmp1367 * _tmp605
-                    - _tmp1367 * _tmp606
-                    - _tmp1367 * _tmp632
-                    - _tmp1367 * _tmp633
-                    - _tmp1367 * _tmp667
-                    - _tmp1367 * _tmp709
-                    - _tmp1367 * _tmp776
-                    - _tmp1367 * _tmp777
-                    - _tmp1367 * _tmp778
-                    - _tmp1367 * _tmp779
-                    - _tmp1367 * _tmp780
-                    - _tmp1372 * _tmp571
-                    + _tmp1407 * _tmp450
-                    + _tmp1426 * _tmp564
-                    + _tmp1426 * _tmp631
-                    + _tmp1426 * _tmp782
-                    - _tmp1427 * _tmp773
-                    + _tmp1462 * _tmp571
-                    + _tmp1485 * _tmp645
-                    + _tmp1522 * _tmp757
-                    + _tmp1574 * _tmp329
-                    + _tmp1598 * _tmp629
-                    + _tmp176
-                        * (-_tmp153 * (_tmp1548 - _tmp1549 + _tmp595)
-                            + _tmp601
-                            + _tmp75 * (-_tmp1550 + _tmp1551 + _tmp584))
-                    + _tmp338
-                        * (_tmp1502 - _tmp153 * (_tmp1487 - _tmp1490 + _tmp1498)
-                            + _tmp75 * (_tmp1499 - _tmp1500 + _tmp1501))
-                    + _tmp417
-                        * (_tmp1461
-                            - _tmp153
-                                * (_tmp135 * _tmp1458
-                                    + _tmp142 * _tmp1452
-                                    + _tmp1445 * _tmp149
-                                    + _tmp1460)
-                            + _tmp75 * (-_tmp1445 * _tmp155 + _tmp1452 * _tmp157))
-                    - _tmp525 * _tmp774
-                    - _tmp548
-                        * (-_tmp1368 * x[9] + _tmp1369 * x[8] + _tmp1370 * x[7] - _tmp1371 * x[6])
-                    + _tmp602
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1535
-                                + _tmp142 * _tmp1526
-                                + _tmp149 * _tmp1531
-                                + _tmp1532
-                                + _tmp259.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp270.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp278.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp278 * _tmp598
-                            + _tmp75 * (_tmp1526 * _tmp157 - _tmp1531 * _tmp155))
-                    + _tmp700
-                        * (-_tmp153 * (_tmp1580 - _tmp1581 + _tmp1585)
-                            + _tmp1586
-                            + _tmp75 * (-_tmp1576 + _tmp1578 + _tmp1579))
-                    + _tmp743
-                        * (-_tmp153 * (_tmp1537 - _tmp1539 + _tmp1543)
-                            + _tmp1547
-                            + _tmp75 * (-_tmp1544 + _tmp1545 + _tmp1546))
-                    + _tmp792
-                        * (_tmp1425
-                            - _tmp153
-                                * (-_tmp135 * _tmp1421 - _tmp1414 * _tmp142
-                                    + _tmp1420
-                                    + _tmp1422
-                                    + _tmp1424)
-                            + _tmp75 * (_tmp1409 - _tmp1414 * _tmp157 + _tmp1418)))
-            + r[5]
-                * (_tmp1095 * _tmp708
-                    + _tmp1307 * _tmp203
-                    + _tmp1313 * _tmp203
-                    + _tmp1344 * _tmp666
-                    + _tmp1345 * _tmp203
-                    + _tmp1598 * _tmp602
-                    + _tmp1642 * _tmp645
-                    - _tmp1719 * _tmp552
-                    - _tmp1719 * _tmp560
-                    - _tmp1719 * _tmp561
-                    - _tmp1719 * _tmp562
-                    - _tmp1719 * _tmp568
-                    - _tmp1719 * _tmp605
-                    - _tmp1719 * _tmp606
-                    - _tmp1719 * _tmp632
-                    - _tmp1719 * _tmp633
-                    - _tmp1719 * _tmp667
-                    - _tmp1719 * _tmp709
-                    - _tmp1719 * _tmp776
-                    - _tmp1719 * _tmp777
-                    - _tmp1719 * _tmp778
-                    - _tmp1719 * _tmp779
-                    - _tmp1719 * _tmp780
-                    + _tmp1757 * _tmp450
-                    + _tmp176 * (-_tmp153 * (-_tmp1889 + _tmp1890 + _tmp623) + _tmp628)
-                    + _tmp1782 * _tmp417
-                    + _tmp1844 * _tmp757
-                    - _tmp1845 * _tmp571
-                    - _tmp1878 * _tmp773
-                    + _tmp1879 * _tmp571
-                    + _tmp1888 * _tmp338
-                    + _tmp329
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1817
-                                + _tmp142 * _tmp1807
-                                + _tmp149 * _tmp1800
-                                + _tmp1819)
-                            + _tmp1820
-                            + _tmp75 * (-_tmp155 * _tmp1800 + _tmp157 * _tmp1807))
-                    + _tmp458 * (_tmp1209 - _tmp153 * (_tmp1208 - _tmp1865 + _tmp1866))
-                    - _tmp517 * _tmp774
-                    - _tmp548
-                        * (_tmp1832 * x[8] - _tmp1833 * x[9] + _tmp1834 * x[7] - _tmp1835 * x[6])
-                    + _tmp629
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1704
-                                + _tmp142 * _tmp1712
-                                + _tmp149 * _tmp1718
-                                + _tmp1713
-                                + _tmp200.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp202.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp203.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp203 * _tmp624
-                            + _tmp75 * (-_tmp155 * _tmp1718 + _tmp157 * _tmp1712))
-                    + _tmp700 * (-_tmp153 * (_tmp1822 - _tmp1824 + _tmp1828) + _tmp1831)
-                    + _tmp743
-                        * (-_tmp153
-                            * (-_tmp142 * _tmp1851 - _tmp149 * _tmp1854
-                                + _tmp1848
-                                + _tmp1853
-                                + _tmp1861)
-                            + _tmp1864
-                            + _tmp75
-                                * (_tmp155 * _tmp1854 - _tmp157 * _tmp1851 - _tmp1862 + _tmp1863))
-                    + _tmp792 * (-_tmp153 * (_tmp1868 - _tmp1870 + _tmp1874) + _tmp1877))
-            + r[6]
-                * (_tmp1227 * _tmp458 + _tmp176 * _tmp699 + _tmp1949 * _tmp743
-                    - _tmp2144 * _tmp552
-                    - _tmp2144 * _tmp560
-                    - _tmp2144 * _tmp561
-                    - _tmp2144 * _tmp562
-                    - _tmp2144 * _tmp568
-                    - _tmp2144 * _tmp605
-                    - _tmp2144 * _tmp606
-                    - _tmp2144 * _tmp632
-                    - _tmp2144 * _tmp633
-                    - _tmp2144 * _tmp667
-                    - _tmp2144 * _tmp709
-                    - _tmp2144 * _tmp776
-                    - _tmp2144 * _tmp777
-                    - _tmp2144 * _tmp778
-                    - _tmp2144 * _tmp779
-                    - _tmp2144 * _tmp780
-                    + _tmp2147 * _tmp792
-                    + _tmp2148 * _tmp564
-                    + _tmp2148 * _tmp631
-                    + _tmp2148 * _tmp782
-                    - _tmp2153 * _tmp773
-                    - _tmp2154 * _tmp571
-                    + _tmp2160 * _tmp338
-                    + _tmp2199 * _tmp571
-                    + _tmp329
-                        * (-_tmp153 * (_tmp135 * _tmp2189 + _tmp149 * _tmp2193 + _tmp2196)
-                            + _tmp2198
-                            + _tmp75 * (-_tmp155 * _tmp2193 + _tmp2197))
-                    + _tmp380
-                    + _tmp417
-                        * (-_tmp153 * (_tmp135 * _tmp2173 + _tmp149 * _tmp2170 + _tmp2176)
-                            + _tmp2178
-                            + _tmp75 * (-_tmp155 * _tmp2170 + _tmp2177))
-                    + _tmp450
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2150
-                                + _tmp142 * _tmp2152
-                                + _tmp149 * _tmp2151
-                                + _tmp1998)
-                            + _tmp2001
-                            + _tmp75 * (-_tmp155 * _tmp2151 + _tmp157 * _tmp2152))
-                    - _tmp522 * _tmp774
-                    - _tmp548
-                        * (_tmp2139 * x[8] - _tmp2140 * x[9] + _tmp2141 * x[7] - _tmp2142 * x[6])
-                    + _tmp602
-                        * (-_tmp153 * (_tmp149 * _tmp2179 + _tmp1585)
-                            + _tmp1586
-                            + _tmp75 * (-_tmp155 * _tmp2179 + _tmp1579))
-                    + _tmp629 * (-_tmp153 * (_tmp135 * _tmp2145 + _tmp1828) + _tmp1831)
-                    + _tmp645
-                        * (-_tmp153 * (_tmp149 * _tmp2143 + _tmp1662)
-                            + _tmp1663
-                            + _tmp75 * (-_tmp155 * _tmp2143 + _tmp1660))
-                    + _tmp666
-                        * (_tmp1293
-                            - _tmp153 * (_tmp1291 + _tmp135 * _tmp2157 + _tmp149 * _tmp2158)
-                            + _tmp75 * (_tmp1292 - _tmp155 * _tmp2158))
-                    + _tmp700
-                        * (-_tmp153
-                            * (_tmp142 * _tmp2182 - _tmp165 * _tmp1939 * _tmp899
-                                + _tmp2180 * _tmp694
-                                + _tmp2181
-                                - _tmp2184 * _tmp2185
-                                + _tmp355.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp356.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp356 * _tmp698
-                            + _tmp75 * (_tmp157 * _tmp2182 + _tmp172 * _tmp900))
-                    + _tmp708
-                        * (-_tmp153 * (_tmp135 * _tmp2155 + _tmp149 * _tmp2156 + _tmp911)
-                            + _tmp75 * (-_tmp155 * _tmp2156 + _tmp912)
-                            + _tmp916)
-                    + _tmp757 * (-_tmp153 * (_tmp135 * _tmp2161 + _tmp2163) + _tmp2164))
-            + r[7]
-                * (-_tmp1067 * _tmp2336
-                    + _tmp1216 * _tmp458
-                    + _tmp176 * _tmp791
-                    + _tmp1953 * _tmp743
-                    + _tmp2147 * _tmp700
-                    - _tmp2214 * _tmp571
-                    + _tmp2215 * _tmp571
-                    - _tmp2336 * _tmp569
-                    - _tmp2337 * _tmp552
-                    - _tmp2337 * _tmp560
-                    - _tmp2337 * _tmp561
-                    - _tmp2337 * _tmp562
-                    - _tmp2337 * _tmp605
-                    - _tmp2337 * _tmp632
-                    - _tmp2337 * _tmp633
-                    - _tmp2337 * _tmp667
-                    - _tmp2337 * _tmp709
-                    - _tmp2337 * _tmp776
-                    - _tmp2337 * _tmp777
-                    - _tmp2337 * _tmp778
-                    - _tmp2337 * _tmp779
-                    - _tmp2337 * _tmp780
-                    + _tmp2342 * _tmp564
-                    + _tmp2342 * _tmp631
-                    + _tmp2342 * _tmp782
-                    - _tmp2365 * _tmp773
-                    + _tmp2373 * _tmp338
-                    + _tmp281
-                    + _tmp329
-                        * (-_tmp153 * (_tmp135 * _tmp2366 + _tmp142 * _tmp2367 + _tmp2269)
-                            + _tmp2272
-                            + _tmp75 * (_tmp157 * _tmp2367 + _tmp2271))
-                    + _tmp417
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2352
-                                + _tmp142 * _tmp2348
-                                + _tmp149 * _tmp2350
-                                + _tmp2354)
-                            + _tmp2355
-                            + _tmp75 * (-_tmp155 * _tmp2350 + _tmp157 * _tmp2348))
-                    + _tmp450
-                        * (-_tmp153 * (_tmp135 * _tmp2357 + _tmp142 * _tmp2356 + _tmp2050)
-                            + _tmp2053
-                            + _tmp75 * (_tmp157 * _tmp2356 + _tmp2051))
-                    - _tmp508 * _tmp774
-                    - _tmp548
-                        * (-_tmp2361 * x[6] + _tmp2362 * x[7] + _tmp2363 * x[8] - _tmp2364 * x[9])
-                    + _tmp602
-                        * (_tmp1425
-                            - _tmp153 * (_tmp135 * _tmp2359 + _tmp142 * _tmp2360 + _tmp1424)
-                            + _tmp75 * (_tmp1418 + _tmp157 * _tmp2360))
-                    + _tmp629 * (-_tmp153 * (_tmp135 * _tmp2374 + _tmp1874) + _tmp1877)
-                    + _tmp645
-                        * (-_tmp153 * (_tmp135 * _tmp2338 + _tmp142 * _tmp2339 + _tmp1670)
-                            + _tmp1671
-                            + _tmp75 * (_tmp157 * _tmp2339 + _tmp1667))
-                    + _tmp666
-                        * (_tmp1316 - _tmp153 * (_tmp1315 + _tmp142 * _tmp2358)
-                            + _tmp75 * (_tmp1056 + _tmp157 * _tmp2358))
-                    + _tmp708
-                        * (_tmp1066 - _tmp153 * (_tmp1065 + _tmp142 * _tmp2340)
-                            + _tmp75 * (_tmp1057 + _tmp157 * _tmp2340))
-                    + _tmp757 * (-_tmp153 * (_tmp135 * _tmp2341 + _tmp2310) + _tmp2311)
-                    + _tmp792
-                        * (-_tmp153
-                            * (_tmp1212 * _tmp2369 - _tmp1380 * _tmp1943 * _tmp340
-                                + _tmp149 * _tmp2368
-                                - _tmp2184 * _tmp2371
-                                + _tmp2370
-                                + _tmp343.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp350.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp350 * _tmp783
-                            + _tmp75 * (-_tmp1381 * _tmp341 - _tmp155 * _tmp2368)))
-            + r[8]
-                * (-_tmp1067 * _tmp1892
-                    + _tmp1275 * _tmp458
-                    + _tmp1307 * _tmp183
-                    + _tmp1313 * _tmp183
-                    + _tmp1345 * _tmp183
-                    + _tmp176 * _tmp742
-                    - _tmp1892 * _tmp569
-                    - _tmp1893 * _tmp552
-                    - _tmp1893 * _tmp560
-                    - _tmp1893 * _tmp561
-                    - _tmp1893 * _tmp562
-                    - _tmp1893 * _tmp605
-                    - _tmp1893 * _tmp632
-                    - _tmp1893 * _tmp633
-                    - _tmp1893 * _tmp667
-                    - _tmp1893 * _tmp709
-                    - _tmp1893 * _tmp776
-                    - _tmp1893 * _tmp777
-                    - _tmp1893 * _tmp778
-                    - _tmp1893 * _tmp779
-                    - _tmp1893 * _tmp780
-                    + _tmp1921 * _tmp338
-                    - _tmp1922 * _tmp571
-                    + _tmp1949 * _tmp700
-                    + _tmp1950 * _tmp571
-                    + _tmp1953 * _tmp792
-                    - _tmp1981 * _tmp773
-                    + _tmp210
-                    + _tmp329
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1906
-                                + _tmp142 * _tmp1904
-                                + _tmp149 * _tmp1901
-                                + _tmp1910)
-                            + _tmp1911
-                            + _tmp75 * (-_tmp155 * _tmp1901 + _tmp157 * _tmp1904))
-                    + _tmp417
-                        * (-_tmp153 * (_tmp142 * _tmp1962 + _tmp149 * _tmp1958 + _tmp1967)
-                            + _tmp1968
-                            + _tmp75 * (-_tmp155 * _tmp1958 + _tmp157 * _tmp1962))
-                    + _tmp450
-                        * (-_tmp153 * (_tmp142 * _tmp1931 + _tmp149 * _tmp1927 + _tmp1936)
-                            + _tmp1937
-                            + _tmp75 * (-_tmp155 * _tmp1927 + _tmp157 * _tmp1931))
-                    - _tmp497 * _tmp774
-                    - _tmp548
-                        * (-_tmp1912 * x[9] + _tmp1913 * x[8] + _tmp1914 * x[7] - _tmp1915 * x[6])
-                    + _tmp602
-                        * (-_tmp153 * (_tmp149 * _tmp1945 + _tmp1543)
-                            + _tmp1547
-                            + _tmp75 * (_tmp1545 - _tmp155 * _tmp1945))
-                    + _tmp629
-                        * (-_tmp153 * (_tmp142 * _tmp1916 + _tmp149 * _tmp1917 + _tmp1861)
-                            + _tmp1864
-                            + _tmp75 * (-_tmp155 * _tmp1917 + _tmp157 * _tmp1916))
-                    + _tmp645
-                        * (-_tmp153 * (_tmp149 * _tmp1980 + _tmp1657)
-                            + _tmp1659
-                            + _tmp75 * (-_tmp155 * _tmp1980 + _tmp1658))
-                    + _tmp666
-                        * (_tmp1284 - _tmp153 * (_tmp1283 + _tmp142 * _tmp1891)
-                            + _tmp75 * (_tmp157 * _tmp1891 + _tmp878))
-                    + _tmp708
-                        * (-_tmp153 * (_tmp142 * _tmp1894 + _tmp875)
-                            + _tmp75 * (_tmp157 * _tmp1894 + _tmp879)
-                            + _tmp881)
-                    + _tmp743
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1941
-                                - _tmp1694 * _tmp179 * _tmp1943
-                                - _tmp1694 * _tmp181 * _tmp1939
-                                + _tmp1918 * _tmp1940
-                                + _tmp1919 * _tmp1940
-                                + _tmp1944)
-                            + _tmp183.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp184 * _tmp191
-                            + _tmp75 * (-_tmp1695 * _tmp187 + _tmp1695 * _tmp189))
-                    + _tmp757
-                        * (-_tmp153 * (_tmp142 * _tmp1971 + _tmp149 * _tmp1973 + _tmp1978)
-                            + _tmp1979
-                            + _tmp75 * (-_tmp155 * _tmp1973 + _tmp157 * _tmp1971)))
-            + r[9]
-                * (_tmp176
-                    * (-_tmp153 * (_tmp164.powf((2_f64 / 1_f64)) * _tmp588 + _tmp694 + _tmp696)
-                        + _tmp169.powf((2_f64 / 1_f64)) * _tmp596
-                        - _tmp169 * _tmp599)
-                    + _tmp329
-                        * (-_tmp153 * (_tmp135 * _tmp677 + _tmp149 * _tmp673 + _tmp685)
-                            + _tmp689
-                            + _tmp75 * (-_tmp155 * _tmp673 + _tmp686))
-                    + _tmp338 * _tmp747
-                    + _tmp363
-                    + _tmp417
-                        * (-_tmp153 * (_tmp135 * _tmp804 + _tmp149 * _tmp801 + _tmp809)
-                            + _tmp75 * (-_tmp155 * _tmp801 + _tmp797)
-                            + _tmp813)
-                    + _tmp450
-                        * (-_tmp153 * (_tmp135 * _tmp715 + _tmp149 * _tmp721 + _tmp731)
-                            + _tmp734
-                            + _tmp75 * (-_tmp155 * _tmp721 + _tmp732))
-                    + _tmp458 * _tmp817
-                    - _tmp530 * _tmp775
-                    - _tmp548
-                        * (_tmp764 * x[8] - _tmp769 * x[9] - _tmp770 * x[6] + _tmp771 * x[7])
-                    - _tmp552 * _tmp559
-                    - _tmp556 * _tmp569
-                    - _tmp559 * _tmp560
-                    - _tmp559 * _tmp561
-                    - _tmp559 * _tmp562
-                    - _tmp559 * _tmp605
-                    - _tmp559 * _tmp606
-                    - _tmp559 * _tmp632
-                    - _tmp559 * _tmp633
-                    - _tmp559 * _tmp667
-                    - _tmp559 * _tmp709
-                    - _tmp559 * _tmp776
-                    - _tmp559 * _tmp777
-                    - _tmp559 * _tmp778
-                    - _tmp559 * _tmp779
-                    - _tmp559 * _tmp780
-                    + _tmp564 * _tmp567
-                    + _tmp567 * _tmp631
-                    + _tmp567 * _tmp782
-                    + _tmp570 * _tmp571
-                    - _tmp571 * _tmp604
-                    + _tmp602
-                        * (-_tmp153 * (_tmp149 * _tmp579 + _tmp595)
-                            + _tmp601
-                            + _tmp75 * (-_tmp155 * _tmp579 + _tmp584))
-                    + _tmp629 * (-_tmp153 * (_tmp135 * _tmp612 + _tmp623) + _tmp628)
-                    + _tmp645
-                        * (-_tmp153 * (_tmp149 * _tmp634 + _tmp639)
-                            + _tmp644
-                            + _tmp75 * (-_tmp155 * _tmp634 + _tmp640))
-                    + _tmp665 * _tmp666
-                    + _tmp699 * _tmp700
-                    + _tmp707 * _tmp708
-                    + _tmp742 * _tmp743
-                    + _tmp757 * (-_tmp153 * (_tmp135 * _tmp748 + _tmp754) + _tmp756)
-                    - _tmp772 * _tmp773
-                    + _tmp791 * _tmp792)
-            + x[3]
-                * (_tmp1103 * _tmp708
-                    - _tmp1278 * _tmp569
-                    - _tmp1279 * _tmp552
-                    - _tmp1279 * _tmp560
-                    - _tmp1279 * _tmp561
-                    - _tmp1279 * _tmp562
-                    - _tmp1279 * _tmp605
-                    - _tmp1279 * _tmp606
-                    - _tmp1279 * _tmp632
-                    - _tmp1279 * _tmp633
-                    - _tmp1279 * _tmp667
-                    - _tmp1279 * _tmp709
-                    - _tmp1279 * _tmp776
-                    - _tmp1279 * _tmp777
-                    - _tmp1279 * _tmp778
-                    - _tmp1279 * _tmp779
-                    - _tmp1279 * _tmp780
-                    + _tmp1285 * _tmp571
-                    + _tmp1306 * r[4]
-                    + _tmp1307 * _tmp243
-                    + _tmp1312 * _tmp645
-                    + _tmp1313 * _tmp243
-                    + _tmp1335 * _tmp329
-                    + _tmp1344 * _tmp629
-                    + _tmp1345 * _tmp243
-                    - _tmp1346 * _tmp571
-                    + _tmp1357 * _tmp417
-                    + _tmp1365 * _tmp757
-                    - _tmp1366 * _tmp773
-                    + _tmp176 * _tmp665
-                    + _tmp338
-                        * (_tmp1360 - _tmp153 * (_tmp1359 + _tmp883 - _tmp884)
-                            + _tmp75 * (_tmp877 - _tmp887 + _tmp889))
-                    + _tmp450
-                        * (_tmp1329
-                            - _tmp153
-                                * (_tmp1322 * _tmp149
-                                    + _tmp1324 * _tmp142
-                                    + _tmp1326 * _tmp135
-                                    + _tmp1328)
-                            + _tmp75 * (-_tmp1322 * _tmp155 + _tmp1324 * _tmp157))
-                    + _tmp458
-                        * (_tmp1222 - _tmp153 * (_tmp1221 + _tmp988 - _tmp989)
-                            + _tmp75 * (-_tmp995 + _tmp996 + _tmp998))
-                    - _tmp489 * _tmp774
-                    - _tmp548
-                        * (-_tmp1347 * x[6] + _tmp1348 * x[7] + _tmp1349 * x[8] - _tmp1350 * x[9])
-                    + _tmp666
-                        * (-_tmp153
-                            * (_tmp1294 * _tmp142
-                                + _tmp1295 * _tmp149
-                                + _tmp1296
-                                + _tmp1297 * _tmp135
-                                + _tmp229.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp234.powf((2_f64 / 1_f64)) * _tmp588)
-                            - _tmp236 * _tmp244
-                            + _tmp243.powf((2_f64 / 1_f64)) * _tmp596
-                            + _tmp75 * (_tmp1294 * _tmp157 - _tmp1295 * _tmp155))
-                    + _tmp700
-                        * (_tmp1293
-                            - _tmp153
-                                * (-_tmp1287 * _tmp149 - _tmp1288 * _tmp135 + _tmp1291
-                                    - _tmp895
-                                    - _tmp905)
-                            + _tmp75 * (_tmp1287 * _tmp155 + _tmp1292 + _tmp913))
-                    + _tmp743
-                        * (_tmp1284 - _tmp153 * (_tmp1283 + _tmp861 - _tmp864)
-                            + _tmp75 * (-_tmp876 + _tmp878 + _tmp880))
-                    + _tmp792
-                        * (_tmp1316 - _tmp153 * (_tmp1060 - _tmp1061 + _tmp1315)
-                            + _tmp75 * (-_tmp1055 + _tmp1056 + _tmp1059)))
-            + x[4]
-                * (_tmp1163 * _tmp458
-                    + _tmp1307 * _tmp469
-                    + _tmp1312 * _tmp666
-                    + _tmp1313 * _tmp469
-                    + _tmp1345 * _tmp469
-                    + _tmp1485 * _tmp602
-                    - _tmp1603 * _tmp569
-                    - _tmp1604 * _tmp552
-                    - _tmp1604 * _tmp560
-                    - _tmp1604 * _tmp561
-                    - _tmp1604 * _tmp562
-                    - _tmp1604 * _tmp605
-                    - _tmp1604 * _tmp606
-                    - _tmp1604 * _tmp632
-                    - _tmp1604 * _tmp633
-                    - _tmp1604 * _tmp667
-                    - _tmp1604 * _tmp709
-                    - _tmp1604 * _tmp776
-                    - _tmp1604 * _tmp777
-                    - _tmp1604 * _tmp778
-                    - _tmp1604 * _tmp779
-                    - _tmp1604 * _tmp780
-                    + _tmp1613 * _tmp757
-                    - _tmp1631 * _tmp571
-                    + _tmp1637 * _tmp450
-                    + _tmp1642 * _tmp629
-                    + _tmp1654 * _tmp329
-                    + _tmp1655 * _tmp571
-                    - _tmp1672 * _tmp773
-                    + _tmp176
-                        * (-_tmp153 * (-_tmp1548 + _tmp1549 + _tmp639)
-                            + _tmp644
-                            + _tmp75 * (_tmp1550 - _tmp1551 + _tmp640))
-                    + _tmp338
-                        * (-_tmp153 * (-_tmp1487 + _tmp1490 + _tmp1647)
-                            + _tmp1648
-                            + _tmp75 * (_tmp1500 - _tmp1501 + _tmp1643))
-                    + _tmp417
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1627
-                                + _tmp142 * _tmp1625
-                                + _tmp149 * _tmp1623
-                                + _tmp1629)
-                            + _tmp1630
-                            + _tmp75 * (-_tmp155 * _tmp1623 + _tmp157 * _tmp1625))
-                    - _tmp537 * _tmp774
-                    - _tmp548
-                        * (-_tmp1614 * x[9] + _tmp1615 * x[8] + _tmp1616 * x[7] - _tmp1617 * x[6])
-                    + _tmp645
-                        * (-_tmp153
-                            * (_tmp135 * _tmp1602
-                                + _tmp142 * _tmp1599
-                                + _tmp149 * _tmp1600
-                                + _tmp1601
-                                + _tmp461.powf((2_f64 / 1_f64)) * _tmp588
-                                + _tmp463.powf((2_f64 / 1_f64)) * _tmp588)
-                            + _tmp469.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp469 * _tmp642
-                            + _tmp75 * (-_tmp155 * _tmp1600 + _tmp157 * _tmp1599))
-                    + _tmp700
-                        * (-_tmp153 * (-_tmp1580 + _tmp1581 + _tmp1662)
-                            + _tmp1663
-                            + _tmp75 * (_tmp1576 - _tmp1578 + _tmp1660))
-                    + _tmp708 * _tmp856
-                    + _tmp743
-                        * (-_tmp153 * (-_tmp1537 + _tmp1539 + _tmp1657)
-                            + _tmp1659
-                            + _tmp75 * (_tmp1544 - _tmp1546 + _tmp1658))
-                    + _tmp792
-                        * (-_tmp153
-                            * (-_tmp135 * _tmp1668 - _tmp142 * _tmp1665 - _tmp1420 - _tmp1422
-                                + _tmp1670)
-                            + _tmp1671
-                            + _tmp75 * (-_tmp1409 - _tmp157 * _tmp1665 + _tmp1667)))
-            + x[5]
-                * (-_tmp1067 * _tmp2307
-                    + _tmp1147 * _tmp708
-                    + _tmp1307 * _tmp150
-                    + _tmp1313 * _tmp150
-                    + _tmp1345 * _tmp150
-                    + _tmp1365 * _tmp666
-                    + _tmp1522 * _tmp602
-                    + _tmp1613 * _tmp645
-                    + _tmp176 * (-_tmp153 * (_tmp1889 - _tmp1890 + _tmp754) + _tmp756)
-                    + _tmp1844 * _tmp629
-                    + _tmp2060 * _tmp450
-                    - _tmp2211 * _tmp571
-                    + _tmp2212 * _tmp571
-                    - _tmp2307 * _tmp569
-                    - _tmp2308 * _tmp552
-                    - _tmp2308 * _tmp560
-                    - _tmp2308 * _tmp561
-                    - _tmp2308 * _tmp562
-                    - _tmp2308 * _tmp605
-                    - _tmp2308 * _tmp632
-                    - _tmp2308 * _tmp633
-                    - _tmp2308 * _tmp667
-                    - _tmp2308 * _tmp709
-                    - _tmp2308 * _tmp776
-                    - _tmp2308 * _tmp777
-                    - _tmp2308 * _tmp778
-                    - _tmp2308 * _tmp779
-                    - _tmp2308 * _tmp780
-                    + _tmp2328 * _tmp338
-                    + _tmp2334 * _tmp417
-                    - _tmp2335 * _tmp773
-                    + _tmp329
-                        * (-_tmp153
-                            * (_tmp135 * _tmp2314
-                                + _tmp142 * _tmp2316
-                                + _tmp149 * _tmp2315
-                                + _tmp2305)
-                            + _tmp2306
-                            + _tmp75 * (-_tmp155 * _tmp2315 + _tmp157 * _tmp2316))
-                    + _tmp458 * (_tmp1197 - _tmp153 * (_tmp1194 + _tmp1865 - _tmp1866))
-                    - _tmp503 * _tmp774
-                    - _tmp548
-                        * (-_tmp2322 * x[9] + _tmp2323 * x[8] + _tmp2324 * x[7] - _tmp2325 * x[6])
-                    + _tmp700 * (-_tmp153 * (-_tmp1822 + _tmp1824 + _tmp2163) + _tmp2164)
-                    + _tmp743
-                        * (-_tmp153
-                            * (-_tmp142 * _tmp1970 - _tmp149 * _tmp1972 - _tmp1848 - _tmp1853
-                                + _tmp1978)
-                            + _tmp1979
-                            + _tmp75
-                                * (_tmp155 * _tmp1972 - _tmp157 * _tmp1970 + _tmp1862 - _tmp1863))
-                    + _tmp757
-                        * (_tmp150.powf((2_f64 / 1_f64)) * _tmp596
-                            - _tmp150 * _tmp755
-                            - _tmp153
-                                * (_tmp135 * _tmp2320
-                                    + _tmp140.powf((2_f64 / 1_f64)) * _tmp588
-                                    + _tmp142 * _tmp2319
-                                    + _tmp147.powf((2_f64 / 1_f64)) * _tmp588
-                                    + _tmp149 * _tmp2318
-                                    + _tmp2321)
-                            + _tmp75 * (-_tmp155 * _tmp2318 + _tmp157 * _tmp2319))
-                    + _tmp792 * (-_tmp153 * (-_tmp1868 + _tmp1870 + _tmp2310) + _tmp2311));
-        let _tmp2450: f64 = _tmp2411 * _tmp415;
-        let _tmp2451: f64 = _tmp482.powf((-2_f64 / 1_f64));
-        let _tmp2452: f64 = _tmp66.powf((-3_f64 / 1_f64));
-        let _tmp2453: f64 = _tmp2452 * _tmp481;
-        let _tmp2454: f64 = 2_f64 * _tmp80;
-        let _tmp2455: f64 = _tmp2454 * _tmp477;
-        let _tmp2456: f64 = _tmp2451 * (-2_f64 * _tmp2453 * _tmp312 + _tmp2455 * _tmp479);
-        let _tmp2457: f64 = _tmp502 * x[5];
-        let _tmp2458: f64 = _tmp496 * r[8];
-        let _tmp2459: f64 = _tmp521 * r[6];
-        let _tmp2460: f64 = _tmp155 * _tmp58;
-        let _tmp2461: f64 = -_tmp2460;
-        let _tmp2462: f64 = _tmp157 * _tmp60;
-        let _tmp2463: f64 = -_tmp2462;
-        let _tmp2464: f64 = _tmp330 * _tmp485;
-        let _tmp2465: f64 = _tmp2452 * _tmp80;
-        let _tmp2466: f64 =
-            _tmp2291 * _tmp2465 - _tmp2292 * _tmp486 - _tmp2464 * _tmp479 - _tmp478 * _tmp498;
-        let _tmp2467: f64 = _tmp81 * (-_tmp320 + _tmp321);
-        let _tmp2468: f64 = _tmp478 * _tmp513;
-        let _tmp2469: f64 = _tmp242 * _tmp485;
-        let _tmp2470: f64 =
-            _tmp1333 * _tmp2465 - _tmp1334 * _tmp486 - _tmp2469 * _tmp479 - _tmp478 * _tmp487
-                + _tmp81 * (_tmp1331 * _tmp157 + _tmp1332 * _tmp155);
-        let _tmp2471: f64 = _tmp483 * x[3];
-        let _tmp2472: f64 = _tmp416 * _tmp510;
-        let _tmp2473: f64 = _tmp148 * _tmp477;
-        let _tmp2474: f64 = _tmp2473 * _tmp80;
-        let _tmp2475: f64 = _tmp2474 * _tmp297;
-        let _tmp2476: f64 = _tmp2283 * _tmp2475;
-        let _tmp2477: f64 = _tmp155 * _tmp2194;
-        let _tmp2478: f64 = _tmp479 * _tmp485;
-        let _tmp2479: f64 = _tmp167 * _tmp2478;
-        let _tmp2480: f64 = -_tmp2195 * _tmp2465 + _tmp2479 * _tmp354 - _tmp478 * _tmp520;
-        let _tmp2481: f64 = _tmp483 * r[6];
-        let _tmp2482: f64 = _tmp514 * r[16];
-        let _tmp2483: f64 = _tmp507 * r[7];
-        let _tmp2484: f64 = _tmp527 * r[10];
-        let _tmp2485: f64 = _tmp198 * _tmp485;
-        let _tmp2486: f64 = _tmp1818 * _tmp2465 - _tmp2485 * _tmp479 - _tmp478 * _tmp515;
-        let _tmp2487: f64 = _tmp483 * r[5];
-        let _tmp2488: f64 = _tmp1258 * _tmp157;
-        let _tmp2489: f64 = _tmp1263 * _tmp155;
-        let _tmp2490: f64 = _tmp2261 * _tmp2475;
-        let _tmp2491: f64 = _tmp2478 * _tmp347;
-        let _tmp2492: f64 = -_tmp1270 * _tmp2465 + _tmp2491 - _tmp478 * _tmp526;
-        let _tmp2493: f64 = _tmp178 * _tmp485;
-        let _tmp2494: f64 = _tmp1907 * _tmp2465 - _tmp2493 * _tmp479 - _tmp478 * _tmp495;
-        let _tmp2495: f64 = _tmp483 * r[8];
-        let _tmp2496: f64 = _tmp405 * _tmp485;
-        let _tmp2497: f64 =
-            _tmp2247 * _tmp2465 - _tmp2248 * _tmp486 - _tmp2496 * _tmp479 - _tmp478 * _tmp509
-                + _tmp81 * (_tmp155 * _tmp2249 + _tmp157 * _tmp2246);
-        let _tmp2498: f64 = _tmp277 * _tmp485;
-        let _tmp2499: f64 =
-            -_tmp1568 * _tmp486 + _tmp1573 * _tmp2465 - _tmp2498 * _tmp479 - _tmp478 * _tmp523
-                + _tmp81 * (_tmp155 * _tmp1572 + _tmp1562 * _tmp157);
-        let _tmp2500: f64 = _tmp483 * r[4];
-        let _tmp2501: f64 = _tmp468 * _tmp485;
-        let _tmp2502: f64 =
-            -_tmp1651 * _tmp486 + _tmp1653 * _tmp2465 - _tmp2501 * _tmp479 - _tmp478 * _tmp535
-                + _tmp81 * (_tmp155 * _tmp1652 + _tmp157 * _tmp1650);
-        let _tmp2503: f64 = _tmp483 * x[4];
-        let _tmp2504: f64 = _tmp491 * r[3];
-        let _tmp2505: f64 = _tmp328 * _tmp480;
-        let _tmp2506: f64 = _tmp524 * r[4];
-        let _tmp2507: f64 = _tmp449 * _tmp533;
-        let _tmp2508: f64 = _tmp155 * _tmp680;
-        let _tmp2509: f64 = _tmp157 * _tmp672;
-        let _tmp2510: f64 = -_tmp2465 * _tmp684 + _tmp2479 - _tmp478 * _tmp529;
-        let _tmp2511: f64 = _tmp374 * _tmp485;
-        let _tmp2512: f64 =
-            _tmp2465 * _tmp949 - _tmp2511 * _tmp479 - _tmp478 * _tmp490 - _tmp486 * _tmp954
-                + _tmp81 * (_tmp155 * _tmp948 + _tmp157 * _tmp937);
-        let _tmp2513: f64 = _tmp483 * r[3];
-        let _tmp2514: f64 = _tmp488 * x[3];
-        let _tmp2515: f64 = _tmp516 * r[5];
-        let _tmp2516: f64 = _tmp435 * _tmp485;
-        let _tmp2517: f64 = _tmp483
-            * (-_tmp2034 * _tmp486 + _tmp2035 * _tmp2465 - _tmp2516 * _tmp479 - _tmp478 * _tmp532
-                + _tmp81 * (_tmp155 * _tmp2030 + _tmp157 * _tmp2026));
-        let _tmp2518: f64 = _tmp499 * r[11];
-        let _tmp2519: f64 = _tmp133 * _tmp485;
-        let _tmp2520: f64 = _tmp2304 * _tmp2465 - _tmp2519 * _tmp479 - _tmp478 * _tmp501;
-        let _tmp2521: f64 = _tmp483 * x[5];
-        let _tmp2522: f64 = _tmp2125 * _tmp448;
-        let _tmp2523: f64 = _tmp536 * x[4];
-        let _tmp2524: f64 = _tmp157 * _tmp2268;
-        let _tmp2525: f64 = -_tmp2267 * _tmp2465 + _tmp2491 * _tmp339 - _tmp478 * _tmp506;
-        let _tmp2526: f64 = _tmp483 * r[7];
-        let _tmp2527: f64 = _tmp530 * r[9];
-        let _tmp2528: f64 = _tmp2239 * _tmp2450 + _tmp2239 * _tmp2522 + _tmp2274 * _tmp2275
-            - _tmp2456 * _tmp2457
-            - _tmp2456 * _tmp2458
-            - _tmp2456 * _tmp2459
-            - _tmp2456 * _tmp2472
-            - _tmp2456 * _tmp2482
-            - _tmp2456 * _tmp2483
-            - _tmp2456 * _tmp2484
-            - _tmp2456 * _tmp2504
-            - _tmp2456 * _tmp2505
-            - _tmp2456 * _tmp2506
-            - _tmp2456 * _tmp2507
-            - _tmp2456 * _tmp2514
-            - _tmp2456 * _tmp2515
-            - _tmp2456 * _tmp2518
-            - _tmp2456 * _tmp2523
-            - _tmp2456 * _tmp2527
-            + _tmp2467 * _tmp512
-            - _tmp2468 * _tmp512
-            + _tmp2470 * _tmp2471
-            + _tmp2481
-                * (_tmp2187 * _tmp486 - _tmp2188 * _tmp486 - _tmp2476 * _tmp354
-                    + _tmp2480
-                    + _tmp81
-                        * (-_tmp157 * _tmp2190
-                            + _tmp157 * _tmp2191
-                            + _tmp157 * _tmp2192
-                            + _tmp2477))
-            + _tmp2487
-                * (-_tmp2257 * _tmp486
-                    + _tmp2486
-                    + _tmp81 * (_tmp155 * _tmp2253 + _tmp157 * _tmp2255))
-            + _tmp2495
-                * (-_tmp2278 * _tmp486
-                    + _tmp2494
-                    + _tmp81
-                        * (_tmp155 * _tmp1902
-                            + _tmp155 * _tmp1903
-                            + _tmp157 * _tmp1895
-                            + _tmp157 * _tmp1900
-                            - _tmp177 * _tmp2460
-                            - _tmp177 * _tmp2462
-                            - _tmp1898 * _tmp2460
-                            - _tmp1898 * _tmp2462))
-            + _tmp2497 * _tmp511
-            + _tmp2499 * _tmp2500
-            + _tmp2502 * _tmp2503
-            + _tmp2512 * _tmp2513
-            + _tmp2517 * _tmp449
-            + _tmp2521
-                * (-_tmp2301 * _tmp486
-                    + _tmp2520
-                    + _tmp81 * (_tmp155 * _tmp2303 + _tmp157 * _tmp2299))
-            + _tmp2526
-                * (_tmp2259 * _tmp486 - _tmp2266 * _tmp486 - _tmp2490 * _tmp339
-                    + _tmp2525
-                    + _tmp81
-                        * (_tmp155 * _tmp2263 - _tmp155 * _tmp2265
-                            + _tmp155 * _tmp2270
-                            + _tmp2524))
-            + _tmp484
-                * (-_tmp2237 * _tmp486 + _tmp2238 * _tmp2465 - 2_f64 * _tmp478 * _tmp479
-                    + _tmp81 * (_tmp155 * _tmp2232 + _tmp157 * _tmp2236))
-            + _tmp500
-                * (_tmp2466
-                    + _tmp81
-                        * (_tmp155 * _tmp1803
-                            + _tmp155 * _tmp1805
-                            + _tmp157 * _tmp1794
-                            + _tmp157 * _tmp1795
-                            + _tmp2461
-                            + _tmp2463))
-            + _tmp503
-            + _tmp528
-                * (-_tmp1266 * _tmp486 - _tmp2490
-                    + _tmp2492
-                    + _tmp81 * (_tmp1261 * _tmp155 + _tmp2488 + _tmp2489))
-            + _tmp531
-                * (-_tmp2476 + _tmp2510 - _tmp486 * _tmp676
-                    + _tmp81 * (_tmp157 * _tmp670 + _tmp2508 + _tmp2509));
-        let _tmp2529: f64 = _tmp546 * p[13];
-        let _tmp2530: f64 = _tmp212 * _tmp76;
-        let _tmp2531: f64 = _tmp483 * _tmp76;
-        let _tmp2532: f64 = _tmp212 * _tmp2531;
-        let _tmp2533: f64 = _tmp485 * _tmp498;
-        let _tmp2534: f64 =
-            _tmp2383 * _tmp2465 - _tmp2384 * _tmp486 - _tmp2464 * _tmp509 - _tmp2533 * _tmp405;
-        let _tmp2535: f64 = _tmp148 * _tmp2453;
-        let _tmp2536: f64 = _tmp2451 * (_tmp2455 * _tmp498 - _tmp2535 * _tmp330);
-        let _tmp2537: f64 = _tmp485 * _tmp532;
-        let _tmp2538: f64 =
-            _tmp2131 * _tmp2465 - _tmp2132 * _tmp486 - _tmp2533 * _tmp435 - _tmp2537 * _tmp330;
-        let _tmp2539: f64 = _tmp167 * _tmp2533;
-        let _tmp2540: f64 = _tmp485 * _tmp520;
-        let _tmp2541: f64 = -_tmp2159 * _tmp2465 + _tmp2539 * _tmp354 - _tmp2540 * _tmp330;
-        let _tmp2542: f64 = _tmp81 * (_tmp187 - _tmp189);
-        let _tmp2543: f64 = _tmp2275 * _tmp325;
-        let _tmp2544: f64 = _tmp1492 * _tmp155;
-        let _tmp2545: f64 = -_tmp2544;
-        let _tmp2546: f64 = _tmp1495 * _tmp486;
-        let _tmp2547: f64 =
-            _tmp1644 * _tmp2465 - _tmp2464 * _tmp535 - _tmp2533 * _tmp468 + _tmp2546;
-        let _tmp2548: f64 = _tmp485 * _tmp526;
-        let _tmp2549: f64 = _tmp2533 * _tmp347;
-        let _tmp2550: f64 = -_tmp1233 * _tmp2465 - _tmp2548 * _tmp330 + _tmp2549;
-        let _tmp2551: f64 = _tmp157 * _tmp1880;
-        let _tmp2552: f64 = _tmp155 * _tmp1882;
-        let _tmp2553: f64 =
-            _tmp1884 * _tmp2465 - _tmp1885 * _tmp486 - _tmp198 * _tmp2533 - _tmp2464 * _tmp515
-                + _tmp81 * (_tmp2551 + _tmp2552);
-        let _tmp2554: f64 = _tmp485 * _tmp506;
-        let _tmp2555: f64 = -_tmp2372 * _tmp2465 + _tmp2549 * _tmp339 - _tmp2554 * _tmp330;
-        let _tmp2556: f64 = _tmp157 * _tmp872;
-        let _tmp2557: f64 = _tmp486 * _tmp867;
-        let _tmp2558: f64 =
-            -_tmp2464 * _tmp490 + _tmp2465 * _tmp885 - _tmp2533 * _tmp374 - _tmp2557;
-        let _tmp2559: f64 = _tmp1920 * _tmp2465 - _tmp2464 * _tmp495 - _tmp2493 * _tmp498;
-        let _tmp2560: f64 = _tmp485 * _tmp501;
-        let _tmp2561: f64 =
-            -_tmp133 * _tmp2533 + _tmp2326 * _tmp2465 - _tmp2327 * _tmp486 - _tmp2560 * _tmp330
-                + _tmp81 * (-_tmp2551 - _tmp2552);
-        let _tmp2562: f64 = -_tmp2464 * _tmp529 - _tmp2465 * _tmp746 + _tmp2539;
-        let _tmp2563: f64 =
-            _tmp1494 * _tmp2465 - _tmp2464 * _tmp523 - _tmp2533 * _tmp277 - _tmp2546;
-        let _tmp2564: f64 = _tmp485 * _tmp513;
-        let _tmp2565: f64 = _tmp2564 * _tmp330;
-        let _tmp2566: f64 = -_tmp2556;
-        let _tmp2567: f64 =
-            _tmp1358 * _tmp2465 - _tmp242 * _tmp2533 - _tmp2464 * _tmp487 + _tmp2557;
-        let _tmp2568: f64 = _tmp2391 * _tmp2450 + _tmp2391 * _tmp2522 + _tmp2391 * _tmp2543
-            - _tmp2457 * _tmp2536
-            - _tmp2458 * _tmp2536
-            - _tmp2459 * _tmp2536
-            + _tmp2471 * (_tmp2567 + _tmp81 * (_tmp155 * _tmp2387 + _tmp2566))
-            - _tmp2472 * _tmp2536
-            + _tmp2481 * _tmp2541
-            - _tmp2482 * _tmp2536
-            - _tmp2483 * _tmp2536
-            - _tmp2484 * _tmp2536
-            + _tmp2487 * _tmp2553
-            + _tmp2495 * _tmp2559
-            + _tmp2500 * (_tmp2563 + _tmp81 * (_tmp157 * _tmp2400 + _tmp2544))
-            + _tmp2503 * (_tmp2547 + _tmp81 * (_tmp157 * _tmp2398 + _tmp2545))
-            - _tmp2504 * _tmp2536
-            - _tmp2505 * _tmp2536
-            - _tmp2506 * _tmp2536
-            - _tmp2507 * _tmp2536
-            + _tmp2513 * (_tmp2558 + _tmp81 * (_tmp155 * _tmp2388 + _tmp2556))
-            - _tmp2514 * _tmp2536
-            - _tmp2515 * _tmp2536
-            - _tmp2518 * _tmp2536
-            + _tmp2521 * _tmp2561
-            - _tmp2523 * _tmp2536
-            + _tmp2526 * _tmp2555
-            - _tmp2527 * _tmp2536
-            + _tmp2542 * _tmp512
-            + _tmp2550 * _tmp528
-            + _tmp2562 * _tmp531
-            - _tmp2565 * _tmp512
-            + _tmp484 * (_tmp2466 + _tmp81 * (_tmp155 * _tmp2401 + _tmp157 * _tmp2402))
-            + _tmp497
-            + _tmp500 * (_tmp2399 * _tmp2465 - _tmp2473 * _tmp330 * _tmp498)
-            + _tmp511 * (_tmp2534 + _tmp81 * (_tmp155 * _tmp2381 + _tmp157 * _tmp2382))
-            + _tmp534 * (_tmp2538 + _tmp81 * (_tmp155 * _tmp2390 + _tmp157 * _tmp2389));
-        let _tmp2569: f64 = _tmp1180 * _tmp486;
-        let _tmp2570: f64 = _tmp1183 * _tmp486;
-        let _tmp2571: f64 = _tmp1191 * _tmp155;
-        let _tmp2572: f64 = _tmp1187 * _tmp157;
-        let _tmp2573: f64 = _tmp2560 * _tmp347;
-        let _tmp2574: f64 =
-            -_tmp1193 * _tmp2465 - _tmp133 * _tmp2548 + _tmp2573 + _tmp81 * (-_tmp2571 - _tmp2572);
-        let _tmp2575: f64 = _tmp2451 * (-_tmp133 * _tmp2535 + _tmp2455 * _tmp501);
-        let _tmp2576: f64 = _tmp1867 * _tmp486;
-        let _tmp2577: f64 = _tmp1869 * _tmp486;
-        let _tmp2578: f64 = _tmp2571 * _tmp339;
-        let _tmp2579: f64 = _tmp2572 * _tmp339;
-        let _tmp2580: f64 = -_tmp133 * _tmp2554 - _tmp2309 * _tmp2465
-            + _tmp2573 * _tmp339
-            + _tmp81 * (-_tmp2578 - _tmp2579);
-        let _tmp2581: f64 =
-            -_tmp1509 * _tmp486 + _tmp1510 * _tmp2465 - _tmp2519 * _tmp523 - _tmp2560 * _tmp277
-                + _tmp81 * (_tmp1517 * _tmp157 + _tmp1521 * _tmp155);
-        let _tmp2582: f64 =
-            -_tmp1611 * _tmp486 + _tmp1612 * _tmp2465 - _tmp2519 * _tmp535 - _tmp2560 * _tmp468
-                + _tmp81 * (_tmp155 * _tmp1608 + _tmp157 * _tmp1606);
-        let _tmp2583: f64 = _tmp133 * _tmp2564;
-        let _tmp2584: f64 =
-            -_tmp2332 * _tmp486 + _tmp2333 * _tmp2465 - _tmp2519 * _tmp509 - _tmp2560 * _tmp405
-                + _tmp81 * (_tmp155 * _tmp2330 + _tmp157 * _tmp2331);
-        let _tmp2585: f64 = _tmp1051 * _tmp2543;
-        let _tmp2586: f64 = _tmp486 * _tmp608;
-        let _tmp2587: f64 = _tmp486 * _tmp611;
-        let _tmp2588: f64 = _tmp167 * _tmp2560;
-        let _tmp2589: f64 = _tmp155 * _tmp617;
-        let _tmp2590: f64 = _tmp157 * _tmp619;
-        let _tmp2591: f64 =
-            -_tmp2465 * _tmp753 - _tmp2519 * _tmp529 + _tmp2588 + _tmp81 * (-_tmp2589 - _tmp2590);
-        let _tmp2592: f64 = _tmp1051 * _tmp2522;
-        let _tmp2593: f64 =
-            -_tmp133 * _tmp2537 + _tmp2055 * _tmp2465 - _tmp2058 * _tmp486 - _tmp2560 * _tmp435
-                + _tmp81 * (_tmp155 * _tmp2059 + _tmp157 * _tmp2057);
-        let _tmp2594: f64 = _tmp157 * _tmp1852;
-        let _tmp2595: f64 = _tmp155 * _tmp1847;
-        let _tmp2596: f64 =
-            -_tmp1974 * _tmp486 + _tmp1975 * _tmp2465 - _tmp2493 * _tmp501 - _tmp2519 * _tmp495;
-        let _tmp2597: f64 =
-            -_tmp1139 * _tmp486 + _tmp1146 * _tmp2465 - _tmp2519 * _tmp490 - _tmp2560 * _tmp374
-                + _tmp81 * (_tmp1143 * _tmp155 + _tmp1145 * _tmp157);
-        let _tmp2598: f64 =
-            -_tmp1842 * _tmp486 + _tmp1843 * _tmp2465 - _tmp2485 * _tmp501 - _tmp2519 * _tmp515
-                + _tmp81 * (_tmp155 * _tmp1839 + _tmp157 * _tmp1838);
-        let _tmp2599: f64 = _tmp81 * (_tmp156 - _tmp158);
-        let _tmp2600: f64 =
-            -_tmp1361 * _tmp486 + _tmp1364 * _tmp2465 - _tmp242 * _tmp2560 - _tmp2519 * _tmp487
-                + _tmp81 * (_tmp1362 * _tmp155 + _tmp1363 * _tmp157);
-        let _tmp2601: f64 = _tmp1823 * _tmp486;
-        let _tmp2602: f64 = _tmp1821 * _tmp486;
-        let _tmp2603: f64 = _tmp2589 * _tmp354;
-        let _tmp2604: f64 = _tmp2590 * _tmp354;
-        let _tmp2605: f64 = -_tmp133 * _tmp2540 - _tmp2162 * _tmp2465
-            + _tmp2588 * _tmp354
-            + _tmp81 * (-_tmp2603 - _tmp2604);
-        let _tmp2606: f64 = _tmp1051 * _tmp2450;
-        let _tmp2607: f64 = _tmp150 * _tmp2585 + _tmp150 * _tmp2592 + _tmp150 * _tmp2606
-            - _tmp2457 * _tmp2575
-            - _tmp2458 * _tmp2575
-            - _tmp2459 * _tmp2575
-            + _tmp2471 * _tmp2600
-            - _tmp2472 * _tmp2575
-            + _tmp2481 * (-_tmp2601 + _tmp2602 + _tmp2605)
-            - _tmp2482 * _tmp2575
-            - _tmp2483 * _tmp2575
-            - _tmp2484 * _tmp2575
-            + _tmp2487 * _tmp2598
-            + _tmp2495
-                * (_tmp2596
-                    + _tmp81 * (-_tmp155 * _tmp1970 - _tmp157 * _tmp1972 - _tmp2594 - _tmp2595))
-            + _tmp2500 * _tmp2581
-            + _tmp2503 * _tmp2582
-            - _tmp2504 * _tmp2575
-            - _tmp2505 * _tmp2575
-            - _tmp2506 * _tmp2575
-            - _tmp2507 * _tmp2575
-            + _tmp2513 * _tmp2597
-            - _tmp2514 * _tmp2575
-            - _tmp2515 * _tmp2575
-            - _tmp2518 * _tmp2575
-            + _tmp2521
-                * (-_tmp133 * _tmp2473 * _tmp501 - _tmp2320 * _tmp486
-                    + _tmp2321 * _tmp2465
-                    + _tmp81 * (_tmp155 * _tmp2319 + _tmp157 * _tmp2318))
-            - _tmp2523 * _tmp2575
-            + _tmp2526 * (_tmp2576 - _tmp2577 + _tmp2580)
-            - _tmp2527 * _tmp2575
-            + _tmp2561 * _tmp500
-            - _tmp2583 * _tmp512
-            + _tmp2584 * _tmp511
-            + _tmp2593 * _tmp534
-            + _tmp2599 * _tmp512
-            + _tmp484
-                * (-_tmp2314 * _tmp486
-                    + _tmp2520
-                    + _tmp81 * (_tmp155 * _tmp2316 + _tmp157 * _tmp2315))
-            + _tmp528 * (-_tmp2569 + _tmp2570 + _tmp2574)
-            + _tmp531 * (-_tmp2586 + _tmp2587 + _tmp2591);
-        let _tmp2608: f64 = _tmp483 * _tmp539;
-        let _tmp2609: f64 = _tmp2608 * _tmp527;
-        let _tmp2610: f64 = -_tmp548 * (-_tmp105 + _tmp106);
-        let _tmp2611: f64 = _tmp2411 * _tmp327;
-        let _tmp2612: f64 = 2_f64 * _tmp2611;
-        let _tmp2613: f64 = _tmp2125 * _tmp327;
-        let _tmp2614: f64 = 2_f64 * _tmp2613;
-        let _tmp2615: f64 = -_tmp1674 * _tmp2275 - _tmp2612 * x[6] + _tmp2614 * x[9];
-        let _tmp2616: f64 = _tmp347 * _tmp485;
-        let _tmp2617: f64 = _tmp2616 * _tmp515;
-        let _tmp2618: f64 =
-            -_tmp1207 * _tmp2465 - _tmp198 * _tmp2548 + _tmp2617 + _tmp81 * (_tmp2571 + _tmp2572);
-        let _tmp2619: f64 = _tmp2451 * (-_tmp198 * _tmp2535 + _tmp2455 * _tmp515);
-        let _tmp2620: f64 = _tmp167 * _tmp485;
-        let _tmp2621: f64 = _tmp2620 * _tmp515;
-        let _tmp2622: f64 = -_tmp1827 * _tmp2465 - _tmp198 * _tmp2540
-            + _tmp2621 * _tmp354
-            + _tmp81 * (_tmp2603 + _tmp2604);
-        let _tmp2623: f64 = _tmp2485 * _tmp513;
-        let _tmp2624: f64 =
-            -_tmp1780 * _tmp486 + _tmp1781 * _tmp2465 - _tmp2485 * _tmp509 - _tmp2496 * _tmp515
-                + _tmp81 * (_tmp155 * _tmp1772 + _tmp157 * _tmp1767);
-        let _tmp2625: f64 = _tmp483
-            * (-_tmp1596 * _tmp486 + _tmp1597 * _tmp2465 - _tmp2485 * _tmp523 - _tmp2498 * _tmp515
-                + _tmp81 * (_tmp155 * _tmp1593 + _tmp157 * _tmp1590));
-        let _tmp2626: f64 =
-            -_tmp1092 * _tmp486 + _tmp1093 * _tmp2465 - _tmp2485 * _tmp490 - _tmp2511 * _tmp515
-                + _tmp81 * (_tmp1073 * _tmp157 + _tmp1082 * _tmp155);
-        let _tmp2627: f64 =
-            -_tmp1342 * _tmp486 + _tmp1343 * _tmp2465 - _tmp2469 * _tmp515 - _tmp2485 * _tmp487
-                + _tmp81 * (_tmp1337 * _tmp157 + _tmp1339 * _tmp155);
-        let _tmp2628: f64 =
-            -_tmp1638 * _tmp486 + _tmp1639 * _tmp2465 - _tmp2485 * _tmp535 - _tmp2501 * _tmp515
-                + _tmp81 * (_tmp155 * _tmp1641 + _tmp157 * _tmp1640);
-        let _tmp2629: f64 =
-            -_tmp2465 * _tmp622 - _tmp2485 * _tmp529 + _tmp2621 + _tmp81 * (_tmp2589 + _tmp2590);
-        let _tmp2630: f64 = -_tmp1872 * _tmp2465 - _tmp2485 * _tmp506
-            + _tmp2617 * _tmp339
-            + _tmp81 * (_tmp2578 + _tmp2579);
-        let _tmp2631: f64 = _tmp81 * (_tmp205 - _tmp206);
-        let _tmp2632: f64 =
-            _tmp1745 * _tmp2465 - _tmp1756 * _tmp486 - _tmp2485 * _tmp532 - _tmp2516 * _tmp515
-                + _tmp81 * (_tmp155 * _tmp1737 + _tmp157 * _tmp1744);
-        let _tmp2633: f64 =
-            -_tmp1857 * _tmp486 + _tmp1858 * _tmp2465 - _tmp2485 * _tmp495 - _tmp2493 * _tmp515;
-        let _tmp2634: f64 = _tmp203 * _tmp2585 + _tmp203 * _tmp2592 + _tmp203 * _tmp2606
-            - _tmp2457 * _tmp2619
-            - _tmp2458 * _tmp2619
-            - _tmp2459 * _tmp2619
-            + _tmp2471 * _tmp2627
-            - _tmp2472 * _tmp2619
-            + _tmp2481 * (_tmp2601 - _tmp2602 + _tmp2622)
-            - _tmp2482 * _tmp2619
-            - _tmp2483 * _tmp2619
-            - _tmp2484 * _tmp2619
-            + _tmp2487
-                * (-_tmp1704 * _tmp486 + _tmp1713 * _tmp2465 - _tmp198 * _tmp2473 * _tmp515
-                    + _tmp81 * (_tmp155 * _tmp1712 + _tmp157 * _tmp1718))
-            + _tmp2495
-                * (_tmp2633
-                    + _tmp81 * (-_tmp155 * _tmp1851 - _tmp157 * _tmp1854 + _tmp2594 + _tmp2595))
-            + _tmp2503 * _tmp2628
-            - _tmp2504 * _tmp2619
-            - _tmp2505 * _tmp2619
-            - _tmp2506 * _tmp2619
-            - _tmp2507 * _tmp2619
-            + _tmp2513 * _tmp2626
-            - _tmp2514 * _tmp2619
-            - _tmp2515 * _tmp2619
-            - _tmp2518 * _tmp2619
-            + _tmp2521 * _tmp2598
-            - _tmp2523 * _tmp2619
-            + _tmp2526 * (-_tmp2576 + _tmp2577 + _tmp2630)
-            - _tmp2527 * _tmp2619
-            + _tmp2553 * _tmp500
-            - _tmp2623 * _tmp512
-            + _tmp2624 * _tmp511
-            + _tmp2625 * r[4]
-            + _tmp2631 * _tmp512
-            + _tmp2632 * _tmp534
-            + _tmp484
-                * (-_tmp1817 * _tmp486
-                    + _tmp2486
-                    + _tmp81 * (_tmp155 * _tmp1807 + _tmp157 * _tmp1800))
-            + _tmp528 * (_tmp2569 - _tmp2570 + _tmp2618)
-            + _tmp531 * (_tmp2586 - _tmp2587 + _tmp2629);
-        let _tmp2635: f64 = _tmp2451 * (-_tmp242 * _tmp2535 + _tmp2455 * _tmp487);
-        let _tmp2636: f64 = _tmp1289 * _tmp155;
-        let _tmp2637: f64 = _tmp157 * _tmp904;
-        let _tmp2638: f64 = _tmp486 * _tmp894;
-        let _tmp2639: f64 = _tmp2620 * _tmp487;
-        let _tmp2640: f64 = -_tmp1290 * _tmp2465 - _tmp242 * _tmp2540 + _tmp2639 * _tmp354;
-        let _tmp2641: f64 = _tmp485 * _tmp509;
-        let _tmp2642: f64 =
-            _tmp1353 * _tmp2465 - _tmp1356 * _tmp486 - _tmp242 * _tmp2641 - _tmp2496 * _tmp487
-                + _tmp81 * (_tmp1352 * _tmp155 + _tmp1355 * _tmp157);
-        let _tmp2643: f64 = _tmp155 * _tmp834;
-        let _tmp2644: f64 = _tmp157 * _tmp845;
-        let _tmp2645: f64 = -_tmp2644;
-        let _tmp2646: f64 = _tmp155 * _tmp831;
-        let _tmp2647: f64 = _tmp486 * _tmp826;
-        let _tmp2648: f64 = _tmp2616 * _tmp487;
-        let _tmp2649: f64 = -_tmp1218 * _tmp2465 - _tmp242 * _tmp2548 + _tmp2647 + _tmp2648;
-        let _tmp2650: f64 = _tmp177 * _tmp2556;
-        let _tmp2651: f64 = -_tmp2650;
-        let _tmp2652: f64 = _tmp155 * _tmp863;
-        let _tmp2653: f64 = _tmp155 * _tmp860;
-        let _tmp2654: f64 = _tmp177 * _tmp2557;
-        let _tmp2655: f64 =
-            _tmp1281 * _tmp2465 - _tmp2469 * _tmp495 - _tmp2493 * _tmp487 + _tmp2654;
-        let _tmp2656: f64 =
-            -_tmp1299 * _tmp486 + _tmp1305 * _tmp2465 - _tmp2469 * _tmp523 - _tmp2498 * _tmp487
-                + _tmp81 * (_tmp1301 * _tmp155 + _tmp1304 * _tmp157);
-        let _tmp2657: f64 = _tmp81 * (-_tmp230 + _tmp235);
-        let _tmp2658: f64 =
-            -_tmp1308 * _tmp486 + _tmp1311 * _tmp2465 - _tmp2469 * _tmp535 - _tmp2501 * _tmp487
-                + _tmp81 * (_tmp1309 * _tmp155 + _tmp1310 * _tmp157);
-        let _tmp2659: f64 = _tmp486 * _tmp663;
-        let _tmp2660: f64 = _tmp485 * _tmp529;
-        let _tmp2661: f64 = _tmp157 * _tmp648;
-        let _tmp2662: f64 = -_tmp242 * _tmp2660 - _tmp2465 * _tmp661
-            + _tmp2639
-            + _tmp2659
-            + _tmp81 * (_tmp155 * _tmp654 - _tmp2661);
-        let _tmp2663: f64 =
-            _tmp1096 * _tmp2465 - _tmp1101 * _tmp486 - _tmp2469 * _tmp490 - _tmp2511 * _tmp487
-                + _tmp81 * (_tmp1098 * _tmp155 + _tmp1100 * _tmp157);
-        let _tmp2664: f64 = _tmp1054 * _tmp155;
-        let _tmp2665: f64 = _tmp2644 * _tmp339;
-        let _tmp2666: f64 = -_tmp2665;
-        let _tmp2667: f64 = _tmp1058 * _tmp155;
-        let _tmp2668: f64 = _tmp2647 * _tmp339;
-        let _tmp2669: f64 =
-            -_tmp1314 * _tmp2465 - _tmp242 * _tmp2554 + _tmp2648 * _tmp339 + _tmp2668;
-        let _tmp2670: f64 = _tmp1327 * _tmp2465 - _tmp242 * _tmp2537 - _tmp2516 * _tmp487;
-        let _tmp2671: f64 = _tmp242 * _tmp2564;
-        let _tmp2672: f64 = _tmp155 * _tmp862;
-        let _tmp2673: f64 = _tmp155 * _tmp859;
-        let _tmp2674: f64 = _tmp243 * _tmp2585 + _tmp243 * _tmp2592 + _tmp243 * _tmp2606
-            - _tmp2457 * _tmp2635
-            - _tmp2458 * _tmp2635
-            - _tmp2459 * _tmp2635
-            + _tmp2470 * _tmp484
-            + _tmp2471
-                * (_tmp1296 * _tmp2465 - _tmp1297 * _tmp486 - _tmp242 * _tmp2473 * _tmp487
-                    + _tmp81 * (_tmp1294 * _tmp155 + _tmp1295 * _tmp157))
-            - _tmp2472 * _tmp2635
-            + _tmp2481
-                * (_tmp1288 * _tmp486
-                    + _tmp2638
-                    + _tmp2640
-                    + _tmp81 * (-_tmp1287 * _tmp157 + _tmp2636 - _tmp2637))
-            - _tmp2482 * _tmp2635
-            - _tmp2483 * _tmp2635
-            - _tmp2484 * _tmp2635
-            + _tmp2487 * _tmp2627
-            + _tmp2495 * (_tmp2655 + _tmp81 * (_tmp2651 - _tmp2652 + _tmp2653))
-            + _tmp2500 * _tmp2656
-            + _tmp2503 * _tmp2658
-            - _tmp2504 * _tmp2635
-            - _tmp2505 * _tmp2635
-            - _tmp2506 * _tmp2635
-            - _tmp2507 * _tmp2635
-            + _tmp2513 * _tmp2663
-            - _tmp2514 * _tmp2635
-            - _tmp2515 * _tmp2635
-            - _tmp2518 * _tmp2635
-            + _tmp2521 * _tmp2600
-            - _tmp2523 * _tmp2635
-            + _tmp2526 * (_tmp2669 + _tmp81 * (-_tmp2664 + _tmp2666 + _tmp2667))
-            - _tmp2527 * _tmp2635
-            + _tmp2642 * _tmp511
-            + _tmp2657 * _tmp512
-            + _tmp2662 * _tmp531
-            - _tmp2671 * _tmp512
-            + _tmp500 * (_tmp2567 + _tmp81 * (_tmp2566 - _tmp2672 + _tmp2673))
-            + _tmp528 * (_tmp2649 + _tmp81 * (-_tmp2643 + _tmp2645 + _tmp2646))
-            + _tmp534
-                * (-_tmp1326 * _tmp486
-                    + _tmp2670
-                    + _tmp81 * (_tmp1322 * _tmp157 + _tmp1324 * _tmp155));
-        let _tmp2675: f64 = _tmp167 * _tmp2548;
-        let _tmp2676: f64 = _tmp2660 * _tmp347;
-        let _tmp2677: f64 = _tmp2465 * _tmp786 + _tmp2675 + _tmp2676;
-        let _tmp2678: f64 = _tmp477 * _tmp529;
-        let _tmp2679: f64 = _tmp2451 * (_tmp167 * _tmp2535 + _tmp2454 * _tmp2678);
-        let _tmp2680: f64 = _tmp2620 * _tmp490;
-        let _tmp2681: f64 = -_tmp2465 * _tmp706 - _tmp2659 - _tmp2660 * _tmp374
-            + _tmp2680
-            + _tmp81 * (_tmp155 * _tmp701 + _tmp2661);
-        let _tmp2682: f64 = _tmp167 * _tmp354;
-        let _tmp2683: f64 = _tmp167 * _tmp2540 + _tmp2465 * _tmp697 + _tmp2660 * _tmp2682;
-        let _tmp2684: f64 = _tmp2620 * _tmp495;
-        let _tmp2685: f64 = -_tmp2465 * _tmp738 - _tmp2493 * _tmp529 + _tmp2684;
-        let _tmp2686: f64 = _tmp2450 * _tmp566;
-        let _tmp2687: f64 = _tmp81 * (-_tmp171 - _tmp172);
-        let _tmp2688: f64 = _tmp155 * _tmp796;
-        let _tmp2689: f64 = _tmp167 * _tmp2641;
-        let _tmp2690: f64 = -_tmp2465 * _tmp808 - _tmp2496 * _tmp529 + _tmp2689;
-        let _tmp2691: f64 = _tmp155 * _tmp583;
-        let _tmp2692: f64 = _tmp486 * _tmp586;
-        let _tmp2693: f64 = _tmp2620 * _tmp523;
-        let _tmp2694: f64 = -_tmp2465 * _tmp590 - _tmp2498 * _tmp529 - _tmp2692 + _tmp2693;
-        let _tmp2695: f64 = _tmp167 * _tmp2554;
-        let _tmp2696: f64 = _tmp2465 * _tmp787 + _tmp2676 * _tmp339 + _tmp2695;
-        let _tmp2697: f64 = _tmp2564 * _tmp64 * r[16];
-        let _tmp2698: f64 = _tmp2471 * _tmp2697;
-        let _tmp2699: f64 = -_tmp2691;
-        let _tmp2700: f64 = _tmp2620 * _tmp535;
-        let _tmp2701: f64 = -_tmp2465 * _tmp636 - _tmp2501 * _tmp529 + _tmp2692 + _tmp2700;
-        let _tmp2702: f64 = _tmp155 * _tmp728;
-        let _tmp2703: f64 = _tmp167 * _tmp2537;
-        let _tmp2704: f64 = -_tmp2465 * _tmp724 - _tmp2516 * _tmp529 + _tmp2703;
-        let _tmp2705: f64 = -_tmp2457 * _tmp2679 - _tmp2458 * _tmp2679 - _tmp2459 * _tmp2679
-            + _tmp2471 * _tmp2662
-            - _tmp2472 * _tmp2679
-            + _tmp2481 * _tmp2683
-            - _tmp2482 * _tmp2679
-            - _tmp2483 * _tmp2679
-            - _tmp2484 * _tmp2679
-            + _tmp2487 * (_tmp2629 - _tmp486 * _tmp612)
-            + _tmp2495 * _tmp2685
-            + _tmp2500 * (_tmp2694 + _tmp81 * (_tmp157 * _tmp579 + _tmp2691))
-            + _tmp2503 * (_tmp2701 + _tmp81 * (_tmp157 * _tmp634 + _tmp2699))
-            - _tmp2504 * _tmp2679
-            - _tmp2505 * _tmp2679
-            - _tmp2506 * _tmp2679
-            - _tmp2507 * _tmp2679
-            + _tmp2513 * _tmp2681
-            - _tmp2514 * _tmp2679
-            - _tmp2515 * _tmp2679
-            - _tmp2518 * _tmp2679
-            + _tmp2521 * (_tmp2591 - _tmp486 * _tmp748)
-            + _tmp2522 * _tmp567
-            - _tmp2523 * _tmp2679
-            + _tmp2526 * _tmp2696
-            - _tmp2527 * _tmp2679
-            + _tmp2543 * _tmp567
-            + _tmp2562 * _tmp500
-            + _tmp2677 * _tmp528
-            + _tmp2686 * _tmp565
-            + _tmp2687 * _tmp512
-            + _tmp2698
-            + _tmp484 * (_tmp2510 - _tmp486 * _tmp677 + _tmp81 * (_tmp157 * _tmp673 + _tmp2508))
-            + _tmp511 * (_tmp2690 - _tmp486 * _tmp804 + _tmp81 * (_tmp157 * _tmp801 + _tmp2688))
-            + _tmp522
-            + _tmp531 * (_tmp148 * _tmp167 * _tmp2678 + _tmp2465 * _tmp696)
-            + _tmp534 * (_tmp2704 - _tmp486 * _tmp715 + _tmp81 * (_tmp157 * _tmp721 + _tmp2702));
-        let _tmp2706: f64 = _tmp772 * p[13];
-        let _tmp2707: f64 = _tmp2531 * _tmp514;
-        let _tmp2708: f64 = _tmp2451 * _tmp2455 * _tmp513;
-        let _tmp2709: f64 = _tmp2564 * _tmp435;
-        let _tmp2710: f64 = _tmp81 * (_tmp443 - _tmp444);
-        let _tmp2711: f64 = _tmp2493 * _tmp513;
-        let _tmp2712: f64 = _tmp81 * (_tmp188 - _tmp190);
-        let _tmp2713: f64 = _tmp167 * _tmp2564;
-        let _tmp2714: f64 = _tmp81 * (-_tmp358 - _tmp359);
-        let _tmp2715: f64 = _tmp81 * (-_tmp367 + _tmp370);
-        let _tmp2716: f64 = _tmp2564 * _tmp374;
-        let _tmp2717: f64 = _tmp81 * (_tmp341 + _tmp454);
-        let _tmp2718: f64 = _tmp2564 * _tmp347;
-        let _tmp2719: f64 = _tmp2564 * _tmp277;
-        let _tmp2720: f64 = _tmp81 * (-_tmp260 + _tmp271);
-        let _tmp2721: f64 = _tmp2564 * _tmp405;
-        let _tmp2722: f64 = _tmp81 * (-_tmp408 + _tmp409);
-        let _tmp2723: f64 = _tmp2564 * _tmp468;
-        let _tmp2724: f64 = _tmp81 * (-_tmp462 + _tmp464);
-        let _tmp2725: f64 = _tmp81 * (_tmp342 + _tmp344);
-        let _tmp2726: f64 = -_tmp2451 * _tmp2452 * _tmp2454 * _tmp513.powf((2_f64 / 1_f64)) * r[16]
-            - _tmp2457 * _tmp2708
-            - _tmp2458 * _tmp2708
-            - _tmp2459 * _tmp2708
-            + _tmp2471 * (_tmp2657 - _tmp2671)
-            - _tmp2472 * _tmp2708
-            + _tmp2481 * (_tmp2713 * _tmp354 + _tmp2714)
-            - _tmp2483 * _tmp2708
-            - _tmp2484 * _tmp2708
-            + _tmp2487 * (-_tmp2623 + _tmp2631)
-            + _tmp2495 * (-_tmp2711 + _tmp2712)
-            + _tmp2500 * (-_tmp2719 + _tmp2720)
-            + _tmp2503 * (-_tmp2723 + _tmp2724)
-            - _tmp2504 * _tmp2708
-            - _tmp2505 * _tmp2708
-            - _tmp2506 * _tmp2708
-            - _tmp2507 * _tmp2708
-            + _tmp2513 * (_tmp2715 - _tmp2716)
-            - _tmp2514 * _tmp2708
-            - _tmp2515 * _tmp2708
-            - _tmp2518 * _tmp2708
-            + _tmp2521 * (-_tmp2583 + _tmp2599)
-            - _tmp2523 * _tmp2708
-            + _tmp2526 * (_tmp2718 * _tmp339 + _tmp2725)
-            - _tmp2527 * _tmp2708
-            + _tmp484 * (_tmp2467 - _tmp2468)
-            + _tmp500 * (_tmp2542 - _tmp2565)
-            + _tmp511 * (-_tmp2721 + _tmp2722)
-            + _tmp512 * _tmp81 * (-_tmp78 - _tmp79)
-            + _tmp528 * (_tmp2717 + _tmp2718)
-            + _tmp531 * (_tmp2687 + _tmp2713)
-            + _tmp534 * (-_tmp2709 + _tmp2710);
-        let _tmp2727: f64 = _tmp2451 * (_tmp2455 * _tmp520 + _tmp2535 * _tmp2682);
-        let _tmp2728: f64 = -_tmp1997 * _tmp2465 - _tmp2540 * _tmp435 + _tmp2703 * _tmp354;
-        let _tmp2729: f64 = _tmp2691 * _tmp354;
-        let _tmp2730: f64 = _tmp2692 * _tmp354;
-        let _tmp2731: f64 =
-            -_tmp1583 * _tmp2465 - _tmp2540 * _tmp277 + _tmp2693 * _tmp354 - _tmp2730;
-        let _tmp2732: f64 = -_tmp1947 * _tmp2465 - _tmp2493 * _tmp520 + _tmp2684 * _tmp354;
-        let _tmp2733: f64 = _tmp155 * _tmp2175;
-        let _tmp2734: f64 = -_tmp2174 * _tmp2465 - _tmp2540 * _tmp405 + _tmp2689 * _tmp354;
-        let _tmp2735: f64 = _tmp155 * _tmp909;
-        let _tmp2736: f64 = -_tmp2465 * _tmp910 - _tmp2540 * _tmp374 + _tmp2680 * _tmp354;
-        let _tmp2737: f64 = _tmp2540 * _tmp347;
-        let _tmp2738: f64 = _tmp1224 * _tmp2465 + _tmp2675 * _tmp354 + _tmp2737;
-        let _tmp2739: f64 = -_tmp2729;
-        let _tmp2740: f64 =
-            -_tmp1661 * _tmp2465 - _tmp2540 * _tmp468 + _tmp2700 * _tmp354 + _tmp2730;
-        let _tmp2741: f64 = _tmp2146 * _tmp2465 + _tmp2695 * _tmp354 + _tmp2737 * _tmp339;
-        let _tmp2742: f64 = _tmp2148 * _tmp2522 + _tmp2148 * _tmp2543
-            - _tmp2457 * _tmp2727
-            - _tmp2458 * _tmp2727
-            - _tmp2459 * _tmp2727
-            + _tmp2471
-                * (-_tmp2157 * _tmp486 + _tmp2640 + _tmp81 * (_tmp157 * _tmp2158 + _tmp2636))
-            - _tmp2472 * _tmp2727
-            + _tmp2481
-                * (_tmp2181 * _tmp2465
-                    + _tmp2185 * _tmp2474
-                    + _tmp2473 * _tmp2682 * _tmp520
-                    + _tmp81 * (_tmp155 * _tmp2182 - _tmp519 * _tmp900))
-            - _tmp2482 * _tmp2727
-            - _tmp2483 * _tmp2727
-            - _tmp2484 * _tmp2727
-            + _tmp2487 * (-_tmp2145 * _tmp486 + _tmp2622)
-            + _tmp2495 * _tmp2732
-            + _tmp2500 * (_tmp2731 + _tmp81 * (_tmp157 * _tmp2179 + _tmp2729))
-            + _tmp2503 * (_tmp2740 + _tmp81 * (_tmp157 * _tmp2143 + _tmp2739))
-            - _tmp2504 * _tmp2727
-            - _tmp2505 * _tmp2727
-            - _tmp2506 * _tmp2727
-            - _tmp2507 * _tmp2727
-            + _tmp2513
-                * (-_tmp2155 * _tmp486 + _tmp2736 + _tmp81 * (_tmp157 * _tmp2156 + _tmp2735))
-            - _tmp2514 * _tmp2727
-            - _tmp2515 * _tmp2727
-            - _tmp2518 * _tmp2727
-            + _tmp2521 * (-_tmp2161 * _tmp486 + _tmp2605)
-            - _tmp2523 * _tmp2727
-            + _tmp2526 * _tmp2741
-            - _tmp2527 * _tmp2727
-            + _tmp2541 * _tmp500
-            + _tmp2683 * _tmp531
-            + _tmp2686 * _tmp691
-            + _tmp2698 * _tmp354
-            + _tmp2714 * _tmp512
-            + _tmp2738 * _tmp528
-            + _tmp484 * (-_tmp2189 * _tmp486 + _tmp2480 + _tmp81 * (_tmp157 * _tmp2193 + _tmp2477))
-            + _tmp492
-            + _tmp511 * (-_tmp2173 * _tmp486 + _tmp2734 + _tmp81 * (_tmp157 * _tmp2170 + _tmp2733))
-            + _tmp534
-                * (-_tmp2150 * _tmp486
-                    + _tmp2728
-                    + _tmp81 * (_tmp155 * _tmp2152 + _tmp157 * _tmp2151));
-        let _tmp2743: f64 = _tmp2608 * _tmp514;
-        let _tmp2744: f64 = _tmp2616 * _tmp495;
-        let _tmp2745: f64 = -_tmp1273 * _tmp2465 - _tmp2493 * _tmp526 + _tmp2744;
-        let _tmp2746: f64 = -_tmp1951 * _tmp2465 - _tmp2493 * _tmp506 + _tmp2744 * _tmp339;
-        let _tmp2747: f64 = _tmp2451 * (-_tmp178 * _tmp2535 + _tmp2455 * _tmp495);
-        let _tmp2748: f64 = _tmp177 * _tmp2544;
-        let _tmp2749: f64 = -_tmp2748;
-        let _tmp2750: f64 = _tmp177 * _tmp2546;
-        let _tmp2751: f64 =
-            _tmp1656 * _tmp2465 - _tmp2493 * _tmp535 - _tmp2501 * _tmp495 + _tmp2750;
-        let _tmp2752: f64 = _tmp2465 * _tmp870 - _tmp2493 * _tmp490 - _tmp2511 * _tmp495 - _tmp2654;
-        let _tmp2753: f64 =
-            _tmp1963 * _tmp2465 - _tmp1964 * _tmp486 - _tmp2493 * _tmp509 - _tmp2496 * _tmp495;
-        let _tmp2754: f64 =
-            _tmp1542 * _tmp2465 - _tmp2493 * _tmp523 - _tmp2498 * _tmp495 - _tmp2750;
-        let _tmp2755: f64 =
-            -_tmp1932 * _tmp486 + _tmp1933 * _tmp2465 - _tmp2493 * _tmp532 - _tmp2516 * _tmp495;
-        let _tmp2756: f64 = _tmp183 * _tmp2585 + _tmp183 * _tmp2592 + _tmp183 * _tmp2606
-            - _tmp2457 * _tmp2747
-            - _tmp2458 * _tmp2747
-            - _tmp2459 * _tmp2747
-            + _tmp2471 * (_tmp2655 + _tmp81 * (_tmp155 * _tmp1891 + _tmp2651))
-            - _tmp2472 * _tmp2747
-            + _tmp2481 * _tmp2732
-            - _tmp2482 * _tmp2747
-            - _tmp2483 * _tmp2747
-            - _tmp2484 * _tmp2747
-            + _tmp2487 * (_tmp2633 + _tmp81 * (_tmp155 * _tmp1916 + _tmp157 * _tmp1917))
-            + _tmp2495
-                * (-_tmp178 * _tmp2473 * _tmp495 - _tmp1941 * _tmp486
-                    + _tmp1944 * _tmp2465
-                    + _tmp81 * (-_tmp1695 * _tmp493 - _tmp1695 * _tmp494))
-            + _tmp2500 * (_tmp2754 + _tmp81 * (_tmp157 * _tmp1945 + _tmp2748))
-            + _tmp2503 * (_tmp2751 + _tmp81 * (_tmp157 * _tmp1980 + _tmp2749))
-            - _tmp2504 * _tmp2747
-            - _tmp2505 * _tmp2747
-            - _tmp2506 * _tmp2747
-            - _tmp2507 * _tmp2747
-            + _tmp2513 * (_tmp2752 + _tmp81 * (_tmp155 * _tmp1894 + _tmp2650))
-            - _tmp2514 * _tmp2747
-            - _tmp2515 * _tmp2747
-            - _tmp2518 * _tmp2747
-            + _tmp2521 * (_tmp2596 + _tmp81 * (_tmp155 * _tmp1971 + _tmp157 * _tmp1973))
-            - _tmp2523 * _tmp2747
-            + _tmp2526 * _tmp2746
-            - _tmp2527 * _tmp2747
-            + _tmp2559 * _tmp500
-            + _tmp2685 * _tmp531
-            - _tmp2711 * _tmp512
-            + _tmp2712 * _tmp512
-            + _tmp2745 * _tmp528
-            + _tmp484
-                * (-_tmp1906 * _tmp486
-                    + _tmp2494
-                    + _tmp81 * (_tmp155 * _tmp1904 + _tmp157 * _tmp1901))
-            + _tmp511 * (_tmp2753 + _tmp81 * (_tmp155 * _tmp1962 + _tmp157 * _tmp1958))
-            + _tmp517
-            + _tmp534 * (_tmp2755 + _tmp81 * (_tmp155 * _tmp1931 + _tmp157 * _tmp1927));
-        let _tmp2757: f64 = _tmp2451 * (_tmp2455 * _tmp532 - _tmp2535 * _tmp435);
-        let _tmp2758: f64 =
-            _tmp1635 * _tmp2465 - _tmp1636 * _tmp486 - _tmp2516 * _tmp535 - _tmp2537 * _tmp468
-                + _tmp81 * (_tmp155 * _tmp1634 + _tmp157 * _tmp1633);
-        let _tmp2759: f64 =
-            -_tmp2116 * _tmp486 + _tmp2117 * _tmp2465 - _tmp2516 * _tmp509 - _tmp2537 * _tmp405
-                + _tmp81 * (_tmp155 * _tmp2109 + _tmp157 * _tmp2112);
-        let _tmp2760: f64 =
-            _tmp1373 * _tmp2465 - _tmp1389 * _tmp486 - _tmp2516 * _tmp523 - _tmp2537 * _tmp277
-                + _tmp81 * (_tmp1394 * _tmp155 + _tmp1406 * _tmp157);
-        let _tmp2761: f64 = _tmp2474 * _tmp710;
-        let _tmp2762: f64 = _tmp2761 * _tmp3;
-        let _tmp2763: f64 = _tmp486 * _tmp64;
-        let _tmp2764: f64 = _tmp2761 * _tmp577;
-        let _tmp2765: f64 = -_tmp2764;
-        let _tmp2766: f64 = _tmp1165 * _tmp157;
-        let _tmp2767: f64 = _tmp2537 * _tmp347;
-        let _tmp2768: f64 = -_tmp1174 * _tmp2465 - _tmp2548 * _tmp435 + _tmp2767;
-        let _tmp2769: f64 = _tmp1047 * _tmp2465 - _tmp2516 * _tmp490 - _tmp2537 * _tmp374;
-        let _tmp2770: f64 = _tmp157 * _tmp2049;
-        let _tmp2771: f64 = -_tmp2048 * _tmp2465 - _tmp2554 * _tmp435 + _tmp2767 * _tmp339;
-        let _tmp2772: f64 = _tmp2061 * _tmp2450 + _tmp2061 * _tmp2543 + _tmp2062 * _tmp2125
-            - _tmp2457 * _tmp2757
-            - _tmp2458 * _tmp2757
-            - _tmp2459 * _tmp2757
-            + _tmp2471
-                * (-_tmp2138 * _tmp486
-                    + _tmp2670
-                    + _tmp81 * (_tmp155 * _tmp2137 + _tmp157 * _tmp2136))
-            - _tmp2472 * _tmp2757
-            + _tmp2481
-                * (-_tmp1983 * _tmp486 + _tmp1991 * _tmp2763 + _tmp2728 - _tmp2762 * _tmp354
-                    + _tmp2763 * _tmp354
-                    + _tmp81
-                        * (_tmp155 * _tmp1996 + _tmp157 * _tmp1984 + _tmp157 * _tmp2000
-                            - _tmp1991 * _tmp2462
-                            - _tmp2462 * _tmp354))
-            - _tmp2482 * _tmp2757
-            - _tmp2483 * _tmp2757
-            - _tmp2484 * _tmp2757
-            + _tmp2487 * _tmp2632
-            + _tmp2495
-                * (_tmp2755
-                    + _tmp81
-                        * (-_tmp155 * _tmp1928
-                            + _tmp155 * _tmp1929
-                            + _tmp155 * _tmp1930
-                            + _tmp157 * _tmp1923
-                            - _tmp157 * _tmp1925
-                            + _tmp157 * _tmp1926))
-            + _tmp2500 * _tmp2760
-            + _tmp2503 * _tmp2758
-            - _tmp2504 * _tmp2757
-            - _tmp2505 * _tmp2757
-            - _tmp2506 * _tmp2757
-            - _tmp2507 * _tmp2757
-            + _tmp2513
-                * (-_tmp2072 * _tmp486
-                    + _tmp2769
-                    + _tmp81 * (_tmp155 * _tmp2070 + _tmp157 * _tmp2068))
-            - _tmp2514 * _tmp2757
-            - _tmp2515 * _tmp2757
-            + _tmp2517 * _tmp328
-            - _tmp2518 * _tmp2757
-            + _tmp2521 * _tmp2593
-            - _tmp2523 * _tmp2757
-            + _tmp2526
-                * (_tmp2041 * _tmp486 - _tmp2042 * _tmp486 - _tmp2764 * _tmp339
-                    + _tmp2771
-                    + _tmp81
-                        * (-_tmp155 * _tmp2039
-                            + _tmp155 * _tmp2040
-                            + _tmp155 * _tmp2052
-                            + _tmp2770))
-            - _tmp2527 * _tmp2757
-            - _tmp2709 * _tmp512
-            + _tmp2710 * _tmp512
-            + _tmp2759 * _tmp511
-            + _tmp489
-            + _tmp500
-                * (_tmp2538
-                    + _tmp81
-                        * (_tmp155 * _tmp1736 + _tmp155 * _tmp679 + _tmp157 * _tmp1741 + _tmp2509))
-            + _tmp528
-                * (-_tmp1171 * _tmp486
-                    + _tmp2765
-                    + _tmp2768
-                    + _tmp81 * (_tmp1168 * _tmp155 + _tmp155 * _tmp795 + _tmp2766))
-            + _tmp531
-                * (_tmp2704 - _tmp2762 + _tmp2763 - _tmp486 * _tmp713
-                    + _tmp81 * (_tmp157 * _tmp717 + _tmp157 * _tmp719 + _tmp2463 + _tmp2702))
-            + _tmp534
-                * (_tmp2097 * _tmp2465 - _tmp2099 * _tmp486 - _tmp2473 * _tmp435 * _tmp532
-                    + _tmp81 * (_tmp155 * _tmp2091 + _tmp157 * _tmp2096));
-        let _tmp2773: f64 = _tmp339 * _tmp347;
-        let _tmp2774: f64 = _tmp2451 * (_tmp2455 * _tmp506 + _tmp2535 * _tmp2773);
-        let _tmp2775: f64 = _tmp157 * _tmp1666;
-        let _tmp2776: f64 = _tmp2616 * _tmp535;
-        let _tmp2777: f64 = -_tmp1669 * _tmp2465 - _tmp2554 * _tmp468 + _tmp2776 * _tmp339;
-        let _tmp2778: f64 = _tmp2503 * _tmp2697;
-        let _tmp2779: f64 = _tmp2616 * _tmp490;
-        let _tmp2780: f64 =
-            -_tmp1063 * _tmp2465 - _tmp2554 * _tmp374 - _tmp2668 + _tmp2779 * _tmp339;
-        let _tmp2781: f64 = _tmp2641 * _tmp347;
-        let _tmp2782: f64 = -_tmp2353 * _tmp2465 - _tmp2554 * _tmp405 + _tmp2781 * _tmp339;
-        let _tmp2783: f64 = _tmp1214 * _tmp2465 + _tmp2548 * _tmp2773 + _tmp2554 * _tmp347;
-        let _tmp2784: f64 = _tmp1417 * _tmp157;
-        let _tmp2785: f64 = _tmp2616 * _tmp523;
-        let _tmp2786: f64 = -_tmp1423 * _tmp2465 - _tmp2554 * _tmp277 + _tmp2785 * _tmp339;
-        let _tmp2787: f64 = _tmp2342 * _tmp2522 + _tmp2342 * _tmp2543
-            - _tmp2457 * _tmp2774
-            - _tmp2458 * _tmp2774
-            - _tmp2459 * _tmp2774
-            + _tmp2471 * (_tmp2669 + _tmp81 * (_tmp155 * _tmp2358 + _tmp2666))
-            - _tmp2472 * _tmp2774
-            + _tmp2481 * _tmp2741
-            - _tmp2482 * _tmp2774
-            - _tmp2483 * _tmp2774
-            - _tmp2484 * _tmp2774
-            + _tmp2487 * (-_tmp2374 * _tmp486 + _tmp2630)
-            + _tmp2495 * _tmp2746
-            + _tmp2500
-                * (-_tmp2359 * _tmp486 + _tmp2786 + _tmp81 * (_tmp155 * _tmp2360 + _tmp2784))
-            + _tmp2503
-                * (-_tmp2338 * _tmp486 + _tmp2777 + _tmp81 * (_tmp155 * _tmp2339 + _tmp2775))
-            - _tmp2504 * _tmp2774
-            - _tmp2505 * _tmp2774
-            - _tmp2506 * _tmp2774
-            - _tmp2507 * _tmp2774
-            + _tmp2513 * (_tmp2780 + _tmp81 * (_tmp155 * _tmp2340 + _tmp2665))
-            - _tmp2514 * _tmp2774
-            - _tmp2515 * _tmp2774
-            - _tmp2518 * _tmp2774
-            + _tmp2521 * (-_tmp2341 * _tmp486 + _tmp2580)
-            - _tmp2523 * _tmp2774
-            + _tmp2526
-                * (_tmp2370 * _tmp2465
-                    + _tmp2371 * _tmp2474
-                    + _tmp2473 * _tmp2773 * _tmp506
-                    + _tmp81 * (-_tmp1381 * _tmp505 + _tmp157 * _tmp2368))
-            - _tmp2527 * _tmp2774
-            + _tmp2555 * _tmp500
-            + _tmp2686 * _tmp785
-            + _tmp2696 * _tmp531
-            + _tmp2725 * _tmp512
-            + _tmp2778 * _tmp339
-            + _tmp2783 * _tmp528
-            + _tmp484 * (-_tmp2366 * _tmp486 + _tmp2525 + _tmp81 * (_tmp155 * _tmp2367 + _tmp2524))
-            + _tmp511
-                * (-_tmp2352 * _tmp486
-                    + _tmp2782
-                    + _tmp81 * (_tmp155 * _tmp2348 + _tmp157 * _tmp2350))
-            + _tmp525
-            + _tmp534 * (-_tmp2357 * _tmp486 + _tmp2771 + _tmp81 * (_tmp155 * _tmp2356 + _tmp2770));
-        let _tmp2788: f64 = _tmp530 * r[12];
-        let _tmp2789: f64 = _tmp2376 * _tmp2411 + _tmp2613 * _tmp413;
-        let _tmp2790: f64 = _tmp2451 * (_tmp2455 * _tmp523 - _tmp2535 * _tmp277);
-        let _tmp2791: f64 = _tmp157 * _tmp1575;
-        let _tmp2792: f64 = _tmp157 * _tmp1577;
-        let _tmp2793: f64 = _tmp1536 * _tmp157;
-        let _tmp2794: f64 = _tmp1538 * _tmp157;
-        let _tmp2795: f64 =
-            -_tmp1004 * _tmp486 + _tmp1012 * _tmp2465 - _tmp2498 * _tmp490 - _tmp2511 * _tmp523
-                + _tmp81 * (_tmp1008 * _tmp155 + _tmp1011 * _tmp157);
-        let _tmp2796: f64 = _tmp1151 * _tmp486;
-        let _tmp2797: f64 = _tmp1158 * _tmp155;
-        let _tmp2798: f64 = -_tmp1228 * _tmp2465 - _tmp2548 * _tmp277 + _tmp2785 - _tmp2796
-            + _tmp81 * (_tmp1229 * _tmp157 + _tmp2797);
-        let _tmp2799: f64 = _tmp1419 * _tmp486;
-        let _tmp2800: f64 = _tmp1408 * _tmp155;
-        let _tmp2801: f64 = _tmp1486 * _tmp157;
-        let _tmp2802: f64 = _tmp1489 * _tmp157;
-        let _tmp2803: f64 = _tmp157 * _tmp578;
-        let _tmp2804: f64 = _tmp157 * _tmp573;
-        let _tmp2805: f64 =
-            _tmp1477 * _tmp2465 - _tmp1484 * _tmp486 - _tmp2498 * _tmp535 - _tmp2501 * _tmp523
-                + _tmp81 * (_tmp1476 * _tmp157 + _tmp1481 * _tmp155);
-        let _tmp2806: f64 = _tmp1459 * _tmp2465 - _tmp2496 * _tmp523 - _tmp2641 * _tmp277;
-        let _tmp2807: f64 = _tmp1426 * _tmp2450 + _tmp1426 * _tmp2522 + _tmp1426 * _tmp2543
-            - _tmp2457 * _tmp2790
-            - _tmp2458 * _tmp2790
-            - _tmp2459 * _tmp2790
-            + _tmp2471 * _tmp2656
-            - _tmp2472 * _tmp2790
-            + _tmp2481 * (_tmp2731 + _tmp81 * (_tmp2729 + _tmp2791 - _tmp2792))
-            - _tmp2482 * _tmp2790
-            - _tmp2483 * _tmp2790
-            - _tmp2484 * _tmp2790
-            + _tmp2495 * (_tmp2754 + _tmp81 * (_tmp2748 + _tmp2793 - _tmp2794))
-            + _tmp2499 * _tmp484
-            + _tmp2500
-                * (_tmp1532 * _tmp2465 - _tmp1535 * _tmp486 - _tmp2473 * _tmp277 * _tmp523
-                    + _tmp81 * (_tmp1526 * _tmp155 + _tmp1531 * _tmp157))
-            + _tmp2503 * _tmp2805
-            - _tmp2504 * _tmp2790
-            - _tmp2505 * _tmp2790
-            - _tmp2506 * _tmp2790
-            - _tmp2507 * _tmp2790
-            + _tmp2513 * _tmp2795
-            - _tmp2514 * _tmp2790
-            - _tmp2515 * _tmp2790
-            - _tmp2518 * _tmp2790
-            + _tmp2521 * _tmp2581
-            - _tmp2523 * _tmp2790
-            + _tmp2526
-                * (_tmp1421 * _tmp486 + _tmp2786 - _tmp2799
-                    + _tmp81 * (-_tmp1414 * _tmp155 + _tmp2784 + _tmp2800))
-            - _tmp2527 * _tmp2790
-            + _tmp2625 * r[5]
-            - _tmp2719 * _tmp512
-            + _tmp2720 * _tmp512
-            + _tmp2760 * _tmp534
-            + _tmp2798 * _tmp528
-            + _tmp500 * (_tmp2563 + _tmp81 * (_tmp2544 + _tmp2801 - _tmp2802))
-            + _tmp511
-                * (-_tmp1458 * _tmp486
-                    + _tmp2806
-                    + _tmp81 * (_tmp1445 * _tmp157 + _tmp1452 * _tmp155))
-            + _tmp531 * (_tmp2694 + _tmp81 * (_tmp2691 + _tmp2803 - _tmp2804));
-        let _tmp2808: f64 = _tmp2451 * (_tmp2455 * _tmp526 + _tmp2535 * _tmp347);
-        let _tmp2809: f64 = -_tmp1153 * _tmp2465 - _tmp2548 * _tmp468
-            + _tmp2776
-            + _tmp2796
-            + _tmp81 * (_tmp1157 * _tmp157 - _tmp2797);
-        let _tmp2810: f64 = _tmp1248 * _tmp157;
-        let _tmp2811: f64 = -_tmp1251 * _tmp2465 - _tmp2548 * _tmp405 + _tmp2781;
-        let _tmp2812: f64 = -_tmp2465 * _tmp990 - _tmp2548 * _tmp374 - _tmp2647 + _tmp2779;
-        let _tmp2813: f64 = _tmp1223 * _tmp2450 + _tmp1223 * _tmp2522 + _tmp1223 * _tmp2543
-            - _tmp2457 * _tmp2808
-            - _tmp2458 * _tmp2808
-            - _tmp2459 * _tmp2808
-            + _tmp2471 * (_tmp2649 + _tmp81 * (_tmp1217 * _tmp155 + _tmp2645))
-            - _tmp2472 * _tmp2808
-            + _tmp2481 * _tmp2738
-            - _tmp2482 * _tmp2808
-            - _tmp2483 * _tmp2808
-            - _tmp2484 * _tmp2808
-            + _tmp2487 * (-_tmp1205 * _tmp486 + _tmp2618)
-            + _tmp2495 * _tmp2745
-            + _tmp2500 * _tmp2798
-            + _tmp2503 * _tmp2809
-            - _tmp2504 * _tmp2808
-            - _tmp2505 * _tmp2808
-            - _tmp2506 * _tmp2808
-            - _tmp2507 * _tmp2808
-            + _tmp2513 * (_tmp2812 + _tmp81 * (_tmp1276 * _tmp155 + _tmp2644))
-            - _tmp2514 * _tmp2808
-            - _tmp2515 * _tmp2808
-            - _tmp2518 * _tmp2808
-            + _tmp2521 * (-_tmp1184 * _tmp486 + _tmp2574)
-            - _tmp2523 * _tmp2808
-            + _tmp2526 * _tmp2783
-            - _tmp2527 * _tmp2808
-            + _tmp2550 * _tmp500
-            + _tmp2677 * _tmp531
-            + _tmp2717 * _tmp512
-            + _tmp2778
-            + _tmp484 * (-_tmp1267 * _tmp486 + _tmp2492 + _tmp81 * (_tmp1264 * _tmp155 + _tmp2488))
-            + _tmp508
-            + _tmp511 * (-_tmp1245 * _tmp486 + _tmp2811 + _tmp81 * (_tmp1241 * _tmp155 + _tmp2810))
-            + _tmp528 * (_tmp1213 * _tmp2465 + _tmp2473 * _tmp347 * _tmp526)
-            + _tmp534 * (-_tmp1172 * _tmp486 + _tmp2768 + _tmp81 * (_tmp1169 * _tmp155 + _tmp2766));
-        let _tmp2814: f64 = _tmp2531 * _tmp527;
-        let _tmp2815: f64 = -_tmp2611 * _tmp413 + _tmp2613 * _tmp414;
-        let _tmp2816: f64 = _tmp2451 * (_tmp2455 * _tmp509 - _tmp2535 * _tmp405);
-        let _tmp2817: f64 =
-            _tmp1121 * _tmp2465 - _tmp1132 * _tmp486 - _tmp2496 * _tmp490 - _tmp2641 * _tmp374
-                + _tmp81 * (_tmp1120 * _tmp155 + _tmp1128 * _tmp157);
-        let _tmp2818: f64 = _tmp1628 * _tmp2465 - _tmp2496 * _tmp535 - _tmp2641 * _tmp468;
-        let _tmp2819: f64 = _tmp2761 * _tmp4;
-        let _tmp2820: f64 = _tmp2411 * _tmp2426 + _tmp2425 * _tmp2522 + _tmp2425 * _tmp2543
-            - _tmp2457 * _tmp2816
-            - _tmp2458 * _tmp2816
-            - _tmp2459 * _tmp2816
-            + _tmp2471 * _tmp2642
-            - _tmp2472 * _tmp2816
-            + _tmp2481
-                * (-_tmp2171 * _tmp486 + _tmp2172 * _tmp486 + _tmp2734 - _tmp2764 * _tmp354
-                    + _tmp81
-                        * (_tmp157 * _tmp2165 + _tmp157 * _tmp2166 - _tmp157 * _tmp2169
-                            + _tmp2733))
-            - _tmp2482 * _tmp2816
-            - _tmp2483 * _tmp2816
-            - _tmp2484 * _tmp2816
-            + _tmp2487 * _tmp2624
-            + _tmp2495
-                * (_tmp2753
-                    + _tmp81
-                        * (_tmp155 * _tmp1959 + _tmp155 * _tmp1960
-                            - _tmp155 * _tmp1961
-                            - _tmp157 * _tmp1955
-                            + _tmp157 * _tmp1956
-                            + _tmp157 * _tmp1957))
-            + _tmp2497 * _tmp484
-            + _tmp2500
-                * (-_tmp2428 * _tmp486
-                    + _tmp2806
-                    + _tmp81 * (_tmp155 * _tmp2427 + _tmp157 * _tmp2429))
-            + _tmp2503
-                * (-_tmp2409 * _tmp486
-                    + _tmp2818
-                    + _tmp81 * (_tmp155 * _tmp2407 + _tmp157 * _tmp2404))
-            - _tmp2504 * _tmp2816
-            - _tmp2505 * _tmp2816
-            - _tmp2506 * _tmp2816
-            - _tmp2507 * _tmp2816
-            + _tmp2513 * _tmp2817
-            - _tmp2514 * _tmp2816
-            - _tmp2515 * _tmp2816
-            - _tmp2518 * _tmp2816
-            + _tmp2521 * _tmp2584
-            - _tmp2523 * _tmp2816
-            + _tmp2526
-                * (_tmp2344 * _tmp2763 - _tmp2351 * _tmp486 + _tmp2763 * _tmp339 + _tmp2782
-                    - _tmp2819 * _tmp339
-                    + _tmp81
-                        * (_tmp155 * _tmp2346 + _tmp155 * _tmp2347 + _tmp157 * _tmp2418
-                            - _tmp2344 * _tmp2460
-                            - _tmp2460 * _tmp339))
-            - _tmp2527 * _tmp2816
-            - _tmp2721 * _tmp512
-            + _tmp2722 * _tmp512
-            + _tmp2759 * _tmp534
-            + _tmp500
-                * (_tmp2534
-                    + _tmp81
-                        * (_tmp1256 * _tmp157
-                            + _tmp155 * _tmp1768
-                            + _tmp157 * _tmp1764
-                            + _tmp2489))
-            + _tmp511
-                * (-_tmp2445 * _tmp486 + _tmp2446 * _tmp2465 - _tmp2473 * _tmp405 * _tmp509
-                    + _tmp81 * (_tmp155 * _tmp2444 + _tmp157 * _tmp2440))
-            + _tmp528
-                * (-_tmp1244 * _tmp486 + _tmp2763 + _tmp2811 - _tmp2819
-                    + _tmp81 * (_tmp1238 * _tmp155 + _tmp1240 * _tmp155 + _tmp2461 + _tmp2810))
-            + _tmp531
-                * (_tmp2690 + _tmp2765 - _tmp486 * _tmp803
-                    + _tmp81 * (_tmp157 * _tmp798 + _tmp157 * _tmp800 + _tmp2688))
-            + _tmp537;
-        let _tmp2821: f64 = _tmp2451 * (_tmp2455 * _tmp535 - _tmp2535 * _tmp468);
-        let _tmp2822: f64 =
-            _tmp2465 * _tmp855 - _tmp2501 * _tmp490 - _tmp2511 * _tmp535 - _tmp486 * _tmp829
-                + _tmp81 * (_tmp155 * _tmp843 + _tmp157 * _tmp854);
-        let _tmp2823: f64 = -_tmp2457 * _tmp2821 - _tmp2458 * _tmp2821 - _tmp2459 * _tmp2821
-            + _tmp2471 * _tmp2658
-            - _tmp2472 * _tmp2821
-            + _tmp2481 * (_tmp2740 + _tmp81 * (_tmp2739 - _tmp2791 + _tmp2792))
-            - _tmp2482 * _tmp2821
-            - _tmp2483 * _tmp2821
-            - _tmp2484 * _tmp2821
-            + _tmp2487 * _tmp2628
-            + _tmp2495 * (_tmp2751 + _tmp81 * (_tmp2749 - _tmp2793 + _tmp2794))
-            + _tmp2500 * _tmp2805
-            + _tmp2502 * _tmp484
-            + _tmp2503
-                * (_tmp1601 * _tmp2465 - _tmp1602 * _tmp486 - _tmp2473 * _tmp468 * _tmp535
-                    + _tmp81 * (_tmp155 * _tmp1599 + _tmp157 * _tmp1600))
-            - _tmp2504 * _tmp2821
-            - _tmp2505 * _tmp2821
-            - _tmp2506 * _tmp2821
-            - _tmp2507 * _tmp2821
-            + _tmp2513 * _tmp2822
-            - _tmp2514 * _tmp2821
-            - _tmp2515 * _tmp2821
-            - _tmp2518 * _tmp2821
-            + _tmp2521 * _tmp2582
-            - _tmp2523 * _tmp2821
-            + _tmp2526
-                * (_tmp1668 * _tmp486
-                    + _tmp2777
-                    + _tmp2799
-                    + _tmp81 * (-_tmp155 * _tmp1665 + _tmp2775 - _tmp2800))
-            - _tmp2527 * _tmp2821
-            + _tmp2585 * _tmp469
-            + _tmp2592 * _tmp469
-            + _tmp2606 * _tmp469
-            - _tmp2723 * _tmp512
-            + _tmp2724 * _tmp512
-            + _tmp2758 * _tmp534
-            + _tmp2809 * _tmp528
-            + _tmp500 * (_tmp2547 + _tmp81 * (_tmp2545 - _tmp2801 + _tmp2802))
-            + _tmp511
-                * (-_tmp1627 * _tmp486
-                    + _tmp2818
-                    + _tmp81 * (_tmp155 * _tmp1625 + _tmp157 * _tmp1623))
-            + _tmp531 * (_tmp2701 + _tmp81 * (_tmp2699 - _tmp2803 + _tmp2804));
-        let _tmp2824: f64 = _tmp499 * r[14];
-        let _tmp2825: f64 = -_tmp2275 * _tmp2447 + _tmp2612 * x[9] + _tmp2614 * x[6];
-        let _tmp2826: f64 = _tmp2451 * (_tmp2455 * _tmp490 - _tmp2535 * _tmp374);
-        let _tmp2827: f64 = _tmp1052 * _tmp2450 + _tmp1052 * _tmp2522 + _tmp1052 * _tmp2543
-            - _tmp2457 * _tmp2826
-            - _tmp2458 * _tmp2826
-            - _tmp2459 * _tmp2826
-            + _tmp2471 * _tmp2663
-            - _tmp2472 * _tmp2826
-            + _tmp2481
-                * (-_tmp2638
-                    + _tmp2736
-                    + _tmp486 * _tmp906
-                    + _tmp81 * (-_tmp157 * _tmp903 + _tmp2637 + _tmp2735))
-            - _tmp2482 * _tmp2826
-            - _tmp2483 * _tmp2826
-            - _tmp2484 * _tmp2826
-            + _tmp2487 * _tmp2626
-            + _tmp2495 * (_tmp2752 + _tmp81 * (_tmp2650 + _tmp2652 - _tmp2653))
-            + _tmp2500 * _tmp2795
-            + _tmp2503 * _tmp2822
-            - _tmp2504 * _tmp2826
-            - _tmp2505 * _tmp2826
-            - _tmp2506 * _tmp2826
-            - _tmp2507 * _tmp2826
-            + _tmp2512 * _tmp484
-            + _tmp2513
-                * (_tmp2465 * _tmp982 - _tmp2473 * _tmp374 * _tmp490 - _tmp486 * _tmp987
-                    + _tmp81 * (_tmp155 * _tmp974 + _tmp157 * _tmp981))
-            - _tmp2514 * _tmp2826
-            - _tmp2515 * _tmp2826
-            - _tmp2518 * _tmp2826
-            + _tmp2521 * _tmp2597
-            - _tmp2523 * _tmp2826
-            + _tmp2526 * (_tmp2780 + _tmp81 * (_tmp2664 + _tmp2665 - _tmp2667))
-            - _tmp2527 * _tmp2826
-            + _tmp2681 * _tmp531
-            + _tmp2715 * _tmp512
-            - _tmp2716 * _tmp512
-            + _tmp2817 * _tmp511
-            + _tmp500 * (_tmp2558 + _tmp81 * (_tmp2556 + _tmp2672 - _tmp2673))
-            + _tmp528 * (_tmp2812 + _tmp81 * (_tmp2643 + _tmp2644 - _tmp2646))
-            + _tmp534
-                * (-_tmp1046 * _tmp486
-                    + _tmp2769
-                    + _tmp81 * (_tmp1034 * _tmp155 + _tmp1041 * _tmp157));
-        let _tmp2828: f64 = _tmp1680 * (-_tmp2529 * _tmp99 + _tmp2610 + _tmp2615 * _tmp539)
-            - _tmp2377 * (_tmp2378 - _tmp2529 * _tmp96 + _tmp2815 * _tmp539)
-            + _tmp2379 * (-_tmp107 * _tmp2529 + _tmp2789 * _tmp539 - _tmp548 * _tmp99)
-            + _tmp2448 * (-_tmp104 * _tmp2529 + _tmp1675 + _tmp2825 * _tmp539)
-            + _tmp2608 * _tmp2788
-            + _tmp2608 * _tmp2824
-            + _tmp2609 * r[13]
-            + _tmp328
-                * (-_tmp2275 * _tmp2530 - _tmp2295 * _tmp2529 + _tmp2528 * _tmp539
-                    - _tmp319 * _tmp774
-                    + _tmp323 * _tmp774
-                    - _tmp542 * _tmp563
-                    - _tmp548
-                        * (-_tmp2285 * x[7] - _tmp2286 * x[6] + _tmp2287 * x[8] + _tmp2288 * x[9]))
-            + _tmp416
-                * (-_tmp2411 * _tmp2530 - _tmp2424 * _tmp2529 + _tmp2820 * _tmp539
-                    - _tmp407 * _tmp774
-                    + _tmp411 * _tmp774
-                    - _tmp542 * _tmp781
-                    - _tmp548
-                        * (-_tmp2412 * x[6] - _tmp2413 * x[7] + _tmp2414 * x[9] + _tmp2415 * x[8]))
-            + _tmp449
-                * (-_tmp2125 * _tmp2530 - _tmp2135 * _tmp2529 + _tmp2772 * _tmp539
-                    - _tmp442 * _tmp774
-                    + _tmp446 * _tmp774
-                    - _tmp542 * _tmp630
-                    - _tmp548
-                        * (-_tmp2126 * x[7] - _tmp2127 * x[6] + _tmp2128 * x[8] + _tmp2129 * x[9]))
-            + r[10]
-                * (-_tmp1199 * _tmp542 - _tmp1204 * _tmp2529 - _tmp212 * _tmp2814
-                    + _tmp2813 * _tmp539
-                    - _tmp453 * _tmp774
-                    + _tmp456 * _tmp774
-                    - _tmp548
-                        * (_tmp1200 * x[8] + _tmp1201 * x[9] - _tmp1202 * x[6] - _tmp1203 * x[7]))
-            + r[11]
-                * (-_tmp1681 * _tmp542 - _tmp2397 * _tmp2529 - _tmp2532 * _tmp499
-                    + _tmp2568 * _tmp539
-                    - _tmp334 * _tmp774
-                    + _tmp336 * _tmp774
-                    - _tmp548
-                        * (-_tmp2393 * x[7] - _tmp2394 * x[6] + _tmp2395 * x[8] + _tmp2396 * x[9]))
-            + r[16]
-                * (-_tmp111 * _tmp2200 * _tmp538 + _tmp195 * _tmp774
-                    - _tmp212 * _tmp2707
-                    - _tmp2213 * _tmp2529
-                    + _tmp2726 * _tmp539
-                    - _tmp548
-                        * (-_tmp2203 * x[7] - _tmp2204 * x[6] + _tmp2205 * x[9] + _tmp2206 * x[8]))
-            + r[17] * (_tmp2743 + _tmp475)
-            + r[3]
-                * (-_tmp1053 * _tmp2529 - _tmp2530 * _tmp492
-                    + _tmp2827 * _tmp539
-                    + _tmp372 * _tmp774
-                    - _tmp378 * _tmp774
-                    - _tmp380 * _tmp542
-                    - _tmp548
-                        * (_tmp917 * x[9] + _tmp918 * x[8] - _tmp919 * x[6] - _tmp920 * x[7]))
-            + r[4]
-                * (-_tmp1427 * _tmp2529 - _tmp2530 * _tmp525 + _tmp273 * _tmp774
-                    - _tmp279 * _tmp774
-                    + _tmp2807 * _tmp539
-                    - _tmp281 * _tmp542
-                    - _tmp548
-                        * (-_tmp1368 * x[6] - _tmp1369 * x[7] + _tmp1370 * x[8] + _tmp1371 * x[9]))
-            + r[5]
-                * (-_tmp1878 * _tmp2529 - _tmp204 * _tmp774 + _tmp208 * _tmp774
-                    - _tmp210 * _tmp542
-                    - _tmp2530 * _tmp517
-                    + _tmp2634 * _tmp539
-                    - _tmp548
-                        * (-_tmp1832 * x[7] - _tmp1833 * x[6] + _tmp1834 * x[8] + _tmp1835 * x[9]))
-            + r[6]
-                * (-_tmp2153 * _tmp2529 - _tmp2530 * _tmp522 + _tmp2742 * _tmp539
-                    - _tmp357 * _tmp774
-                    + _tmp361 * _tmp774
-                    - _tmp363 * _tmp542
-                    - _tmp548
-                        * (-_tmp2139 * x[7] - _tmp2140 * x[6] + _tmp2141 * x[8] + _tmp2142 * x[9]))
-            + r[7]
-                * (-_tmp2365 * _tmp2529 - _tmp2530 * _tmp508
-                    + _tmp2787 * _tmp539
-                    + _tmp346 * _tmp774
-                    - _tmp351 * _tmp774
-                    - _tmp353 * _tmp542
-                    - _tmp548
-                        * (_tmp2361 * x[9] + _tmp2362 * x[8] - _tmp2363 * x[7] - _tmp2364 * x[6]))
-            + r[8]
-                * (-_tmp186 * _tmp774 + _tmp192 * _tmp774
-                    - _tmp194 * _tmp542
-                    - _tmp1981 * _tmp2529
-                    - _tmp2530 * _tmp497
-                    + _tmp2756 * _tmp539
-                    - _tmp548
-                        * (-_tmp1912 * x[6] - _tmp1913 * x[7] + _tmp1914 * x[8] + _tmp1915 * x[9]))
-            + r[9]
-                * (-_tmp170 * _tmp774 + _tmp174 * _tmp774 - _tmp2532 * _tmp530
-                    + _tmp2705 * _tmp539
-                    - _tmp2706 * _tmp546
-                    - _tmp542 * _tmp761
-                    - _tmp548
-                        * (-_tmp764 * x[7] - _tmp769 * x[6] + _tmp770 * x[9] + _tmp771 * x[8]))
-            + x[3]
-                * (-_tmp1366 * _tmp2529 + _tmp237 * _tmp774
-                    - _tmp246 * _tmp774
-                    - _tmp248 * _tmp542
-                    - _tmp2530 * _tmp489
-                    + _tmp2674 * _tmp539
-                    - _tmp548
-                        * (_tmp1347 * x[9] + _tmp1348 * x[8] - _tmp1349 * x[7] - _tmp1350 * x[6]))
-            + x[4]
-                * (-_tmp1672 * _tmp2529 - _tmp2530 * _tmp537
-                    + _tmp2823 * _tmp539
-                    + _tmp466 * _tmp774
-                    - _tmp470 * _tmp774
-                    - _tmp472 * _tmp542
-                    - _tmp548
-                        * (-_tmp1614 * x[6] - _tmp1615 * x[7] + _tmp1616 * x[8] + _tmp1617 * x[9]))
-            + x[5]
-                * (-_tmp154 * _tmp774 + _tmp160 * _tmp774
-                    - _tmp162 * _tmp542
-                    - _tmp2335 * _tmp2529
-                    - _tmp2530 * _tmp503
-                    + _tmp2607 * _tmp539
-                    - _tmp548
-                        * (-_tmp2322 * x[6] - _tmp2323 * x[7] + _tmp2324 * x[8] + _tmp2325 * x[9]));
-        let _tmp2829: f64 = _tmp547 * p[13];
-        let _tmp2830: f64 = _tmp212 * _tmp2608;
-        let _tmp2831: f64 = _tmp212 * _tmp539;
-        let _tmp2832: f64 = _tmp1680 * (-_tmp104 * _tmp548 - _tmp2615 * _tmp76 - _tmp2829 * _tmp99)
-            - _tmp2377 * (_tmp2610 - _tmp2815 * _tmp76 - _tmp2829 * _tmp96)
-            + _tmp2379 * (-_tmp107 * _tmp2829 + _tmp1675 - _tmp2789 * _tmp76)
-            + _tmp2448 * (-_tmp104 * _tmp2829 + _tmp2375 - _tmp2825 * _tmp76)
-            - _tmp2531 * _tmp2788
-            - _tmp2531 * _tmp2824
-            - _tmp2814 * r[13]
-            + _tmp328
-                * (-_tmp2275 * _tmp2831 - _tmp2295 * _tmp2829 - _tmp2528 * _tmp76
-                    + _tmp319 * _tmp538
-                    - _tmp323 * _tmp538
-                    - _tmp476 * _tmp563
-                    - _tmp548
-                        * (-_tmp2285 * x[6] + _tmp2286 * x[7] + _tmp2287 * x[9] - _tmp2288 * x[8]))
-            + _tmp416
-                * (-_tmp2411 * _tmp2831 - _tmp2424 * _tmp2829 - _tmp2820 * _tmp76
-                    + _tmp407 * _tmp538
-                    - _tmp411 * _tmp538
-                    - _tmp476 * _tmp781
-                    - _tmp548
-                        * (_tmp2412 * x[7] - _tmp2413 * x[6] - _tmp2414 * x[8] + _tmp2415 * x[9]))
-            + _tmp449
-                * (-_tmp2125 * _tmp2831 - _tmp2135 * _tmp2829 - _tmp2772 * _tmp76
-                    + _tmp442 * _tmp538
-                    - _tmp446 * _tmp538
-                    - _tmp476 * _tmp630
-                    - _tmp548
-                        * (-_tmp2126 * x[6] + _tmp2127 * x[7] + _tmp2128 * x[9] - _tmp2129 * x[8]))
-            + r[10]
-                * (-_tmp1199 * _tmp476
-                    - _tmp1204 * _tmp2829
-                    - _tmp212 * _tmp2609
-                    - _tmp2813 * _tmp76
-                    + _tmp453 * _tmp538
-                    - _tmp456 * _tmp538
-                    - _tmp548
-                        * (_tmp1200 * x[9] - _tmp1201 * x[8] + _tmp1202 * x[7] - _tmp1203 * x[6]))
-            + r[11]
-                * (-_tmp1681 * _tmp476
-                    - _tmp2397 * _tmp2829
-                    - _tmp2568 * _tmp76
-                    - _tmp2830 * _tmp499
-                    + _tmp334 * _tmp538
-                    - _tmp336 * _tmp538
-                    - _tmp548
-                        * (-_tmp2393 * x[6] + _tmp2394 * x[7] + _tmp2395 * x[9] - _tmp2396 * x[8]))
-            + r[16]
-                * (-_tmp195 * _tmp538
-                    - _tmp212 * _tmp2743
-                    - _tmp2200 * _tmp474 * _tmp571
-                    - _tmp2213 * _tmp2829
-                    - _tmp2726 * _tmp76
-                    - _tmp548
-                        * (-_tmp2203 * x[6] + _tmp2204 * x[7] - _tmp2205 * x[8] + _tmp2206 * x[9]))
-            + r[17] * (-_tmp2707 + _tmp541)
-            + r[3]
-                * (-_tmp1053 * _tmp2829
-                    - _tmp2827 * _tmp76
-                    - _tmp2831 * _tmp492
-                    - _tmp372 * _tmp538
-                    + _tmp378 * _tmp538
-                    - _tmp380 * _tmp476
-                    - _tmp548
-                        * (-_tmp917 * x[8] + _tmp918 * x[9] + _tmp919 * x[7] - _tmp920 * x[6]))
-            + r[4]
-                * (-_tmp1427 * _tmp2829 - _tmp273 * _tmp538 + _tmp279 * _tmp538
-                    - _tmp2807 * _tmp76
-                    - _tmp281 * _tmp476
-                    - _tmp2831 * _tmp525
-                    - _tmp548
-                        * (_tmp1368 * x[7] - _tmp1369 * x[6] + _tmp1370 * x[9] - _tmp1371 * x[8]))
-            + r[5]
-                * (-_tmp1878 * _tmp2829 + _tmp204 * _tmp538
-                    - _tmp208 * _tmp538
-                    - _tmp210 * _tmp476
-                    - _tmp2634 * _tmp76
-                    - _tmp2831 * _tmp517
-                    - _tmp548
-                        * (-_tmp1832 * x[6] + _tmp1833 * x[7] + _tmp1834 * x[9] - _tmp1835 * x[8]))
-            + r[6]
-                * (-_tmp2153 * _tmp2829 - _tmp2742 * _tmp76 - _tmp2831 * _tmp522
-                    + _tmp357 * _tmp538
-                    - _tmp361 * _tmp538
-                    - _tmp363 * _tmp476
-                    - _tmp548
-                        * (-_tmp2139 * x[6] + _tmp2140 * x[7] + _tmp2141 * x[9] - _tmp2142 * x[8]))
-            + r[7]
-                * (-_tmp2365 * _tmp2829
-                    - _tmp2787 * _tmp76
-                    - _tmp2831 * _tmp508
-                    - _tmp346 * _tmp538
-                    + _tmp351 * _tmp538
-                    - _tmp353 * _tmp476
-                    - _tmp548
-                        * (-_tmp2361 * x[8] + _tmp2362 * x[9] - _tmp2363 * x[6] + _tmp2364 * x[7]))
-            + r[8]
-                * (_tmp186 * _tmp538
-                    - _tmp192 * _tmp538
-                    - _tmp194 * _tmp476
-                    - _tmp1981 * _tmp2829
-                    - _tmp2756 * _tmp76
-                    - _tmp2831 * _tmp497
-                    - _tmp548
-                        * (_tmp1912 * x[7] - _tmp1913 * x[6] + _tmp1914 * x[9] - _tmp1915 * x[8]))
-            + r[9]
-                * (_tmp170 * _tmp538
-                    - _tmp174 * _tmp538
-                    - _tmp2705 * _tmp76
-                    - _tmp2706 * _tmp547
-                    - _tmp2830 * _tmp530
-                    - _tmp476 * _tmp761
-                    - _tmp548
-                        * (-_tmp764 * x[6] + _tmp769 * x[7] - _tmp770 * x[8] + _tmp771 * x[9]))
-            + x[3]
-                * (-_tmp1366 * _tmp2829 - _tmp237 * _tmp538 + _tmp246 * _tmp538
-                    - _tmp248 * _tmp476
-                    - _tmp2674 * _tmp76
-                    - _tmp2831 * _tmp489
-                    - _tmp548
-                        * (-_tmp1347 * x[8] + _tmp1348 * x[9] - _tmp1349 * x[6] + _tmp1350 * x[7]))
-            + x[4]
-                * (-_tmp1672 * _tmp2829
-                    - _tmp2823 * _tmp76
-                    - _tmp2831 * _tmp537
-                    - _tmp466 * _tmp538
-                    + _tmp470 * _tmp538
-                    - _tmp472 * _tmp476
-                    - _tmp548
-                        * (_tmp1614 * x[7] - _tmp1615 * x[6] + _tmp1616 * x[9] - _tmp1617 * x[8]))
-            + x[5]
-                * (_tmp154 * _tmp538
-                    - _tmp160 * _tmp538
-                    - _tmp162 * _tmp476
-                    - _tmp2335 * _tmp2829
-                    - _tmp2607 * _tmp76
-                    - _tmp2831 * _tmp503
-                    - _tmp548
-                        * (_tmp2322 * x[7] - _tmp2323 * x[6] + _tmp2324 * x[9] - _tmp2325 * x[8]));
-        let _tmp2833: f64 = -_tmp549 + x[10];
-        let _tmp2834: f64 = -_tmp550 + x[11];
-        let _tmp2835: f64 = -_tmp551 + x[12];
-        let _tmp2836: f64 = p[6] * x[12];
-        let _tmp2837: f64 = p[5] * x[11];
-        let _tmp2838: f64 =
-            _tmp2449 * p[4] - _tmp2833 * p[14] * p[4] + _tmp2836 * x[11] - _tmp2837 * x[12];
-        let _tmp2839: f64 = p[4] * x[10];
-        let _tmp2840: f64 =
-            _tmp2828 * p[5] - _tmp2834 * p[15] * p[5] - _tmp2836 * x[10] + _tmp2839 * x[12];
-        let _tmp2841: f64 =
-            _tmp2832 * p[6] - _tmp2835 * p[16] * p[6] + _tmp2837 * x[10] - _tmp2839 * x[11];
-        let _tmp2842: f64 = (1_f64 / 2_f64) * p[2].powf((-1_f64 / 1_f64));
-        let _tmp2843: f64 = _tmp2840 * _tmp2842;
-        let _tmp2844: f64 = (1_f64 / 4_f64) * _tmp2841 * p[3].powf((-1_f64 / 1_f64));
-        let _tmp2845: f64 = (1_f64 / 4_f64) * _tmp69;
-        let _tmp2846: f64 = -_tmp2844 + _tmp2845;
-        let _tmp2847: f64 = _tmp2838 * _tmp2842;
-        let _tmp2848: f64 = _tmp2844 + _tmp2845;
+        let _tmp129: f64 = _tmp118 * _tmp128;
+        let _tmp130: f64 = _tmp117 * (F_d_hat[2] - _tmp64);
+        let _tmp131: f64 = _tmp129 + _tmp130 - p[1];
+        let _tmp132: f64 = _tmp121 * x[4] + _tmp127 * x[3] + _tmp131 * x[5];
+        let _tmp133: f64 = _tmp132 * _tmp8;
+        let _tmp134: f64 = _tmp122 - _tmp123 * _tmp41 + _tmp133;
+        let _tmp135: f64 = 1_f64 - _tmp35.powf((2_f64 / 1_f64));
+        let _tmp136: f64 = _tmp135 * p[11];
+        let _tmp137: f64 = _tmp39 * p[17];
+        let _tmp138: f64 = _tmp37 * _tmp40;
+        let _tmp139: f64 = _tmp132 * _tmp2;
+        let _tmp140: f64 = 2_f64 * _tmp123;
+        let _tmp141: f64 = _tmp32 * _tmp39;
+        let _tmp142: f64 = _tmp141 * _tmp37;
+        let _tmp143: f64 = -_tmp122 * _tmp41 + _tmp123 * _tmp137 - _tmp134 * _tmp136
+            + _tmp138 * _tmp139
+            + _tmp140 * _tmp142
+            + r[10];
+        let _tmp144: f64 = r[5] - x[5];
+        let _tmp145: f64 = _tmp20 * _tmp25;
+        let _tmp146: f64 = 2_f64 * _tmp145 * _tmp23;
+        let _tmp147: f64 = _tmp13 * _tmp132;
+        let _tmp148: f64 = _tmp131 - r[8];
+        let _tmp149: f64 = -_tmp144 * _tmp26 + _tmp147 + _tmp148;
+        let _tmp150: f64 = 1_f64 - _tmp28.powf((2_f64 / 1_f64));
+        let _tmp151: f64 = _tmp150 * p[12];
+        let _tmp152: f64 = _tmp25 * p[17];
+        let _tmp153: f64 = _tmp25 * p[9];
+        let _tmp154: f64 = _tmp153 * _tmp23;
+        let _tmp155: f64 = _tmp139 * _tmp154 + _tmp144 * _tmp146 + _tmp144 * _tmp152
+            - _tmp148 * _tmp26
+            - _tmp149 * _tmp151
+            + r[11];
+        let _tmp156: f64 = r[3] - x[3];
+        let _tmp157: f64 = _tmp132 * _tmp5;
+        let _tmp158: f64 = _tmp127 - r[6];
+        let _tmp159: f64 = -_tmp156 * _tmp52 + _tmp157 + _tmp158;
+        let _tmp160: f64 = 1_f64 - _tmp54.powf((2_f64 / 1_f64));
+        let _tmp161: f64 = _tmp160 * p[10];
+        let _tmp162: f64 = _tmp46 * _tmp51;
+        let _tmp163: f64 = 2_f64 * _tmp162 * _tmp49;
+        let _tmp164: f64 = _tmp51 * p[17];
+        let _tmp165: f64 = _tmp51 * p[7];
+        let _tmp166: f64 = _tmp165 * _tmp49;
+        let _tmp167: f64 = _tmp139 * _tmp166 + _tmp156 * _tmp163 + _tmp156 * _tmp164
+            - _tmp158 * _tmp52
+            - _tmp159 * _tmp161
+            + r[9];
+        let _tmp168: f64 = _tmp121 * _tmp43
+            + _tmp127 * _tmp56
+            + _tmp131 * _tmp30
+            + _tmp143 * x[4]
+            + _tmp155 * x[5]
+            + _tmp167 * x[3];
+        let _tmp169: f64 = _tmp16 * _tmp168;
+        let _tmp170: f64 = _tmp165 * _tmp2;
+        let _tmp171: f64 = _tmp156 * _tmp170;
+        let _tmp172: f64 = _tmp4 * x[3];
+        let _tmp173: f64 = _tmp1.powf((-3_f64 / 1_f64));
+        let _tmp174: f64 = 2_f64 * _tmp173;
+        let _tmp175: f64 = _tmp132 * _tmp174;
+        let _tmp176: f64 = _tmp2 * _tmp40;
+        let _tmp177: f64 = _tmp176 * x[4];
+        let _tmp178: f64 = _tmp7 * x[4];
+        let _tmp179: f64 = _tmp170 * x[3];
+        let _tmp180: f64 = _tmp12 * x[5];
+        let _tmp181: f64 = _tmp153 * _tmp2;
+        let _tmp182: f64 = _tmp181 * x[5];
+        let _tmp183: f64 = _tmp121 * _tmp8
+            + _tmp123 * _tmp177
+            + _tmp127 * _tmp5
+            + _tmp13 * _tmp131
+            + _tmp144 * _tmp182
+            + _tmp156 * _tmp179
+            - _tmp172 * _tmp175
+            - _tmp175 * _tmp178
+            - _tmp175 * _tmp180;
+        let _tmp184: f64 = _tmp15.powf((-2_f64 / 1_f64));
+        let _tmp185: f64 = _tmp184 * _tmp57;
+        let _tmp186: f64 = _tmp183 * _tmp185;
+        let _tmp187: f64 = _tmp4 * _tmp58;
+        let _tmp188: f64 = _tmp127 * p[18];
+        let _tmp189: f64 = _tmp188
+            + p[0]
+                * (_tmp167 - _tmp169 * _tmp5 - _tmp171 * _tmp58
+                    + _tmp175 * _tmp187
+                    + _tmp186 * _tmp5);
+        let _tmp190: f64 = _tmp189 * _tmp72;
+        let _tmp191: f64 = _tmp175 * _tmp58;
+        let _tmp192: f64 = _tmp176 * _tmp58;
+        let _tmp193: f64 = _tmp121 * p[19];
+        let _tmp194: f64 = _tmp193
+            + p[0]
+                * (-_tmp123 * _tmp192 + _tmp143 - _tmp169 * _tmp8
+                    + _tmp186 * _tmp8
+                    + _tmp191 * _tmp7);
+        let _tmp195: f64 = _tmp194 * _tmp70;
+        let _tmp196: f64 = _tmp190 - _tmp195 + _tmp78 * r[16] + _tmp79 * r[16];
+        let _tmp197: f64 = _tmp196 * _tmp75;
+        let _tmp198: f64 = 2_f64 * _tmp63;
+        let _tmp199: f64 = _tmp181 * _tmp58;
+        let _tmp200: f64 = _tmp131 * p[20];
+        let _tmp201: f64 = _tmp200
+            + p[0]
+                * (_tmp12 * _tmp191 - _tmp13 * _tmp169 + _tmp13 * _tmp186 - _tmp144 * _tmp199
+                    + _tmp155);
+        let _tmp202: f64 = 2_f64 * _tmp66;
+        let _tmp203: f64 = 2_f64 * _tmp60;
+        let _tmp204: f64 = _tmp189 * _tmp203 + _tmp194 * _tmp198 + _tmp201 * _tmp202;
+        let _tmp205: f64 = _tmp68.powf((-3_f64 / 2_f64));
+        let _tmp206: f64 = _tmp204 * _tmp205;
+        let _tmp207: f64 = (1_f64 / 2_f64) * _tmp74;
+        let _tmp208: f64 = _tmp206 * _tmp207;
+        let _tmp209: f64 = _tmp197 - _tmp208;
+        let _tmp210: f64 = _tmp113 * _tmp209;
+        let _tmp211: f64 = -_tmp109 + _tmp210;
+        let _tmp212: f64 = _tmp67.powf((-1_f64 / 1_f64));
+        let _tmp213: f64 = _tmp212 * _tmp80;
+        let _tmp214: f64 = _tmp189 * _tmp70;
+        let _tmp215: f64 = _tmp194 * _tmp72;
+        let _tmp216: f64 = _tmp214 + _tmp215 + _tmp71 * r[16] - _tmp73 * r[16];
+        let _tmp217: f64 = -_tmp201 * _tmp213 + _tmp216 * _tmp81;
+        let _tmp218: f64 = _tmp77.cos();
+        let _tmp219: f64 = _tmp80.powf((2_f64 / 1_f64));
+        let _tmp220: f64 = _tmp212 * _tmp219 + 1_f64;
+        let _tmp221: f64 = _tmp220.powf((-1_f64 / 1_f64));
+        let _tmp222: f64 = _tmp218 * _tmp221;
+        let _tmp223: f64 = _tmp217 * _tmp222;
+        let _tmp224: f64 = _tmp82.cos();
+        let _tmp225: f64 = _tmp224 * _tmp76;
+        let _tmp226: f64 = _tmp225 * r[16];
+        let _tmp227: f64 = _tmp223 + _tmp226;
+        let _tmp228: f64 = _tmp218 * _tmp224;
+        let _tmp229: f64 = _tmp217 * _tmp221;
+        let _tmp230: f64 = _tmp229 * _tmp76;
+        let _tmp231: f64 = _tmp228 * r[16] - _tmp230;
+        let _tmp232: f64 = _tmp100 * x[7] + _tmp104 * x[8] + _tmp107 * x[9] + _tmp96 * x[6];
+        let _tmp233: f64 = -_tmp100 * x[6] - _tmp104 * x[9] + _tmp107 * x[8] + _tmp96 * x[7];
+        let _tmp234: f64 = _tmp100 * x[9] - _tmp104 * x[6] - _tmp107 * x[7] + _tmp96 * x[8];
+        let _tmp235: f64 = -_tmp100 * x[8] + _tmp104 * x[7] - _tmp107 * x[6] + _tmp96 * x[9];
+        let _tmp236: f64 = _tmp232 * p[13];
+        let _tmp237: f64 = _tmp211 - _tmp233 * _tmp236;
+        let _tmp238: f64 = _tmp227 - _tmp234 * _tmp236;
+        let _tmp239: f64 = _tmp231 - _tmp235 * _tmp236;
+        let _tmp240: f64 = (1_f64 / 2_f64) * x[12];
+        let _tmp241: f64 = (1_f64 / 2_f64) * x[10];
+        let _tmp242: f64 = (1_f64 / 2_f64) * x[11];
+        let _tmp243: f64 = -_tmp240 * x[9] - _tmp241 * x[7] - _tmp242 * x[8];
+        let _tmp244: f64 = _tmp240 * x[8] + _tmp241 * x[6] - _tmp242 * x[9];
+        let _tmp245: f64 = -_tmp240 * x[7] + _tmp241 * x[9] + _tmp242 * x[6];
+        let _tmp246: f64 = _tmp240 * x[6] - _tmp241 * x[8] + _tmp242 * x[7];
+        let _tmp247: f64 = (1_f64 / 2_f64) * _tmp210;
+        let _tmp248: f64 = (1_f64 / 2_f64) * _tmp229;
+        let _tmp249: f64 = (1_f64 / 2_f64) * r[16];
+        let _tmp250: f64 = _tmp102 * _tmp248 - _tmp103 * _tmp248 - _tmp105 * _tmp249
+            + _tmp106 * _tmp249
+            + _tmp247 * _tmp98
+            - _tmp247 * _tmp99;
+        let _tmp251: f64 =
+            -_tmp102 * _tmp249 - _tmp103 * _tmp249 - _tmp105 * _tmp248 - _tmp106 * _tmp248
+                + _tmp247 * _tmp90
+                + _tmp247 * _tmp95;
+        let _tmp252: f64 =
+            -_tmp102 * _tmp247 - _tmp103 * _tmp247 - _tmp248 * _tmp98 - _tmp248 * _tmp99
+                + _tmp249 * _tmp90
+                + _tmp249 * _tmp95;
+        let _tmp253: f64 = _tmp105 * _tmp247 - _tmp106 * _tmp247 - _tmp248 * _tmp90
+            + _tmp248 * _tmp95
+            - _tmp249 * _tmp98
+            + _tmp249 * _tmp99;
+        let _tmp254: f64 = p[13]
+            * (_tmp100 * _tmp244
+                + _tmp104 * _tmp245
+                + _tmp107 * _tmp246
+                + _tmp243 * _tmp96
+                + _tmp250 * x[6]
+                + _tmp251 * x[7]
+                + _tmp252 * x[9]
+                + _tmp253 * x[8]);
+        let _tmp255: f64 = _tmp224 * r[16];
+        let _tmp256: f64 = _tmp123.powf((2_f64 / 1_f64));
+        let _tmp257: f64 = 2_f64 * _tmp256;
+        let _tmp258: f64 = _tmp257 * _tmp39;
+        let _tmp259: f64 = _tmp132.powf((2_f64 / 1_f64));
+        let _tmp260: f64 = 6_f64 / _tmp1.powf((4_f64 / 1_f64));
+        let _tmp261: f64 = _tmp259 * _tmp260;
+        let _tmp262: f64 = _tmp261 * _tmp58;
+        let _tmp263: f64 = 2_f64 * _tmp246;
+        let _tmp264: f64 = 2_f64 * _tmp243;
+        let _tmp265: f64 = (1_f64 / 2_f64) * _tmp117 * _tmp204 * _tmp75;
+        let _tmp266: f64 = -_tmp117 * _tmp188
+            + _tmp118 * (_tmp114 * _tmp245 + _tmp115 * _tmp244 + _tmp263 * x[7] + _tmp264 * x[8])
+            + _tmp124 * _tmp265;
+        let _tmp267: f64 = -_tmp117 * _tmp200
+            + _tmp118 * (-4_f64 * _tmp244 * x[7] - 4_f64 * _tmp245 * x[8])
+            + _tmp128 * _tmp265;
+        let _tmp268: f64 = _tmp116 * _tmp265 - _tmp117 * _tmp193
+            + _tmp118 * (-_tmp114 * _tmp244 + _tmp115 * _tmp245 + _tmp263 * x[8] - _tmp264 * x[7]);
+        let _tmp269: f64 = _tmp121.powf((2_f64 / 1_f64))
+            + _tmp127.powf((2_f64 / 1_f64))
+            + _tmp131.powf((2_f64 / 1_f64))
+            + _tmp266 * x[3]
+            + _tmp267 * x[5]
+            + _tmp268 * x[4];
+        let _tmp270: f64 = _tmp174 * _tmp269;
+        let _tmp271: f64 = _tmp270 * _tmp58;
+        let _tmp272: f64 = _tmp183.powf((2_f64 / 1_f64)) * _tmp57 / _tmp15.powf((3_f64 / 1_f64));
+        let _tmp273: f64 = 2_f64 * _tmp8;
+        let _tmp274: f64 = 4_f64 * _tmp123;
+        let _tmp275: f64 = _tmp268 - r[10];
+        let _tmp276: f64 = -_tmp119 - _tmp120 + r[7];
+        let _tmp277: f64 = _tmp139 * _tmp40;
+        let _tmp278: f64 = _tmp174 * _tmp259;
+        let _tmp279: f64 = _tmp2 * _tmp269;
+        let _tmp280: f64 = _tmp122 * _tmp141 * _tmp274 + 2_f64 * _tmp122 * _tmp277
+            - _tmp133 * _tmp274 * _tmp37 * _tmp39
+            + 2_f64 * _tmp134.powf((2_f64 / 1_f64)) * _tmp135 * _tmp36
+            - _tmp136
+                * (_tmp140 * _tmp277 + _tmp258 * _tmp32 + _tmp275
+                    - _tmp276 * _tmp41
+                    - _tmp278 * _tmp7
+                    + _tmp279 * _tmp7)
+            + _tmp137 * _tmp276
+            - _tmp138 * _tmp278
+            + _tmp138 * _tmp279
+            + 2_f64 * _tmp142 * _tmp276
+            + _tmp18 * _tmp257 * _tmp37 * _tmp39.powf((2_f64 / 1_f64)) * p[8]
+            - 4_f64 * _tmp256 * _tmp38 * _tmp42
+            - _tmp258 * _tmp31
+            - _tmp275 * _tmp41
+            + r[13];
+        let _tmp281: f64 = 2_f64 * _tmp121;
+        let _tmp282: f64 = 2_f64 * _tmp127;
+        let _tmp283: f64 = _tmp156.powf((2_f64 / 1_f64));
+        let _tmp284: f64 = -_tmp125 - _tmp126 + r[6];
+        let _tmp285: f64 = 2_f64 * _tmp283;
+        let _tmp286: f64 = _tmp285 * _tmp51;
+        let _tmp287: f64 = 2_f64 * _tmp132;
+        let _tmp288: f64 = _tmp259 * _tmp4;
+        let _tmp289: f64 = _tmp266 - r[9];
+        let _tmp290: f64 = 4_f64 * _tmp156;
+        let _tmp291: f64 = -_tmp157 * _tmp290 * _tmp49 * _tmp51
+            + _tmp158 * _tmp162 * _tmp290
+            + _tmp158 * _tmp170 * _tmp287
+            + 2_f64 * _tmp159.powf((2_f64 / 1_f64)) * _tmp160 * _tmp55
+            - _tmp161
+                * (_tmp171 * _tmp287 - _tmp174 * _tmp288 + _tmp279 * _tmp4 - _tmp284 * _tmp52
+                    + _tmp286 * _tmp46
+                    + _tmp289)
+            + _tmp163 * _tmp284
+            + _tmp164 * _tmp284
+            - _tmp166 * _tmp278
+            + _tmp166 * _tmp279
+            - 4_f64 * _tmp283 * _tmp50 * _tmp53
+            + _tmp285 * _tmp45 * _tmp49 * _tmp51.powf((2_f64 / 1_f64))
+            - _tmp286 * _tmp44
+            - _tmp289 * _tmp52
+            + r[12];
+        let _tmp292: f64 = _tmp144 * _tmp181;
+        let _tmp293: f64 = _tmp144.powf((2_f64 / 1_f64));
+        let _tmp294: f64 = 2_f64 * _tmp293;
+        let _tmp295: f64 = _tmp25 * _tmp294;
+        let _tmp296: f64 = -_tmp129 - _tmp130 + p[1] + r[8];
+        let _tmp297: f64 = _tmp267 - r[11];
+        let _tmp298: f64 = 4_f64 * _tmp144;
+        let _tmp299: f64 = _tmp145 * _tmp148 * _tmp298 + _tmp146 * _tmp296
+            - _tmp147 * _tmp23 * _tmp25 * _tmp298
+            + _tmp148 * _tmp181 * _tmp287
+            + 2_f64 * _tmp149.powf((2_f64 / 1_f64)) * _tmp150 * _tmp29
+            - _tmp151
+                * (-_tmp12 * _tmp278 + _tmp12 * _tmp279 + _tmp20 * _tmp295 - _tmp26 * _tmp296
+                    + _tmp287 * _tmp292
+                    + _tmp297)
+            + _tmp152 * _tmp296
+            - _tmp154 * _tmp278
+            + _tmp154 * _tmp279
+            - _tmp17 * _tmp295
+            + _tmp19 * _tmp23 * _tmp25.powf((2_f64 / 1_f64)) * _tmp294
+            - 4_f64 * _tmp24 * _tmp27 * _tmp293
+            - _tmp26 * _tmp297
+            + r[14];
+        let _tmp300: f64 = 2_f64 * _tmp131;
+        let _tmp301: f64 = _tmp16
+            * (_tmp143 * _tmp281
+                + _tmp155 * _tmp300
+                + _tmp167 * _tmp282
+                + _tmp266 * _tmp56
+                + _tmp267 * _tmp30
+                + _tmp268 * _tmp43
+                + _tmp280 * x[4]
+                + _tmp291 * x[3]
+                + _tmp299 * x[5]);
+        let _tmp302: f64 = 4_f64 * _tmp132 * _tmp173;
+        let _tmp303: f64 = _tmp302 * _tmp7;
+        let _tmp304: f64 = _tmp123 * _tmp302 * _tmp40;
+        let _tmp305: f64 = _tmp260 * _tmp288;
+        let _tmp306: f64 = _tmp144 * _tmp153 * _tmp302;
+        let _tmp307: f64 = _tmp12 * _tmp302;
+        let _tmp308: f64 = _tmp302 * _tmp4;
+        let _tmp309: f64 = _tmp156 * _tmp165 * _tmp302;
+        let _tmp310: f64 = _tmp185
+            * (-_tmp10 * _tmp286 - _tmp121 * _tmp303 + _tmp123 * _tmp176 * _tmp281
+                - _tmp127 * _tmp308
+                + _tmp13 * _tmp267
+                - _tmp131 * _tmp307
+                - _tmp14 * _tmp295
+                + _tmp171 * _tmp282
+                - _tmp172 * _tmp270
+                + _tmp177 * _tmp276
+                + _tmp178 * _tmp261
+                - _tmp178 * _tmp270
+                + _tmp179 * _tmp284
+                + _tmp180 * _tmp261
+                - _tmp180 * _tmp270
+                + _tmp182 * _tmp296
+                - _tmp258 * _tmp9
+                + _tmp266 * _tmp5
+                + _tmp268 * _tmp8
+                + _tmp292 * _tmp300
+                - _tmp304 * x[4]
+                + _tmp305 * x[3]
+                - _tmp306 * x[5]
+                - _tmp309 * x[3]);
+        let _tmp311: f64 = _tmp168 * _tmp183 * _tmp184;
+        let _tmp312: f64 = _tmp140 * _tmp176;
+        let _tmp313: f64 = _tmp268 * p[19]
+            + p[0]
+                * (_tmp169 * _tmp303 - _tmp169 * _tmp312 - _tmp186 * _tmp303 + _tmp186 * _tmp312
+                    - _tmp192 * _tmp276
+                    + _tmp258 * _tmp61
+                    - _tmp262 * _tmp7
+                    + _tmp271 * _tmp7
+                    - _tmp272 * _tmp273
+                    + _tmp273 * _tmp311
+                    + _tmp280
+                    - _tmp301 * _tmp8
+                    + _tmp304 * _tmp58
+                    + _tmp310 * _tmp8);
+        let _tmp314: f64 = 2_f64 * r[16];
+        let _tmp315: f64 = 2_f64 * _tmp169;
+        let _tmp316: f64 = 2_f64 * _tmp186;
+        let _tmp317: f64 = 2_f64 * _tmp5;
+        let _tmp318: f64 = _tmp266 * p[18]
+            + p[0]
+                * (_tmp169 * _tmp308 - _tmp170 * _tmp284 * _tmp58 - _tmp171 * _tmp315
+                    + _tmp171 * _tmp316
+                    - _tmp186 * _tmp308
+                    + _tmp187 * _tmp270
+                    - _tmp272 * _tmp317
+                    + _tmp286 * _tmp59
+                    + _tmp291
+                    - _tmp301 * _tmp5
+                    - _tmp305 * _tmp58
+                    + _tmp309 * _tmp58
+                    + _tmp310 * _tmp5
+                    + _tmp311 * _tmp317);
+        let _tmp319: f64 = r[16].powf((2_f64 / 1_f64));
+        let _tmp320: f64 = 2_f64 * _tmp201.powf((2_f64 / 1_f64));
+        let _tmp321: f64 = 2_f64 * _tmp13;
+        let _tmp322: f64 = _tmp267 * p[20]
+            + p[0]
+                * (-_tmp12 * _tmp262 + _tmp12 * _tmp271 - _tmp13 * _tmp301
+                    + _tmp13 * _tmp310
+                    + _tmp169 * _tmp307
+                    - _tmp186 * _tmp307
+                    - _tmp199 * _tmp296
+                    - _tmp272 * _tmp321
+                    - _tmp292 * _tmp315
+                    + _tmp292 * _tmp316
+                    + _tmp295 * _tmp65
+                    + _tmp299
+                    + _tmp306 * _tmp58
+                    + _tmp311 * _tmp321);
+        let _tmp323: f64 = -_tmp108 * r[17]
+            + _tmp113
+                * (-_tmp196 * _tmp206
+                    + (3_f64 / 4_f64)
+                        * _tmp74
+                        * _tmp204.powf((2_f64 / 1_f64))
+                        * _tmp68.powf((-5_f64 / 2_f64))
+                    - _tmp205
+                        * _tmp207
+                        * (2_f64 * _tmp189.powf((2_f64 / 1_f64))
+                            + 2_f64 * _tmp194.powf((2_f64 / 1_f64))
+                            + _tmp198 * _tmp313
+                            + _tmp202 * _tmp322
+                            + _tmp203 * _tmp318
+                            + _tmp320)
+                    + _tmp75
+                        * (_tmp214 * _tmp314 + _tmp215 * _tmp314 - _tmp313 * _tmp70
+                            + _tmp318 * _tmp72
+                            + _tmp319 * _tmp71
+                            - _tmp319 * _tmp73
+                            + _tmp78 * r[17]
+                            + _tmp79 * r[17]))
+            - _tmp229 * _tmp255
+            - _tmp233 * _tmp254
+            - _tmp236
+                * (-_tmp100 * _tmp243 - _tmp104 * _tmp246
+                    + _tmp107 * _tmp245
+                    + _tmp244 * _tmp96
+                    + _tmp250 * x[7]
+                    - _tmp251 * x[6]
+                    + _tmp252 * x[8]
+                    - _tmp253 * x[9])
+            - (1_f64 / 2_f64) * _tmp209 * _tmp110 * _tmp204 / _tmp68.powf((2_f64 / 1_f64))
+            - 2_f64 * _tmp111 * _tmp196 * _tmp74 * _tmp112.powf((-3_f64 / 2_f64));
+        let _tmp324: f64 = _tmp66.powf((-3_f64 / 1_f64));
+        let _tmp325: f64 = 2_f64 * _tmp201;
+        let _tmp326: f64 = _tmp217 * (2_f64 * _tmp213 * _tmp216 - _tmp219 * _tmp324 * _tmp325)
+            / _tmp220.powf((2_f64 / 1_f64));
+        let _tmp327: f64 = -_tmp212 * _tmp216 * _tmp325 - _tmp213 * _tmp322
+            + _tmp320 * _tmp324 * _tmp80
+            + _tmp81
+                * (-_tmp190 * _tmp314 + _tmp195 * _tmp314 + _tmp313 * _tmp72 + _tmp318 * _tmp70
+                    - _tmp319 * _tmp78
+                    - _tmp319 * _tmp79
+                    + _tmp71 * r[17]
+                    - _tmp73 * r[17]);
+        let _tmp328: f64 = -_tmp109 * _tmp230 + _tmp197 * _tmp255
+            - _tmp208 * _tmp255
+            - _tmp210 * _tmp230
+            - _tmp218 * _tmp326
+            + _tmp222 * _tmp327
+            + _tmp225 * r[17]
+            - _tmp234 * _tmp254
+            - _tmp236
+                * (_tmp100 * _tmp246 - _tmp104 * _tmp243 - _tmp107 * _tmp244
+                    + _tmp245 * _tmp96
+                    + _tmp250 * x[8]
+                    + _tmp251 * x[9]
+                    - _tmp252 * x[7]
+                    - _tmp253 * x[6]);
+        let _tmp329: f64 = -_tmp109 * _tmp223 - _tmp197 * _tmp229 + _tmp208 * _tmp229
+            - _tmp210 * _tmp226
+            - _tmp221 * _tmp327 * _tmp76
+            + _tmp228 * r[17]
+            - _tmp235 * _tmp254
+            - _tmp236
+                * (-_tmp100 * _tmp245 + _tmp104 * _tmp244 - _tmp107 * _tmp243
+                    + _tmp246 * _tmp96
+                    + _tmp250 * x[9]
+                    - _tmp251 * x[8]
+                    - _tmp252 * x[6]
+                    + _tmp253 * x[7])
+            + _tmp326 * _tmp76;
+        let _tmp330: f64 = -_tmp237 + x[10];
+        let _tmp331: f64 = -_tmp238 + x[11];
+        let _tmp332: f64 = -_tmp239 + x[12];
+        let _tmp333: f64 = p[6] * x[12];
+        let _tmp334: f64 = p[5] * x[11];
+        let _tmp335: f64 =
+            _tmp323 * p[4] - _tmp330 * p[14] * p[4] + _tmp333 * x[11] - _tmp334 * x[12];
+        let _tmp336: f64 = p[4] * x[10];
+        let _tmp337: f64 =
+            _tmp328 * p[5] - _tmp331 * p[15] * p[5] - _tmp333 * x[10] + _tmp336 * x[12];
+        let _tmp338: f64 =
+            _tmp329 * p[6] - _tmp332 * p[16] * p[6] + _tmp334 * x[10] - _tmp336 * x[11];
+        let _tmp339: f64 = (1_f64 / 2_f64) * p[2].powf((-1_f64 / 1_f64));
+        let _tmp340: f64 = _tmp337 * _tmp339;
+        let _tmp341: f64 = (1_f64 / 4_f64) * _tmp69;
+        let _tmp342: f64 = (1_f64 / 4_f64) * _tmp338 * p[3].powf((-1_f64 / 1_f64));
+        let _tmp343: f64 = _tmp341 - _tmp342;
+        let _tmp344: f64 = _tmp335 * _tmp339;
+        let _tmp345: f64 = _tmp341 + _tmp342;
 
         // Output terms (18)
         if let Some(Omega) = Omega {
             *Omega = nalgebra::SVector::<f64, 3>::zeros();
-            Omega[0] = _tmp59;
-            Omega[1] = _tmp62;
+            Omega[0] = _tmp60;
+            Omega[1] = _tmp63;
             Omega[2] = _tmp66;
         }
 
@@ -6111,63 +659,63 @@ pub mod quadtrack_sf {
         if let Some(alpha_q) = alpha_q {
             *alpha_q = nalgebra::SVector::<f64, 4>::zeros();
             alpha_q[0] = _tmp96;
-            alpha_q[1] = _tmp99;
+            alpha_q[1] = _tmp100;
             alpha_q[2] = _tmp104;
             alpha_q[3] = _tmp107;
         }
 
         if let Some(chi) = chi {
             *chi = nalgebra::SVector::<f64, 3>::zeros();
-            chi[0] = _tmp473;
-            chi[1] = _tmp540;
-            chi[2] = _tmp543;
+            chi[0] = _tmp211;
+            chi[1] = _tmp227;
+            chi[2] = _tmp231;
         }
 
         if let Some(z0) = z0 {
-            *z0 = _tmp544;
+            *z0 = _tmp232;
         }
 
         if let Some(zbar) = zbar {
             *zbar = nalgebra::SVector::<f64, 3>::zeros();
-            zbar[0] = _tmp545;
-            zbar[1] = _tmp546;
-            zbar[2] = _tmp547;
+            zbar[0] = _tmp233;
+            zbar[1] = _tmp234;
+            zbar[2] = _tmp235;
         }
 
         if let Some(alpha_omega) = alpha_omega {
             *alpha_omega = nalgebra::SVector::<f64, 3>::zeros();
-            alpha_omega[0] = _tmp549;
-            alpha_omega[1] = _tmp550;
-            alpha_omega[2] = _tmp551;
+            alpha_omega[0] = _tmp237;
+            alpha_omega[1] = _tmp238;
+            alpha_omega[2] = _tmp239;
         }
 
         if let Some(alpha_omega_dot) = alpha_omega_dot {
             *alpha_omega_dot = nalgebra::SVector::<f64, 3>::zeros();
-            alpha_omega_dot[0] = _tmp2449;
-            alpha_omega_dot[1] = _tmp2828;
-            alpha_omega_dot[2] = _tmp2832;
+            alpha_omega_dot[0] = _tmp323;
+            alpha_omega_dot[1] = _tmp328;
+            alpha_omega_dot[2] = _tmp329;
         }
 
         if let Some(omega_e) = omega_e {
             *omega_e = nalgebra::SVector::<f64, 3>::zeros();
-            omega_e[0] = _tmp2833;
-            omega_e[1] = _tmp2834;
-            omega_e[2] = _tmp2835;
+            omega_e[0] = _tmp330;
+            omega_e[1] = _tmp331;
+            omega_e[2] = _tmp332;
         }
 
         if let Some(tau) = tau {
             *tau = nalgebra::SVector::<f64, 3>::zeros();
-            tau[0] = _tmp2838;
-            tau[1] = _tmp2840;
-            tau[2] = _tmp2841;
+            tau[0] = _tmp335;
+            tau[1] = _tmp337;
+            tau[2] = _tmp338;
         }
 
         if let Some(rotors) = rotors {
             *rotors = nalgebra::SVector::<f64, 4>::zeros();
-            rotors[0] = -_tmp2843 + _tmp2846;
-            rotors[1] = -_tmp2847 + _tmp2848;
-            rotors[2] = _tmp2843 + _tmp2846;
-            rotors[3] = _tmp2847 + _tmp2848;
+            rotors[0] = -_tmp340 + _tmp343;
+            rotors[1] = -_tmp344 + _tmp345;
+            rotors[2] = _tmp340 + _tmp343;
+            rotors[3] = _tmp344 + _tmp345;
         }
 
         if let Some(eta1e) = eta1e {
@@ -6179,24 +727,24 @@ pub mod quadtrack_sf {
 
         if let Some(v1e) = v1e {
             *v1e = nalgebra::SVector::<f64, 3>::zeros();
-            v1e[0] = _tmp38;
-            v1e[1] = _tmp24;
-            v1e[2] = _tmp10;
+            v1e[0] = _tmp48;
+            v1e[1] = _tmp34;
+            v1e[2] = _tmp22;
         }
 
         if let Some(alpha_v1) = alpha_v1 {
             *alpha_v1 = nalgebra::SVector::<f64, 3>::zeros();
-            alpha_v1[0] = _tmp37;
-            alpha_v1[1] = _tmp23;
-            alpha_v1[2] = _tmp9;
+            alpha_v1[0] = _tmp47;
+            alpha_v1[1] = _tmp33;
+            alpha_v1[2] = _tmp21;
         }
 
         if let Some(Delta) = Delta {
-            *Delta = _tmp5;
+            *Delta = _tmp1;
         }
 
         if let Some(det_G1) = det_G1 {
-            *det_G1 = _tmp56;
+            *det_G1 = _tmp15;
         }
     }
 } // mod quadtrack_sf
