@@ -1086,20 +1086,14 @@ macro_rules! peer {
 fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
     use quadtrack_peer_symforce::{cpp, rust_patched as rsp};
     let mut step = vec![
-        (
-            "generated_f64",
-            peer!(|x, r, p, fd| exact::step(x, r, p, fd), f64),
-        ),
+        ("generated_f64", peer!(exact::step, f64)),
         ("symforce_cpp_f64", peer!(cpp::step_f64, f64)),
         ("symforce_rust_patched_f64", peer!(rsp::step_f64, f64)),
         (
             "symforce_cpp_jacobian_f64",
             peer!(cpp::step_jacobian_f64, f64),
         ),
-        (
-            "generated_f32",
-            peer!(|x, r, p, fd| exact::step(x, r, p, fd), f32),
-        ),
+        ("generated_f32", peer!(exact::step, f32)),
         ("symforce_cpp_f32", peer!(cpp::step_f32, f32)),
         ("symforce_rust_patched_f32", peer!(rsp::step_f32, f32)),
         (

@@ -197,7 +197,7 @@ fn symforce_rust_as_emitted_parts_from_the_law() {
         ),
         ("exact/tau", "tau", rust::tau_f64),
     ];
-    let mut parted = worst.iter().filter(|w| !(w.1 <= TOL)).count();
+    let mut parted = worst.iter().filter(|w| w.1 > TOL).count();
     for (func, name, f) in single {
         let mut w = 0.0_f64;
         for pt in golden()["points"].as_array().unwrap() {
@@ -206,7 +206,7 @@ fn symforce_rust_as_emitted_parts_from_the_law() {
             w = if e.is_nan() { f64::INFINITY } else { w.max(e) };
         }
         println!("SymForce Rust as emitted, {func}: worst {w:9.2e}");
-        parted += usize::from(!(w <= TOL));
+        parted += usize::from(w > TOL);
     }
     assert!(
         parted > 0,
