@@ -1162,8 +1162,12 @@ fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
 fn check_peers(pts: &[Point]) {
     use quadtrack_peer_symforce::{cpp, rust_patched as rsp};
     type F64 = fn(&X, &R, &P, &Fd) -> [f64; exact::step::N_FLAT_OUTPUTS];
-    type F32 =
-        fn(&[f32; 13], &[f32; 18], &[f32; 21], &[f32; 3]) -> [f32; exact::step::N_FLAT_OUTPUTS];
+    type F32 = fn(
+        &[f32; lx::SIZE],
+        &[f32; lr::SIZE],
+        &[f32; lp::SIZE],
+        &[f32; quadtrack::layout::f_d_hat::SIZE],
+    ) -> [f32; exact::step::N_FLAT_OUTPUTS];
     let f64s: [(&str, F64); 3] = [
         ("cpp_f64", cpp::step_f64),
         ("rust_patched_f64", rsp::step_f64),

@@ -147,7 +147,13 @@ fn symforce_functions_agree_with_casadi_at_every_golden_point() {
 /// f32 (somewhere above 1e-8).
 #[test]
 fn symforce_f32_builds_agree_with_casadi_to_f32_accuracy() {
-    type Step32 = fn(&[f32; 13], &[f32; 18], &[f32; 21], &[f32; 3]) -> [f32; step::N_FLAT_OUTPUTS];
+    use quadtrack_generated::layout::{f_d_hat, p, r, x};
+    type Step32 = fn(
+        &[f32; x::SIZE],
+        &[f32; r::SIZE],
+        &[f32; p::SIZE],
+        &[f32; f_d_hat::SIZE],
+    ) -> [f32; step::N_FLAT_OUTPUTS];
     for (what, f) in [
         ("C++ f32", cpp::step_f32 as Step32),
         ("C++ f32 (Jacobian form)", cpp::step_jacobian_f32),
