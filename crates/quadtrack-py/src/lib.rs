@@ -9,7 +9,7 @@
 //! (a `ValueError`) naming its index and the field; a bad measurement of the flight controller is
 //! a fallback status, as in Rust. Non-contiguous arrays are read through their strides.
 
-use numpy::ndarray::{Array1, Array2, ArrayView2, Axis};
+use numpy::ndarray::{Array1, Array2};
 use numpy::{
     Element, IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray,
     PyUntypedArrayMethods,
@@ -19,6 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quadtrack::flight::{self, Fallback, Measurement, Status};
 use quadtrack::layout::{self, f_d_hat, r, x, Bound as SlotBound, Slot};
+use quadtrack::rejoin;
 use quadtrack::{Controller, Error, Precision, Variant, N_OUTPUTS, OUTPUT_NAMES, OUTPUT_SIZES};
 
 pyo3::create_exception!(
@@ -320,12 +321,13 @@ impl<'py> Rows<'py> {
     }
 }
 
-fn row<const N: usize>(v: &ArrayView2<'_, f64>, i: usize) -> [f64; N] {
-    let r = v.index_axis(Axis(0), if v.shape()[0] == 1 { 0 } else { i });
+/// Row `i` of rows stored one after the other (`rows` of [`owned_rows`]; a single row stands for
+/// every row: broadcast).
+#[inline]
+fn row<const N: usize>(rows: &[f64], i: usize) -> [f64; N] {
+    let k = if rows.len() == N { 0 } else { i };
     let mut out = [0.0; N];
-    for (o, x) in out.iter_mut().zip(r.iter()) {
-        *o = *x;
-    }
+    out.copy_from_slice(&rows[k * N..(k + 1) * N]);
     out
 }
 
@@ -361,6 +363,7 @@ fn field(e: &Error) -> String {
         Error::NonFiniteResult { quantity } => quantity.into(),
         Error::InvalidParameter { name, .. } | Error::InvalidOption { name, .. } => name.into(),
         Error::WrongSize { name, .. } => name.into(),
+        Error::InvalidGeometry { .. } => "geometry".into(),
     }
 }
 
@@ -414,63 +417,191 @@ fn evaluate<'py>(
     }
     let batch = lens.first().map(|&(n, _)| n);
     let n = batch.unwrap_or(1);
-    let (xv, rv, fv) = (
-        owned_rows(&xs, x::SIZE)?,
-        owned_rows(&rs, r::SIZE)?,
-        owned_rows(&fds, f_d_hat::SIZE)?,
-    );
-    let result = py.detach(|| -> Result<Vec<f64>, (usize, Error)> {
-        let mut out = vec![0.0; n * N_OUTPUTS];
-        for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
+    let (xv, rv, fv) = (rows_of(&xs), rows_of(&rs), rows_of(&fds));
+    let (xv, rv, fv) = (&*xv, &*rv, &*fv);
+    // Each output in an array of its own, filled point by point without the GIL.
+    let result = py.detach(|| -> Result<Vec<Vec<f64>>, (usize, Error)> {
+        let mut outs: Vec<Vec<f64>> = OUTPUT_SIZES.iter().map(|s| vec![0.0; n * s]).collect();
+        for i in 0..n {
             let flat = ctrl
                 .step_flat(
-                    &row::<{ x::SIZE }>(&xv.view(), i),
-                    &row::<{ r::SIZE }>(&rv.view(), i),
-                    &row::<{ f_d_hat::SIZE }>(&fv.view(), i),
+                    &row::<{ x::SIZE }>(xv, i),
+                    &row::<{ r::SIZE }>(rv, i),
+                    &row::<{ f_d_hat::SIZE }>(fv, i),
                 )
                 .map_err(|e| (i, e))?;
-            o.copy_from_slice(&flat);
+            let mut start = 0;
+            for (out, &size) in outs.iter_mut().zip(&OUTPUT_SIZES) {
+                out[i * size..(i + 1) * size].copy_from_slice(&flat[start..start + size]);
+                start += size;
+            }
         }
-        Ok(out)
+        Ok(outs)
     });
-    let flat = result.map_err(|(i, e)| point_error(py, batch.map(|_| i), &e))?;
-    let flat = Array2::from_shape_vec((n, N_OUTPUTS), flat)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let outs = result.map_err(|(i, e)| point_error(py, batch.map(|_| i), &e))?;
     let d = PyDict::new(py);
-    let mut start = 0;
-    for (name, size) in OUTPUT_NAMES.iter().zip(OUTPUT_SIZES) {
-        let part = flat.slice(numpy::ndarray::s![.., start..start + size]);
-        start += size;
+    for ((name, size), v) in OUTPUT_NAMES.iter().zip(OUTPUT_SIZES).zip(outs) {
         match (batch, size) {
-            (None, 1) => d.set_item(*name, part[[0, 0]])?,
-            (None, _) => d.set_item(*name, part.row(0).to_owned().into_pyarray(py))?,
-            (Some(_), 1) => d.set_item(*name, part.column(0).to_owned().into_pyarray(py))?,
-            (Some(_), _) => d.set_item(*name, part.to_owned().into_pyarray(py))?,
+            (None, 1) => d.set_item(*name, v[0])?,
+            (None, _) | (Some(_), 1) => d.set_item(*name, Array1::from(v).into_pyarray(py))?,
+            (Some(_), _) => {
+                let a = Array2::from_shape_vec((n, size), v)
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                d.set_item(*name, a.into_pyarray(py))?
+            }
         }
     }
     Ok(d)
 }
 
-/// The rows of a batch input in a standard-layout array of their own (a contiguous input is
-/// copied once, a strided one read through its strides), so that the loop runs without the GIL.
-fn owned_rows(rows: &Rows<'_>, width: usize) -> PyResult<Array2<f64>> {
-    let a = rows.array.as_array();
-    let n = if rows.batched { a.shape()[0] } else { 1 };
-    let v: Vec<f64> = a.iter().copied().collect();
-    Array2::from_shape_vec((n, width), v).map_err(|e| PyValueError::new_err(e.to_string()))
+/// The benchmark baseline of `evaluate` (not API; benches/bench.py): the generated exact step
+/// over the same points in a plain Rust loop, every flat output written, no checks, with the GIL
+/// released. Returns the seconds the loop took and a checksum of the outputs (so the loop is
+/// not optimised away).
+#[pyfunction]
+fn _baseline_loop(
+    py: Python<'_>,
+    x: &Bound<'_, PyAny>,
+    r: &Bound<'_, PyAny>,
+    params: &Params,
+) -> PyResult<(f64, f64)> {
+    let (xr, rr) = (Rows::new(x, "x", x::SIZE)?, Rows::new(r, "r", r::SIZE)?);
+    let (xs, rs) = (rows_of(&xr), rows_of(&rr));
+    let (xs, rs) = (&*xs, &*rs);
+    if xs.len() / x::SIZE != rs.len() / r::SIZE {
+        return Err(PyValueError::new_err(
+            "x and r need the same number of rows",
+        ));
+    }
+    let p = *params.inner.as_array();
+    Ok(py.detach(|| {
+        let n = xs.len() / x::SIZE;
+        let fd = [0.0; f_d_hat::SIZE];
+        let mut out = vec![0.0; n * N_OUTPUTS];
+        let start = std::time::Instant::now();
+        for (i, o) in out.chunks_exact_mut(N_OUTPUTS).enumerate() {
+            let step = quadtrack_generated::exact::step(
+                &row::<{ x::SIZE }>(xs, i),
+                &row::<{ r::SIZE }>(rs, i),
+                &p,
+                &fd,
+            );
+            o.copy_from_slice(&step.to_flat());
+        }
+        let secs = start.elapsed().as_secs_f64();
+        (secs, std::hint::black_box(out).iter().sum())
+    }))
+}
+
+/// The rows of a batch input one after the other: the array's own memory when it is
+/// C-contiguous, else a copy read through its strides (so that the loop can run without the GIL
+/// on plain memory).
+fn rows_of<'a>(rows: &'a Rows<'_>) -> std::borrow::Cow<'a, [f64]> {
+    // `as_slice` also accepts Fortran order, whose memory is column by column: C order only.
+    match rows.array.as_slice() {
+        Ok(s) if rows.array.is_c_contiguous() => std::borrow::Cow::Borrowed(s),
+        _ => std::borrow::Cow::Owned(rows.array.as_array().iter().copied().collect()),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rotor geometry
+// ---------------------------------------------------------------------------------------------
+
+/// Four rotors' body positions, spins and torque/thrust ratio: (3)/(66) generalised.
+#[pyclass(module = "quadtrack._quadtrack", frozen, from_py_object)]
+#[derive(Clone)]
+struct RotorGeometry {
+    inner: quadtrack::allocation::RotorGeometry,
+}
+
+#[pymethods]
+impl RotorGeometry {
+    #[new]
+    fn new(positions: Vec<Vec<f64>>, spins: Vec<f64>, ratio: f64) -> PyResult<Self> {
+        let rows: Vec<[f64; 2]> = positions
+            .iter()
+            .map(|p| {
+                <[f64; 2]>::try_from(p.as_slice()).map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "positions: each rotor's position is [x, y], got {} numbers",
+                        p.len()
+                    ))
+                })
+            })
+            .collect::<PyResult<_>>()?;
+        let positions = <[[f64; 2]; 4]>::try_from(rows.as_slice()).map_err(|_| {
+            PyValueError::new_err(format!("positions: expected 4 rotors, got {}", rows.len()))
+        })?;
+        let spins = <[f64; 4]>::try_from(spins.as_slice()).map_err(|_| {
+            PyValueError::new_err(format!("spins: expected 4 values, got {}", spins.len()))
+        })?;
+        quadtrack::allocation::RotorGeometry::new(positions, spins, ratio)
+            .map(|inner| RotorGeometry { inner })
+            .map_err(|e| value_error(&e))
+    }
+
+    /// The paper's '+' layout of (3) with arm length `l` and yaw coefficient `ca`.
+    #[staticmethod]
+    fn plus(l: f64, ca: f64) -> PyResult<Self> {
+        quadtrack::allocation::RotorGeometry::plus(l, ca)
+            .map(|inner| RotorGeometry { inner })
+            .map_err(|e| value_error(&e))
+    }
+
+    /// Total thrust and body moment of four rotor forces, (3) generalised.
+    fn wrench<'py>(&self, py: Python<'py>, forces: [f64; 4]) -> (f64, Bound<'py, PyArrayDyn<f64>>) {
+        let (f, tau) = self.inner.forward(&forces);
+        (f, arr(py, &tau))
+    }
+
+    /// The rotor forces of a thrust and moment, (66) generalised.
+    fn forces<'py>(&self, py: Python<'py>, f: f64, tau: [f64; 3]) -> Bound<'py, PyArrayDyn<f64>> {
+        arr(py, &self.inner.inverse(f, &tau))
+    }
+
+    /// The rotors' body positions [x, y] (m).
+    #[getter]
+    fn positions(&self) -> Vec<[f64; 2]> {
+        self.inner.positions().to_vec()
+    }
+
+    /// The spin directions (+1 or -1).
+    #[getter]
+    fn spins(&self) -> [f64; 4] {
+        self.inner.spins()
+    }
+
+    /// The torque/thrust ratio (m).
+    #[getter]
+    fn ratio(&self) -> f64 {
+        self.inner.ratio()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "RotorGeometry(positions={:?}, spins={:?}, ratio={})",
+            self.inner.positions(),
+            self.inner.spins(),
+            self.inner.ratio()
+        )
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
 // The flight controller
 // ---------------------------------------------------------------------------------------------
 
-/// The controller in its precision. The pyclass lives on Python's heap already, so the f32
-/// variant's unused half is not worth a second allocation and indirection per step.
-#[derive(Clone, Copy)]
+/// The controller in its precision, alone or with the rejoin planner in front. The pyclass lives
+/// on Python's heap already, so a variant's unused space is not worth a second allocation and
+/// indirection per step.
+#[derive(Clone)]
 #[allow(clippy::large_enum_variant)]
 enum Inner {
     F64(flight::FlightController<f64>),
     F32(flight::FlightController<f32>),
+    Rejoin64(rejoin::RejoinFlight<f64>),
+    Rejoin32(rejoin::RejoinFlight<f32>),
 }
 
 /// A diagonal gain or a 3-vector: one number for every axis, or three.
@@ -498,6 +629,43 @@ fn gain_pair(
         PyTypeError::new_err(format!("expected a pair ({}, {}) of gains", what.0, what.1))
     })?;
     Ok(Some((three(&a, what.0)?, three(&b, what.1)?)))
+}
+
+/// The rejoin planner's settings of a dict: `engage` (m, default 1), `replan` (m, default 2),
+/// `hold` (s, default 1), `accel` (m/s^2, required: see quadtrack::rejoin::accel_budget),
+/// `min_duration` (s, default 2), the defaults of a scenario's `[rejoin]` table.
+fn rejoin_config(d: &Bound<'_, PyDict>) -> PyResult<rejoin::RejoinConfig> {
+    const KEYS: [&str; 5] = ["engage", "replan", "hold", "accel", "min_duration"];
+    for k in d.keys() {
+        let k: String = k.extract()?;
+        if !KEYS.contains(&k.as_str()) {
+            return Err(PyValueError::new_err(format!(
+                "rejoin: unknown setting {k:?} (settings: {})",
+                KEYS.join(", ")
+            )));
+        }
+    }
+    let get = |name: &str, default: Option<f64>| -> PyResult<f64> {
+        match d.get_item(name)? {
+            Some(v) => v.extract::<f64>().map_err(|_| {
+                PyTypeError::new_err(format!("rejoin.{name}: expected a number"))
+            }),
+            None => default.ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "rejoin.{name} is required (the bound on the planned offset's acceleration, m/s^2)"
+                ))
+            }),
+        }
+    };
+    let c = rejoin::RejoinConfig {
+        engage: get("engage", Some(1.0))?,
+        replan: get("replan", Some(2.0))?,
+        hold: get("hold", Some(1.0))?,
+        accel: get("accel", None)?,
+        min_duration: get("min_duration", Some(2.0))?,
+    };
+    c.validate().map_err(|e| option_error(&e))?;
+    Ok(c)
 }
 
 fn option_error(e: &Error) -> PyErr {
@@ -630,7 +798,8 @@ impl FlightController {
     #[new]
     #[pyo3(signature = (params, period, *, variant="exact", precision="f64", velocity_observer=None,
         disturbance_observer=None, compensate_force=false, compensate_moment=false,
-        initial_velocity_estimate=None, rotor_limits=(0.0, f64::INFINITY), fallback="hold_last"))]
+        initial_velocity_estimate=None, rotor_limits=(0.0, f64::INFINITY), geometry=None,
+        fallback="hold_last", rejoin=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Params,
@@ -643,7 +812,9 @@ impl FlightController {
         compensate_moment: bool,
         initial_velocity_estimate: Option<&Bound<'_, PyAny>>,
         rotor_limits: (f64, f64),
+        geometry: Option<RotorGeometry>,
         fallback: &str,
+        rejoin: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let mut o = flight::Options::new(period);
         o.variant = parse_variant(variant)?;
@@ -656,6 +827,7 @@ impl FlightController {
             _ => None,
         };
         o.rotor_limits = rotor_limits;
+        o.geometry = geometry.map(|g| g.inner);
         o.fallback = match fallback {
             "hold_last" => Fallback::HoldLast,
             "level_hover" => Fallback::LevelHover,
@@ -665,13 +837,23 @@ impl FlightController {
                 )))
             }
         };
-        let inner = match parse_precision(precision)? {
-            Precision::F64 => Inner::F64(
-                flight::FlightController::new(&params.inner, &o).map_err(|e| option_error(&e))?,
-            ),
-            Precision::F32 => Inner::F32(
-                flight::FlightController::new(&params.inner, &o).map_err(|e| option_error(&e))?,
-            ),
+        let p = &params.inner;
+        let inner = match (
+            parse_precision(precision)?,
+            rejoin.map(rejoin_config).transpose()?,
+        ) {
+            (Precision::F64, None) => {
+                Inner::F64(flight::FlightController::new(p, &o).map_err(|e| option_error(&e))?)
+            }
+            (Precision::F32, None) => {
+                Inner::F32(flight::FlightController::new(p, &o).map_err(|e| option_error(&e))?)
+            }
+            (Precision::F64, Some(c)) => {
+                Inner::Rejoin64(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
+            }
+            (Precision::F32, Some(c)) => {
+                Inner::Rejoin32(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
+            }
         };
         Ok(FlightController { inner, period })
     }
@@ -680,20 +862,99 @@ impl FlightController {
     /// (shape (13,), layout.x) and the reference sample `r` (shape (18,), layout.r), both of the
     /// controller's dtype. A bad measurement is a "fallback" status, not an exception.
     fn step(&mut self, x: &Bound<'_, PyAny>, r: &Bound<'_, PyAny>) -> PyResult<Step> {
+        fn inputs<S: numpy::Element + Copy + Default>(
+            x: &Bound<'_, PyAny>,
+            r: &Bound<'_, PyAny>,
+        ) -> PyResult<(Measurement<S>, [S; r::SIZE])> {
+            let m = Measurement {
+                x: vector::<S, { x::SIZE }>(x, "x")?,
+            };
+            Ok((m, vector::<S, { r::SIZE }>(r, "r")?))
+        }
         Ok(match &mut self.inner {
             Inner::F64(c) => {
-                let m = Measurement {
-                    x: vector::<f64, { x::SIZE }>(x, "x")?,
-                };
-                to_step(c.step(&m, &vector::<f64, { r::SIZE }>(r, "r")?))
+                let (m, r) = inputs::<f64>(x, r)?;
+                to_step(c.step(&m, &r))
             }
             Inner::F32(c) => {
-                let m = Measurement {
-                    x: vector::<f32, { x::SIZE }>(x, "x")?,
-                };
-                to_step(c.step(&m, &vector::<f32, { r::SIZE }>(r, "r")?))
+                let (m, r) = inputs::<f32>(x, r)?;
+                to_step(c.step(&m, &r))
+            }
+            Inner::Rejoin64(c) => {
+                let (m, r) = inputs::<f64>(x, r)?;
+                to_step(c.step(&m, &r))
+            }
+            Inner::Rejoin32(c) => {
+                let (m, r) = inputs::<f32>(x, r)?;
+                to_step(c.step(&m, &r))
             }
         })
+    }
+
+    /// Rejoin plans made so far (0 without the rejoin reference).
+    #[getter]
+    fn rejoin_plans(&self) -> u32 {
+        match &self.inner {
+            Inner::Rejoin64(c) => c.planner().plans(),
+            Inner::Rejoin32(c) => c.planner().plans(),
+            _ => 0,
+        }
+    }
+
+    /// Refines the observers' propagation over the last period once the next measurement is
+    /// known (quadtrack::flight::FlightController::refine_last_period): a first-order hold of
+    /// (75)'s inputs between `x_prev` (the measurement the last `step` was given) and `x_next`,
+    /// and, with `f` and `tau`, the thrust and moment actually applied instead of the command.
+    #[pyo3(signature = (x_prev, x_next, f=None, tau=None))]
+    fn refine_last_period(
+        &mut self,
+        x_prev: &Bound<'_, PyAny>,
+        x_next: &Bound<'_, PyAny>,
+        f: Option<f64>,
+        tau: Option<[f64; 3]>,
+    ) -> PyResult<()> {
+        let applied = match (f, tau) {
+            (Some(f), Some(t)) => Some((f, t)),
+            (None, None) => None,
+            _ => {
+                return Err(PyValueError::new_err(
+                    "refine_last_period: give both f and tau (the applied thrust and moment) or neither",
+                ))
+            }
+        };
+        fn pair<S: numpy::Element + Copy + Default>(
+            a: &Bound<'_, PyAny>,
+            b: &Bound<'_, PyAny>,
+        ) -> PyResult<(Measurement<S>, Measurement<S>)> {
+            Ok((
+                Measurement {
+                    x: vector::<S, { x::SIZE }>(a, "x_prev")?,
+                },
+                Measurement {
+                    x: vector::<S, { x::SIZE }>(b, "x_next")?,
+                },
+            ))
+        }
+        let applied32 = applied.map(|(f, t)| (f as f32, t.map(|v| v as f32)));
+        match &mut self.inner {
+            Inner::F64(c) => {
+                let (p, n) = pair::<f64>(x_prev, x_next)?;
+                c.refine_last_period(&p, &n, applied);
+            }
+            Inner::F32(c) => {
+                let (p, n) = pair::<f32>(x_prev, x_next)?;
+                c.refine_last_period(&p, &n, applied32);
+            }
+            Inner::Rejoin64(c) => {
+                let (p, n) = pair::<f64>(x_prev, x_next)?;
+                c.controller_mut().refine_last_period(&p, &n, applied);
+            }
+            Inner::Rejoin32(c) => {
+                let (p, n) = pair::<f32>(x_prev, x_next)?;
+                c.controller_mut().refine_last_period(&p, &n, applied32);
+            }
+        }
+        Ok(())
     }
 
     /// Forgets the observers' state: the next good measurement starts them again.
@@ -701,6 +962,8 @@ impl FlightController {
         match &mut self.inner {
             Inner::F64(c) => c.reset(),
             Inner::F32(c) => c.reset(),
+            Inner::Rejoin64(c) => c.reset(),
+            Inner::Rejoin32(c) => c.reset(),
         }
     }
 
@@ -709,6 +972,8 @@ impl FlightController {
         match &self.inner {
             Inner::F64(c) => arr(py, &c.eta1_hat()),
             Inner::F32(c) => arr(py, &widen(c.eta1_hat())),
+            Inner::Rejoin64(c) => arr(py, &c.controller().eta1_hat()),
+            Inner::Rejoin32(c) => arr(py, &widen(c.controller().eta1_hat())),
         }
     }
 
@@ -722,8 +987,8 @@ impl FlightController {
     #[getter]
     fn precision(&self) -> &'static str {
         match self.inner {
-            Inner::F64(_) => "f64",
-            Inner::F32(_) => "f32",
+            Inner::F64(_) | Inner::Rejoin64(_) => "f64",
+            Inner::F32(_) | Inner::Rejoin32(_) => "f32",
         }
     }
 }
@@ -733,9 +998,11 @@ fn _quadtrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(layout_table, m)?)?;
     m.add_function(wrap_pyfunction!(output_names, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(_baseline_loop, m)?)?;
     m.add_class::<Params>()?;
     m.add_class::<FlightController>()?;
     m.add_class::<Step>()?;
+    m.add_class::<RotorGeometry>()?;
     m.add("PointError", m.py().get_type::<PointError>())?;
     m.add(
         "QUATERNION_NORM_TOLERANCE",

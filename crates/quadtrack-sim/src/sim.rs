@@ -66,8 +66,10 @@ use crate::law::{geometry, ControlLaw, LawFactory, LawOutput};
 use crate::math::{self, allocate, norm, quat_normalised, rotors_from, wrap_angle, Geometry, Vec3};
 use crate::observer::{DisturbanceObserver, DriftModel, VelocityObserver};
 use crate::reference::{check_condition_6, ReferenceTrajectory};
+use crate::rejoin::RejoinReference;
 use crate::rng::Rng;
 use crate::scenario::{ControlMode, IntegratorConfig, NoiseConfig, ObserverConfig, Scenario};
+use quadtrack::allocation::RotorGeometry;
 use quadtrack::flight::{Fallback, Options, Status};
 use quadtrack::layout::x;
 use quadtrack::plant::{self, NX};
@@ -275,6 +277,8 @@ pub struct Summary {
     pub law_evaluations: u64,
     /// Zoh with the deployable controller: its sample counters (`None` otherwise).
     pub deployed: Option<DeployedStats>,
+    /// With `[rejoin]`: the plans made (replans included); `None` otherwise.
+    pub rejoin_plans: Option<u32>,
     /// Loader and driver notes.
     pub notes: Vec<String>,
     /// The error that stopped the run, if any.
@@ -306,6 +310,7 @@ fn flight_options(sc: &Scenario, period: f64, notes: &mut Vec<String>) -> Option
         None => (-f64::MAX, f64::INFINITY),
     };
     o.fallback = sc.simulation.fallback;
+    o.geometry = sc.rotors;
     if let Some(obs) = sc.observers {
         if let Some(vo) = obs.velocity {
             if obs.output_feedback {
@@ -366,6 +371,9 @@ struct Model<'a> {
     geo: Geometry,
     /// The plant's rotor geometry (3), when it differs from the law's.
     plant_geo: Option<Geometry>,
+    /// `[rotors]`: the vehicle's own rotor geometry, for the commands ((66) generalised) and the
+    /// plant ((3) generalised) alike; replaces `geo` and `plant_geo`.
+    rotors: Option<RotorGeometry>,
     vel: Option<VelocityObserver>,
     dist: Option<DisturbanceObserver>,
     output_feedback: bool,
@@ -508,6 +516,10 @@ impl Model<'_> {
         } else {
             (out.tau, out.rotors)
         };
+        let rotors_cmd = match &self.rotors {
+            Some(g) => g.inverse(out.f, &tau_cmd),
+            None => rotors_cmd,
+        };
         let rotors_target = match self.saturation {
             Some(fm) => rotors_cmd.map(|r| r.clamp(0.0, fm)),
             None => rotors_cmd,
@@ -523,13 +535,17 @@ impl Model<'_> {
     /// Applied (f, tau, rotor forces).
     fn applied(&self, y: &AugState, c: &Control) -> (f64, Vec3, [f64; 4]) {
         let geo = self.plant_geo.as_ref().unwrap_or(&self.geo);
+        let forward = |rot: &[f64; 4]| match &self.rotors {
+            Some(g) => g.forward(rot),
+            None => allocate(rot, geo),
+        };
         if self.motor.is_some() {
             let mut rot = [0.0; 4];
             rot.copy_from_slice(&y[I_ROT..I_ROT + 4]);
-            let (f, tau) = allocate(&rot, geo);
+            let (f, tau) = forward(&rot);
             (f, tau, rot)
-        } else if self.saturation.is_some() || self.plant_geo.is_some() {
-            let (f, tau) = allocate(&c.rotors_target, geo);
+        } else if self.saturation.is_some() || (self.plant_geo.is_some() && self.rotors.is_none()) {
+            let (f, tau) = forward(&c.rotors_target);
             (f, tau, c.rotors_target)
         } else {
             (c.f_cmd, c.tau_cmd, c.rotors_cmd)
@@ -650,6 +666,19 @@ fn run_inner(
     mut stop: Option<&mut dyn FnMut(&Row) -> bool>,
 ) -> Result<PartialRun, SimError> {
     let sc = scenario;
+    // [rejoin]: the reference in force is the user's wrapped with the planner, updated at the
+    // output rows (and at t = 0) from the true state.
+    let rejoin = match sc.rejoin {
+        Some(cfg) => Some(RejoinReference::new(reference, cfg).map_err(SimError::LawInit)?),
+        None => None,
+    };
+    if let Some(rj) = &rejoin {
+        rj.update(0.0, &sc.initial);
+    }
+    let reference: &dyn ReferenceTrajectory = match &rejoin {
+        Some(rj) => rj,
+        None => reference,
+    };
     let rho5 = check_condition_6(reference, sc.params.g(), None)?;
     let ctrl = sc.controller().map_err(SimError::LawInit)?;
     let law = factory.make(&ctrl).map_err(SimError::LawInit)?;
@@ -679,6 +708,7 @@ fn run_inner(
         plant: sc.plant,
         geo,
         plant_geo: (plant_geo != geo).then_some(plant_geo),
+        rotors: sc.rotors,
         // With the deployable controller its own observers run; the integrated ones do not.
         vel: obs.and_then(|o| o.velocity).filter(|_| !on_board),
         dist: obs.and_then(|o| o.disturbance).filter(|_| !on_board),
@@ -796,6 +826,9 @@ fn run_inner(
                 }
             }
             k_out += 1;
+            if let Some(rj) = &rejoin {
+                rj.update(t, &State::from_array(&plant_state(&y)));
+            }
             if let Some(cb) = progress.as_mut() {
                 cb(Progress { t, duration });
             }
@@ -819,6 +852,7 @@ fn run_inner(
         error.as_ref(),
     );
     summary.deployed = deployed;
+    summary.rejoin_plans = rejoin.as_ref().map(|rj| rj.plans());
     Ok(PartialRun {
         result: SimResult { rows, summary },
         error,
@@ -1009,6 +1043,7 @@ fn summarise(
         integrator_stats: stats,
         law_evaluations: law_evals,
         deployed: None,
+        rejoin_plans: None,
         notes,
         error: error.map(|e| e.to_string()),
     }

@@ -12,8 +12,11 @@
 //!    observers (75) (ERRATA 4) when they are on, and evaluates the generated law (`exact` or
 //!    `paper` `step`) at that state and, when compensation is on, that `F_d_hat` (certainty
 //!    equivalence in (39));
-//! 4. saturates: each rotor force of (66) is clamped to `[rotor_min, rotor_max]` and the *applied*
-//!    thrust and moment are those of the clamped forces through (3);
+//! 4. allocates and saturates: the rotor forces of the law's thrust and moment are those of (66)
+//!    for the paper's '+' layout (the default), or of the vehicle's own
+//!    [`RotorGeometry`](crate::allocation::RotorGeometry) ([`Options::geometry`]: (66)
+//!    generalised); each is clamped to `[rotor_min, rotor_max]` and the *applied* thrust and
+//!    moment are those of the clamped forces through (3) (generalised likewise);
 //! 5. propagates the observers over `[t_k, t_k + h]` with the applied thrust and moment and the
 //!    measurement held (zero-order hold), by the exact solution of their linear dynamics (a 2x2
 //!    matrix exponential per axis for (68), a scalar exponential per axis for (75)), so the only
@@ -49,6 +52,7 @@
 use quadtrack_generated::layout::{f_d_hat, p, r, x, Slot};
 use quadtrack_generated::{exact, paper, Scalar};
 
+use crate::allocation::{mat_vec, RotorGeometry};
 use crate::{check_finite, slot, Error, Params, Variant, QUATERNION_NORM_TOLERANCE};
 
 /// The floating-point types the flight controller runs in.
@@ -170,6 +174,11 @@ pub struct Options {
     pub rotor_limits: (f64, f64),
     /// What to command when a step fails.
     pub fallback: Fallback,
+    /// The vehicle's rotor geometry: the allocation of the law's thrust (42) and moment (63) to
+    /// rotor forces ((66) generalised), the saturation and the applied thrust and moment of the
+    /// clamped forces ((3) generalised). `None`, or the paper's '+'
+    /// ([`RotorGeometry::plus`]) with the parameters' L and Ca: the law's own (66) and (3).
+    pub geometry: Option<RotorGeometry>,
 }
 
 impl Options {
@@ -186,6 +195,7 @@ impl Options {
             initial_velocity_estimate: None,
             rotor_limits: (0.0, f64::INFINITY),
             fallback: Fallback::HoldLast,
+            geometry: None,
         }
     }
 }
@@ -261,8 +271,8 @@ pub struct Step<S> {
     pub status: Status,
     /// The command to apply until the next step.
     pub command: Command<S>,
-    /// The law's rotor forces (66) before clamping (moment compensation included); the
-    /// fallback's on a failed step.
+    /// The law's rotor forces (66) (or those of [`Options::geometry`]) before clamping (moment
+    /// compensation included); the fallback's on a failed step.
     pub law_rotors: [S; 4],
     /// The velocity the law used (measured or v1_hat of (68)).
     pub v1: [S; 3],
@@ -283,6 +293,19 @@ struct Model<S> {
     d: [S; 3],
     l: S,
     ca: S,
+}
+
+/// The allocation of the law's thrust and moment to rotor forces, in the controller's precision.
+#[derive(Clone, Copy, Debug)]
+enum Allocation<S> {
+    /// The paper's '+' of the parameters L and Ca: the law's own (66), and (3).
+    Paper,
+    /// Another [`RotorGeometry`]: its forward map ((3) generalised) and inverse ((66)
+    /// generalised).
+    Geometry {
+        forward: [[S; 4]; 4],
+        inverse: [[S; 4]; 4],
+    },
 }
 
 /// The velocity observer (68) with its zero-order-hold transition over one period per axis,
@@ -308,6 +331,10 @@ struct DisturbanceZoh<S> {
     /// 1 - e1, 1 - e2.
     g1: [S; 3],
     g2: [S; 3],
+    /// 1 - (1 - e) / (Kd h) for Kd1 and Kd2: the response of `xi1`, `xi2` over one period to an
+    /// input ramping from 0 to -1 (the first-order hold of `refine_last_period`).
+    ramp1: [S; 3],
+    ramp2: [S; 3],
 }
 
 /// One axis of the velocity observer (68) over one period `h`, with the input `a = fb / m - g_i`
@@ -368,6 +395,7 @@ impl<S: Real> AxisZoh<S> {
 pub struct FlightController<S: Real> {
     p: [S; p::SIZE],
     model: Model<S>,
+    alloc: Allocation<S>,
     variant: Variant,
     vel: Option<VelocityZoh<S>>,
     dist: Option<DisturbanceZoh<S>>,
@@ -410,7 +438,8 @@ impl<S: Real> FlightController<S> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a parameter, [`Error::InvalidOption`] for an option (period
-    /// not > 0, an observer gain not > 0, rotor limits not finite-low <= high).
+    /// not > 0, an observer gain not > 0, rotor limits not finite-low <= high). A rotor geometry
+    /// ([`Options::geometry`]) was validated when it was built ([`Error::InvalidGeometry`]).
     pub fn new(params: &Params, options: &Options) -> Result<Self, Error> {
         params.validate()?;
         if !(options.period.is_finite() && options.period > 0.0) {
@@ -455,10 +484,21 @@ impl<S: Real> FlightController<S> {
             l: S::cst(params.l()),
             ca: S::cst(params.ca()),
         };
-        let hover = hover_command(&model);
+        let alloc = match &options.geometry {
+            Some(g) if g.plus_layout() != Some((params.l(), params.ca())) => {
+                let c = |m: [[f64; 4]; 4]| m.map(|row| row.map(S::cst));
+                Allocation::Geometry {
+                    forward: c(g.forward_matrix()),
+                    inverse: c(g.inverse_matrix()),
+                }
+            }
+            _ => Allocation::Paper,
+        };
+        let hover = hover_command(&model, &alloc);
         Ok(FlightController {
             p: params.as_array().map(S::cst),
             model,
+            alloc,
             variant: options.variant,
             vel: options.velocity_observer.map(|(a, b)| {
                 let (k01, k02) = (a.map(S::cst), b.map(S::cst));
@@ -483,6 +523,8 @@ impl<S: Real> FlightController<S> {
                     e2,
                     g1: e1.map(|e| one - e),
                     g2: e2.map(|e| one - e),
+                    ramp1: a.map(|k| S::cst(ramp_response(k * options.period))),
+                    ramp2: b.map(|k| S::cst(ramp_response(k * options.period))),
                 }
             }),
             compensate: options.compensate_force,
@@ -508,21 +550,44 @@ impl<S: Real> FlightController<S> {
         self.eta1_hat
     }
 
-    /// Re-feeds the observers over the last period with the thrust `f` and moment `tau` that
-    /// were actually applied (e.g. computed from measured rotor speeds, when the motors lag the
-    /// command) instead of the command the last [`step`](Self::step) fed them; `meas` is the
-    /// measurement that step was given. The observers' zero-order-hold propagation (68), (75) is
-    /// linear in the held input, so their state moves by the response to the difference:
-    /// `(eta1_hat, xi) += thrust_i (f - f_cmd) (R1(q) e3)_i` per axis of (68),
-    /// `xi1 -= (1 - e^{-Kd1 h}) (f - f_cmd) R1(q) e3` and `xi2 -= (1 - e^{-Kd2 h}) (tau - tau_cmd)`
-    /// of (75). Does nothing when the observers are off, when the last step could not propagate
-    /// them (a measurement the observers cannot use) or when it was already called for this
-    /// period; call it before the next `step`. The fallback `HoldLast` still holds the command.
-    pub fn correct_applied(&mut self, meas: &Measurement<S>, f: S, tau: [S; 3]) {
-        if !self.propagated {
+    /// Refines the observers' propagation over the last period, `[t_k, t_k + h]`, once the next
+    /// measurement `next` (at `t_k + h`) is known; `prev` is the measurement the step at `t_k`
+    /// was given. [`step`](Self::step) propagates with the command and the measurement held
+    /// (zero-order hold), which biases the disturbance estimate (75) by about `Kd h / 2` times
+    /// the change of its inputs over a period (m Kd1 h / 2 |v1'| in F_d_hat): small at 1 kHz, a
+    /// few centimetres of tracking error at 100 Hz on a brisk trajectory. Two corrections, both
+    /// exact for the linear observer dynamics and its input as stated:
+    ///
+    /// * `applied`: the thrust and moment actually applied over the period (e.g. of measured
+    ///   rotor speeds, when the motors lag the command) instead of the command:
+    ///   `(eta1_hat, xi) += P (f - f_cmd) (R1(q) e3)_i` per axis of (68),
+    ///   `xi1 -= (1 - e^{-Kd1 h}) (f - f_cmd) R1(q) e3`, `xi2 -= (1 - e^{-Kd2 h}) (tau - tau_cmd)`;
+    /// * a first-order hold of (75)'s inputs between the two samples: the thrust direction
+    ///   `f R1(q) e3` and the velocity term `(m Kd1 - D) v1` of `u1`, and the rate term
+    ///   `Kd2 J omega` of `u2` (the gyroscopic term stays held) ramp linearly from `prev` to
+    ///   `next`: `xi1 -= r1 (f (b3_next - b3_prev) + (m Kd1 - D) (v1_next - v1_prev))`,
+    ///   `xi2 -= r2 Kd2 J (omega_next - omega_prev)` with `r = 1 - (1 - e^{-Kd h}) / (Kd h)`.
+    ///   With the velocity observer on, v1 is its estimate and is not ramped; (68) keeps the
+    ///   hold of the position.
+    ///
+    /// Does nothing when the observers are off, when the last step could not propagate them (a
+    /// measurement the observers cannot use) or when it was already called for this period; call
+    /// it before the next `step`, with that step's measurement as `next`. Not for a bad `next`:
+    /// a non-finite one is ignored (the next `step` reports it). The fallback `HoldLast` still
+    /// holds the command.
+    pub fn refine_last_period(
+        &mut self,
+        prev: &Measurement<S>,
+        next: &Measurement<S>,
+        applied: Option<(S, [S; 3])>,
+    ) {
+        if !self.propagated || !next.x.iter().all(|v| v.finite()) {
             return;
         }
-        let b3 = r1_e3(&meas.q());
+        // Once per period: a second call would apply the corrections again.
+        self.propagated = false;
+        let (f, tau) = applied.unwrap_or((self.last.f, self.last.tau));
+        let b3 = r1_e3(&prev.q());
         let df = f - self.last.f;
         let dfb = b3.map(|b| df * b);
         if let Some(VelocityZoh { axis, .. }) = &self.vel {
@@ -531,21 +596,37 @@ impl<S: Real> FlightController<S> {
                 self.xi[i] = self.xi[i] + axis[i].thrust[1] * dfb[i];
             }
         }
-        if let Some(DisturbanceZoh { g1, g2, .. }) = &self.dist {
+        if let Some(DisturbanceZoh {
+            g1,
+            g2,
+            kv,
+            kj2,
+            ramp1,
+            ramp2,
+            ..
+        }) = &self.dist
+        {
+            let b3n = r1_e3(&next.q());
+            let (v0, v1) = (prev.v1(), next.v1());
+            let (w0, w1) = (prev.omega(), next.omega());
+            let ramp_v = self.vel.is_none();
             for i in 0..3 {
-                self.xi1[i] = self.xi1[i] - g1[i] * dfb[i];
-                self.xi2[i] = self.xi2[i] - g2[i] * (tau[i] - self.last.tau[i]);
+                let mut du1 = f * (b3n[i] - b3[i]);
+                if ramp_v {
+                    du1 = du1 + kv[i] * (v1[i] - v0[i]);
+                }
+                self.xi1[i] = self.xi1[i] - g1[i] * dfb[i] - ramp1[i] * du1;
+                let du2 = kj2[i] * (w1[i] - w0[i]);
+                self.xi2[i] = self.xi2[i] - g2[i] * (tau[i] - self.last.tau[i]) - ramp2[i] * du2;
             }
         }
-        // Once per period: a second call would apply the difference again.
-        self.propagated = false;
     }
 
     /// Forgets the observers' state: the next good measurement starts them again.
     pub fn reset(&mut self) {
         self.started = false;
         self.propagated = false;
-        self.last = hover_command(&self.model);
+        self.last = hover_command(&self.model, &self.alloc);
     }
 
     /// One control period: the command for `[t_k, t_k + h)` from the measurement and the
@@ -590,15 +671,32 @@ impl<S: Real> FlightController<S> {
                 return out;
             }
         };
-        let law = if self.compensate_moment {
-            let tau = core::array::from_fn(|i| law.tau[i] - tau_d_hat[i]);
-            Command {
-                f: law.f,
-                tau,
-                rotors: rotor_forces(&self.model, law.f, &tau),
+        let law = match &self.alloc {
+            Allocation::Paper => {
+                if self.compensate_moment {
+                    let tau = core::array::from_fn(|i| law.tau[i] - tau_d_hat[i]);
+                    Command {
+                        f: law.f,
+                        tau,
+                        rotors: rotor_forces(&self.model, law.f, &tau),
+                    }
+                } else {
+                    law
+                }
             }
-        } else {
-            law
+            Allocation::Geometry { inverse, .. } => {
+                let tau = if self.compensate_moment {
+                    core::array::from_fn(|i| law.tau[i] - tau_d_hat[i])
+                } else {
+                    law.tau
+                };
+                let [t1, t2, t3] = tau;
+                Command {
+                    f: law.f,
+                    tau,
+                    rotors: mat_vec(inverse, &[law.f, t1, t2, t3]),
+                }
+            }
         };
         let (command, clamped) = self.saturate(&law);
         self.propagate(meas, &v1, &command);
@@ -621,7 +719,7 @@ impl<S: Real> FlightController<S> {
     fn fail(&mut self, e: Error, usable: Option<(&Measurement<S>, [S; 3])>) -> Step<S> {
         let command = match self.fallback {
             Fallback::HoldLast => self.last,
-            Fallback::LevelHover => hover_command(&self.model),
+            Fallback::LevelHover => hover_command(&self.model, &self.alloc),
         };
         if let Some((meas, v1)) = usable {
             self.propagate(meas, &v1, &command);
@@ -698,7 +796,8 @@ impl<S: Real> FlightController<S> {
     }
 
     /// Clamps each rotor force to the limits; when one is clamped, the applied thrust and moment
-    /// follow from (3) (otherwise they are the law's, not recomputed, which would round again).
+    /// follow from (3) (or the geometry's forward map; otherwise they are the law's, not
+    /// recomputed, which would round again).
     fn saturate(&self, law: &Command<S>) -> (Command<S>, bool) {
         let (lo, hi) = self.limits;
         let mut clamped = false;
@@ -714,7 +813,7 @@ impl<S: Real> FlightController<S> {
             }
         });
         if clamped {
-            (wrench(&self.model, applied), true)
+            (wrench(&self.model, &self.alloc, applied), true)
         } else {
             (*law, false)
         }
@@ -775,6 +874,13 @@ impl<S: Real> FlightController<S> {
             }
         }
     }
+}
+
+/// `1 - (1 - e^{-x}) / x` for `x = Kd h > 0`, in f64 (the cancellation for small `x` costs a few of
+/// f64's digits, not f32's): the response over one period of `xi' = -Kd xi - Kd u` to the input
+/// `u` ramping from 0 to -1 (see [`FlightController::refine_last_period`]).
+fn ramp_response(x: f64) -> f64 {
+    1.0 - (1.0 - (-x).exp()) / x
 }
 
 /// The slots of the law's state with the velocity observer on: v1 is its estimate v1_hat of (68)
@@ -854,13 +960,30 @@ fn sum_probe<S: Real, const N: usize>(v: &[S; N]) -> S {
     }
 }
 
-fn hover_command<S: Real>(model: &Model<S>) -> Command<S> {
-    let quarter = model.m * model.g / S::cst(4.0);
-    wrench(model, [quarter; 4])
+/// Level hover: every rotor m g / 4 for the paper's '+'; for another geometry the rotor forces
+/// of f = m g, tau = 0 by its inverse ((66) generalised), and their thrust and moment.
+fn hover_command<S: Real>(model: &Model<S>, alloc: &Allocation<S>) -> Command<S> {
+    let mg = model.m * model.g;
+    let rotors = match alloc {
+        Allocation::Paper => [mg / S::cst(4.0); 4],
+        Allocation::Geometry { inverse, .. } => {
+            let zero = S::cst(0.0);
+            mat_vec(inverse, &[mg, zero, zero, zero])
+        }
+    };
+    wrench(model, alloc, rotors)
 }
 
-/// Thrust and moment of rotor forces, eq. (3).
-fn wrench<S: Real>(model: &Model<S>, rotors: [S; 4]) -> Command<S> {
+/// Thrust and moment of rotor forces, eq. (3), or the geometry's forward map ((3) generalised).
+fn wrench<S: Real>(model: &Model<S>, alloc: &Allocation<S>, rotors: [S; 4]) -> Command<S> {
+    if let Allocation::Geometry { forward, .. } = alloc {
+        let [f, t1, t2, t3] = mat_vec(forward, &rotors);
+        return Command {
+            f,
+            tau: [t1, t2, t3],
+            rotors,
+        };
+    }
     let [f1, f2, f3, f4] = rotors;
     Command {
         f: f1 + f2 + f3 + f4,

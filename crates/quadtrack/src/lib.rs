@@ -31,8 +31,9 @@ mod error;
 pub mod flight;
 pub mod params;
 pub mod plant;
+pub mod rejoin;
 
-pub use error::Error;
+pub use error::{Error, GeometryProblem};
 pub use nalgebra::{Vector3, Vector4};
 pub use params::Params;
 /// The law's input layout (sizes and named slots), as generated from the model.
