@@ -13,8 +13,9 @@ first-order motors (``tau_m``) and its rotor-speed limits, 100 Hz, the command h
 * vehicles: RotorPy's ``hummingbird_params``, ``crazyflie_params`` (the brushed Crazyflie 2.x) and
   ``px4_sihsim_quadx_params``;
 * trajectories (``rotorpy_compare.trajectory``, derivatives corrected by
-  ``quadtrack.rotorpy.corrected``), each started exactly on the reference
-  (``quadtrack.rotorpy.start_on``): RotorPy's ``ThreeDCircularTraj`` (1 m radius at 0.2 Hz, 0.3 m
+  ``quadtrack.rotorpy.corrected``), each started exactly on the reference (``fly``'s default:
+  ``quadtrack.rotorpy.start_on`` with the vehicle's rotor drag, the same start for every
+  controller): RotorPy's ``ThreeDCircularTraj`` (1 m radius at 0.2 Hz, 0.3 m
   in z at 0.1 Hz), ``TwoDLissajous`` (A = B = 1 m, a = 0.5, b = 1 rad/s) and ``MinSnap`` through
   five waypoints at 0.8 m/s;
 * wind: none, and RotorPy's ``DrydenGust`` (``rotorpy.wind.dryden_winds``) with zero mean wind at
@@ -34,12 +35,14 @@ the paper's gains and the same defaults; the paper's law alone (paper gains, no 
 SE3Control with RotorPy's default gains.
 
 Tuned gains: ``--gains VEHICLE=FILE`` reads the ``[gains]`` table of a quadtrack scenario TOML.
-Without it, the gains are chosen by this script's search in RotorPy (``search_gains``): a handful
-of seeded candidates inside a box, each first checked against the law's own domain (``check_domain``:
+Without it, the gains are chosen by this script's search in RotorPy (``search_gains``): the
+paper's gains, K1 = K2 = 1, k3 = 10, K4 = 20 (gamma 0.5), and a handful of seeded draws in a box
+(``gain_box``: k3 and K4 capped by the motor time constant), each first checked against the law's own domain (``check_domain``:
 ``quadtrack.evaluate`` at seeded points of check-gains' search box must not raise PointError, which
-it does where Omega_3 <= 0 or det G1 <= 0), then flown on the three trajectories without wind and
-on the two upsets; the best mean RMS tracking error among the candidates that finish both upsets
-wins. This is a choice made in RotorPy, not a certificate.
+it does where Omega_3 <= 0 or det G1 <= 0), then flown on the three trajectories without wind and in
+Dryden wind of seed 100 (not a table's seed) and on the two upsets; the best mean RMS tracking
+error among the candidates that finish both upsets wins. The draws also draw the disturbance
+observers' gains Kd1, Kd2 (``OBSERVER_BOX``). This is a choice made in RotorPy, not a certificate.
 
 Measures per run: RMS and final position error, time to recover (the first time after which the
 position error stays below ``--recover-tol``, 0.1 m by default; "-" when it never does), largest
@@ -79,7 +82,30 @@ WIND_ALTITUDE = 2.0
 TUMBLE_AXIS = np.ones(3) / math.sqrt(3.0)
 GAIN_BOX = {"K1": (0.5, 1.2), "K2": (0.5, 2.0), "k3": (5.0, 30.0), "K4": (10.0, 60.0), "gamma": (0.5, 2.0)}
 """The search box of ``search_gains`` (isotropic K1, K2, K4). K1 <= 1.2 keeps G1 invertible
-(|K1|_2 3 sqrt(6)/16 < 1 needs K1 < 1.257 per axis); Omega_3 > 0 is checked per candidate."""
+(|K1|_2 3 sqrt(6)/16 < 1 needs K1 < 1.257 per axis); Omega_3 > 0 is checked per candidate.
+k3 and K4 are capped per vehicle by ``gain_box``."""
+OBSERVER_BOX = {"Kd1": (5.0, 40.0), "Kd2": (20.0, 80.0)}
+"""The disturbance observers' gains (75) of the search's draws (log-uniform; the paper's gains and
+KNOWN_GOOD keep the controller's defaults Kd1 = 5, Kd2 = 20). Measured on the Hummingbird's circle
+in Dryden wind: Kd1 = 5, 10, 20, 40 give 0.16, 0.12, 0.094, 0.084 m RMS."""
+DEFAULT_OBSERVER = (5.0, 20.0)
+SEARCH_WIND_SEED = 100
+"""The wind seed of the search's flights: not one of the tables' seeds 0 .. n-1."""
+MOTOR_MARGIN = 0.75
+"""k3 and K4 at most MOTOR_MARGIN / tau_m: the attitude loop (59), (63) well inside the motors'
+bandwidth. Measured: on the Crazyflie (tau_m = 72 ms, 1/tau_m = 14 /s) K4 = 20 and K4 = 13.7
+(k3 = 12.5) diverge on the circle, k3 = K4 = 10 flies it."""
+
+
+def gain_box(qp: Mapping[str, Any]) -> Dict[str, Tuple[float, float]]:
+    """``GAIN_BOX`` with k3 and K4 capped at MOTOR_MARGIN / tau_m (lower ends at most half the cap)."""
+    cap = MOTOR_MARGIN / float(qp["tau_m"])
+    box = dict(GAIN_BOX)
+    for k in ("k3", "K4"):
+        lo, hi = GAIN_BOX[k]
+        hi = min(hi, cap)
+        box[k] = (min(lo, hi / 2), hi)
+    return box
 KNOWN_GOOD = {"K1": 1.0, "K2": 1.0, "k3": 10.0, "K4": 20.0, "gamma": 0.5}
 """Gains that pass ``quadtrack check-gains`` (issue 20), always a candidate."""
 
@@ -127,9 +153,11 @@ class RecordedWind:
 # ------------------------------------------------------------------------------------------
 
 
-def read_gains(path: str) -> Dict[str, Any]:
+def read_gains(path: str) -> Tuple[Dict[str, Any], Tuple[Any, Any]]:
     """The ``[gains]`` table of a quadtrack scenario TOML (scalars or 3-lists, as the scenario
-    loader reads them); the law's slots are validated by ``Params`` when the controller is built."""
+    loader reads them; the law's slots are validated by ``Params`` when the controller is built)
+    and the disturbance observers' ``Kd1``, ``Kd2`` of its ``[observers]`` table (both or
+    neither; default 5, 20)."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -149,7 +177,20 @@ def read_gains(path: str) -> Dict[str, Any]:
     unknown = sorted(set(gains) - known)
     if unknown:
         raise SystemExit(f"--gains {path}: [gains] has {', '.join(unknown)}; the law's gains are {', '.join(sorted(known))}")
-    return {k: _slot_value(k, v, path) for k, v in gains.items()}
+    obs = doc.get("observers", {})
+    kd = [obs.get(k) for k in ("Kd1", "Kd2")] if isinstance(obs, dict) else [None, None]
+    if (kd[0] is None) != (kd[1] is None):
+        raise SystemExit(f"--gains {path}: [observers] needs both Kd1 and Kd2 or neither")
+    observer = DEFAULT_OBSERVER if kd[0] is None else tuple(_diag(f"observers.{k}", v, path) for k, v in zip(("Kd1", "Kd2"), kd))
+    return {k: _slot_value(k, v, path) for k, v in gains.items()}, observer
+
+
+def _diag(what: str, v: Any, path: str) -> Any:
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return float(v)
+    if isinstance(v, list) and len(v) == 3 and all(isinstance(e, (int, float)) for e in v):
+        return [float(e) for e in v]
+    raise SystemExit(f"--gains {path}: {what}: expected one number or 3 numbers, got {v!r}")
 
 
 def _slot_value(name: str, v: Any, path: str) -> Any:
@@ -166,13 +207,16 @@ def isotropic(g: Mapping[str, float]) -> Dict[str, Any]:
     return {k: (float(v) if quadtrack.layout.p[k].size == 1 else [float(v)] * 3) for k, v in g.items()}
 
 
-def gains_text(g: Mapping[str, Any]) -> str:
+def gains_text(g: Mapping[str, Any], observer: Optional[Tuple[Any, Any]] = None) -> str:
     def one(v):
         if isinstance(v, (list, tuple, np.ndarray)):
             return f"{v[0]:.3g}" if len(set(float(e) for e in v)) == 1 else "[" + ", ".join(f"{e:.3g}" for e in v) + "]"
         return f"{v:.3g}"
 
-    return ", ".join(f"{k} = {one(g[k])}" for k in ("K1", "K2", "k3", "K4", "gamma") if k in g)
+    text = ", ".join(f"{k} = {one(g[k])}" for k in ("K1", "K2", "k3", "K4", "gamma") if k in g)
+    if observer is not None:
+        text += f"; observers Kd1 = {one(observer[0])}, Kd2 = {one(observer[1])}"
+    return text
 
 
 def check_domain(qp: Mapping[str, Any], gains: Mapping[str, Any], trajectories: Sequence[Any], horizon: float,
@@ -281,11 +325,12 @@ class Bench:
         return metrics(run, self.tol)
 
 
-def controllers(qp, period: float, tuned: Mapping[str, Any]) -> Dict[str, Callable[[], Any]]:
+def controllers(qp, period: float, tuned: Mapping[str, Any], observer: Tuple[Any, Any]) -> Dict[str, Callable[[], Any]]:
     from rotorpy.controllers.quadrotor_control import SE3Control
 
     return {
-        "law, tuned gains + observers": lambda: qr.QuadtrackController(qp, period, gains=tuned),
+        "law, tuned gains + observers": lambda: qr.QuadtrackController(qp, period, gains=tuned,
+                                                                        disturbance_observer=observer),
         "law, paper gains + observers": lambda: qr.QuadtrackController(qp, period),
         "law, paper gains alone": lambda: qr.QuadtrackController(qp, period, disturbance_observer=None,
                                                                   linear_drag=None),
@@ -294,43 +339,52 @@ def controllers(qp, period: float, tuned: Mapping[str, Any]) -> Dict[str, Callab
 
 
 def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequence[str], candidates: int,
-                 seed: int, log: Callable[[str], None]) -> Tuple[Dict[str, Any], List[str], Dict]:
-    """This script's gain choice in RotorPy (module docs). Returns the gains, the search's log
-    lines (for the tables' notes) and the runs of the chosen gains (reused by the tables)."""
+                 seed: int, log: Callable[[str], None]) -> Tuple[Dict[str, Any], Tuple[Any, Any], List[str], Dict]:
+    """This script's gain choice in RotorPy (module docs): each candidate inside the law's domain
+    (``check_domain``) flies every trajectory without wind and in Dryden wind of seed
+    SEARCH_WIND_SEED, and every upset; the best mean RMS error over those trajectory flights,
+    among the candidates that finish every upset (if none does, among all), wins. Returns the
+    gains, the observers' gains, the search's log lines (for the tables' notes) and the
+    no-wind runs of the chosen candidate (reused by the tables)."""
     rng = np.random.default_rng(seed)
-    pool = [dict(qr.PAPER_GAINS), isotropic(KNOWN_GOOD)]
+    box = gain_box(qp)
+    pool = [(dict(qr.PAPER_GAINS), DEFAULT_OBSERVER), (isotropic(KNOWN_GOOD), DEFAULT_OBSERVER)]
     drawn, rejected = 0, []
     horizon = bench.duration
     checks = [trajectory(t) for t in trajs] + [hover()]
     while len(pool) < candidates + 2 and drawn < 20 * candidates:
         drawn += 1
-        g = isotropic({k: float(rng.uniform(*GAIN_BOX[k])) for k in ("K1", "K2", "k3", "K4", "gamma")})
+        g = isotropic({k: float(rng.uniform(*box[k])) for k in ("K1", "K2", "k3", "K4", "gamma")})
+        obs = tuple(float(math.exp(rng.uniform(math.log(lo), math.log(hi)))) for lo, hi in OBSERVER_BOX.values())
         ok, what = check_domain(qp, g, checks, horizon)
         if ok:
-            pool.append(g)
+            pool.append((g, obs))
         else:
             rejected.append(f"{gains_text(g)}: {what}")
-    lines, scored = [], []
-    for i, g in enumerate(pool):
+    lines = ["box: " + ", ".join(f"{k} in [{lo:.3g}, {hi:.3g}]" for k, (lo, hi) in {**box, **OBSERVER_BOX}.items())
+             + f" (seed {seed}; {drawn} draws, {len(rejected)} outside the domain); wind seed {SEARCH_WIND_SEED}"]
+    scored = []
+    for i, (g, obs) in enumerate(pool):
         ok, what = check_domain(qp, g, checks, horizon)
         if not ok:
-            lines.append(f"candidate {i} ({gains_text(g)}): outside the domain, {what}")
+            lines.append(f"candidate {i} ({gains_text(g, obs)}): outside the domain, {what}")
             continue
-        make = lambda g=g: qr.QuadtrackController(qp, bench.period, gains=g)  # noqa: E731
-        runs = {(t, None): bench.fly(qp, make, (t, None)) for t in list(trajs) + list(upsets)}
-        track = float(np.mean([runs[(t, None)]["rms"] for t in trajs]))
+        make = lambda g=g, obs=obs: qr.QuadtrackController(qp, bench.period, gains=g, disturbance_observer=obs)  # noqa: E731
+        cases = [(t, None) for t in list(trajs) + list(upsets)] + [(t, SEARCH_WIND_SEED) for t in trajs]
+        runs = {c: bench.fly(qp, make, c) for c in cases}
+        track = float(np.mean([runs[c]["rms"] for c in cases if c[0] in trajs]))
         upsets_ok = all(runs[(u, None)]["finished"] for u in upsets)
-        scored.append((not upsets_ok, track, i, g, runs))
-        line = (f"candidate {i} ({gains_text(g)}): {what}; mean RMS {track:.4g} m; upsets "
+        scored.append((not upsets_ok, track, i, g, obs, runs))
+        line = (f"candidate {i} ({gains_text(g, obs)}): {what}; mean RMS {track:.4g} m; upsets "
                 f"{'finished' if upsets_ok else 'diverged'}")
         lines.append(line)
         log(f"  {name}: {line}")
     for r in rejected:
         lines.append(f"rejected draw ({r})")
     scored.sort(key=lambda s: (s[0], s[1]))
-    _, _, best_i, best, runs = scored[0]
+    _, _, best_i, best, obs, runs = scored[0]
     lines.append(f"chosen: candidate {best_i}")
-    return best, lines, runs
+    return best, obs, lines, {c: m for c, m in runs.items() if c[1] is None}
 
 
 # ------------------------------------------------------------------------------------------
@@ -396,7 +450,7 @@ def main(argv=None) -> int:
     if a.quick:
         a.vehicles, a.trajectories, a.seeds, a.duration, a.upset_duration, a.candidates = (
             ["hummingbird"], ["circle"], 1, 5.0, 5.0, 1)
-    given: Dict[str, Dict[str, Any]] = {}
+    given: Dict[str, Tuple[Dict[str, Any], Tuple[Any, Any]]] = {}
     for item in a.gains:
         veh, sep, path = item.partition("=")
         if not sep or veh not in VEHICLES:
@@ -410,11 +464,11 @@ def main(argv=None) -> int:
     for name in a.vehicles:
         qp = vehicle(name)
         if name in given:
-            tuned, how, reuse = given[name], ["from the file given by --gains"], {}
+            (tuned, observer), how, reuse = given[name], ["from the file given by --gains"], {}
         else:
             log(f"{name}: gain search")
-            tuned, how, reuse = search_gains(bench, qp, name, a.trajectories, upsets, a.candidates, a.search_seed, log)
-        ctrls = controllers(qp, a.period, tuned)
+            tuned, observer, how, reuse = search_gains(bench, qp, name, a.trajectories, upsets, a.candidates, a.search_seed, log)
+        ctrls = controllers(qp, a.period, tuned, observer)
         results: Dict[Tuple[str, str, Optional[int]], Dict[str, Any]] = {}
         for ctrl, make in ctrls.items():
             for case in list(a.trajectories) + upsets:
@@ -428,7 +482,7 @@ def main(argv=None) -> int:
                         results[(ctrl, case, s)] = bench.fly(qp, make, (case, s))
             log(f"{name}: {ctrl} done ({bench.flights} flights, {bench.seconds:.0f} s)")
         lines = [f"### {name} (RotorPy's `{VEHICLE_FILES[name]}`)", "",
-                 f"Tuned gains: {gains_text(tuned)} ({'; '.join(how) if name in given else 'chosen in RotorPy by this script’s search'}).",
+                 f"Tuned gains: {gains_text(tuned, observer)} ({'; '.join(how) if name in given else 'chosen in RotorPy by this script’s search'}).",
                  "", HEADER]
         for case in list(a.trajectories) + upsets:
             calm, windy = case_label(case, a.seeds)
@@ -451,6 +505,7 @@ def main(argv=None) -> int:
         if name not in given:
             lines += ["", "<details><summary>gain search</summary>", ""] + [f"- {h}" for h in how] + ["", "</details>"]
         sections.append("\n".join(lines))
+        log(sections[-1])
     wind = np.mean(bench.wind_rms, axis=0) if bench.wind_rms else None
     head = [
         f"Runs: {', '.join(a.trajectories)} for {a.duration:g} s, upsets for {a.upset_duration:g} s, "

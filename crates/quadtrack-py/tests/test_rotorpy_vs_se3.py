@@ -44,8 +44,14 @@ def test_time_to_recover_is_the_first_time_after_which_the_error_stays_below_the
 def test_gains_are_read_from_a_scenarios_gains_table(tmp_path):
     f = tmp_path / "tuned.toml"
     f.write_text('name = "x"\n[vehicle]\nm = 1.0\n[gains]\nK1 = 0.8\nK2 = [1.0, 1.0, 1.2]\nk3 = 10\nK4 = 20.0\ngamma = 0.5\n')
-    assert vs.read_gains(str(f)) == {"K1": [0.8] * 3, "K2": [1.0, 1.0, 1.2], "k3": 10.0, "K4": [20.0] * 3,
+    assert vs.read_gains(str(f))[0] == {"K1": [0.8] * 3, "K2": [1.0, 1.0, 1.2], "k3": 10.0, "K4": [20.0] * 3,
                                      "gamma": 0.5}
+    assert vs.read_gains(str(f))[1] == (5.0, 20.0)
+    f.write_text("[gains]\nK1 = 0.8\n[observers]\nKd1 = 10\nKd2 = [40, 40, 50]\n")
+    assert vs.read_gains(str(f)) == ({"K1": [0.8] * 3}, (10.0, [40.0, 40.0, 50.0]))
+    f.write_text("[gains]\nK1 = 0.8\n[observers]\nKd1 = 10\n")
+    with pytest.raises(SystemExit, match="both Kd1 and Kd2"):
+        vs.read_gains(str(f))
     f.write_text("[gains]\nK1 = 0.8\nKd1 = 5\n")
     with pytest.raises(SystemExit, match="Kd1"):
         vs.read_gains(str(f))

@@ -506,7 +506,11 @@ def fly(
 ) -> Dict[str, Any]:
     """Flies ``controller`` (anything with RotorPy's ``update(t, state, flat)``) on RotorPy's
     ``Multirotor`` of ``quad_params`` along ``trajectory`` for ``t_final`` s at ``t_step``, the
-    command held over each step (``cmd_motor_speeds`` abstraction). ``aero``: RotorPy's
+    command held over each step (``cmd_motor_speeds`` abstraction). ``initial_state``: a RotorPy
+    state dict; by default :func:`start_on` the trajectory, with the law's D of RotorPy's rotor
+    drag when ``aero`` (the attitude that flies the reference's acceleration against that drag;
+    without it an on-reference start is off by the drag's tilt and the first seconds show a
+    transient). ``aero``: RotorPy's
     aerodynamics (parasitic and rotor drag); ``instant_motors``: the rotor speeds are the command
     at once (no motor lag); ``wind``: a RotorPy wind profile (``update(t, x)``). The ground is
     off (references may pass below z = 0). Stops early, ``status = "diverged"``, when the
@@ -524,7 +528,9 @@ def fly(
         np.random.seed(seed)
     qp = dict(quad_params)
     if initial_state is None:
-        initial_state = start_on(trajectory, params_from_rotorpy(qp))
+        # On the trajectory as this vehicle flies it: with the aerodynamics on, the attitude
+        # leans against its rotor drag (D at hover, rotor_drag_from_rotorpy) as well.
+        initial_state = start_on(trajectory, params_from_rotorpy(qp, linear_drag="rotor" if aero else None))
     state = {k: np.array(v, dtype=float) for k, v in initial_state.items()}
     state.setdefault("wind", np.zeros(3))
     kwargs = dict(integrator_kwargs or {"method": "RK45"})
