@@ -72,8 +72,8 @@ import quadtrack.rotorpy as qr
 from rotorpy_compare import trajectory, vehicle, write_atomic
 
 VEHICLES = ("hummingbird", "crazyflie", "px4")
-VEHICLE_FILES = {"hummingbird": "hummingbird_params", "crazyflie": "crazyflie_params (brushed Crazyflie 2.x)",
-                 "px4": "px4_sihsim_quadx_params"}
+VEHICLE_FILES = {"hummingbird": "`hummingbird_params`", "crazyflie": "`crazyflie_params`, the brushed Crazyflie 2.x",
+                 "px4": "`px4_sihsim_quadx_params`"}
 TRAJECTORIES = ("circle", "lissajous", "minsnap")
 HOVER_POINT = np.array([0.0, 0.0, 1.0])
 WIND_SIG = np.array([64.0, 64.0, 42.0])
@@ -481,7 +481,7 @@ def main(argv=None) -> int:
                     else:
                         results[(ctrl, case, s)] = bench.fly(qp, make, (case, s))
             log(f"{name}: {ctrl} done ({bench.flights} flights, {bench.seconds:.0f} s)")
-        lines = [f"### {name} (RotorPy's `{VEHICLE_FILES[name]}`)", "",
+        lines = [f"### {name} (RotorPy's {VEHICLE_FILES[name]})", "",
                  f"Tuned gains: {gains_text(tuned, observer)} ({'; '.join(how) if name in given else 'chosen in RotorPy by this script’s search'}).",
                  "", HEADER]
         for case in list(a.trajectories) + upsets:
