@@ -42,7 +42,8 @@ paper's gains, K1 = K2 = 1, k3 = 10, K4 = 20 (gamma 0.5), and a handful of seede
 it does where Omega_3 <= 0 or det G1 <= 0), then flown on the three trajectories without wind and in
 Dryden wind of seed 100 (not a table's seed) and on the two upsets; the best mean RMS tracking
 error among the candidates that finish both upsets wins. The draws also draw the disturbance
-observers' gains Kd1, Kd2 (``OBSERVER_BOX``). This is a choice made in RotorPy, not a certificate.
+observers' gains Kd1, Kd2 (``OBSERVER_BOX``), and the best candidate flies again with Kd1 twice
+and four times as large (at most 40). This is a choice made in RotorPy, not a certificate.
 
 Measures per run: RMS and final position error, time to recover (the first time after which the
 position error stays below ``--recover-tol``, 0.1 m by default; "-" when it never does), largest
@@ -342,8 +343,9 @@ def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequ
                  seed: int, log: Callable[[str], None]) -> Tuple[Dict[str, Any], Tuple[Any, Any], List[str], Dict]:
     """This script's gain choice in RotorPy (module docs): each candidate inside the law's domain
     (``check_domain``) flies every trajectory without wind and in Dryden wind of seed
-    SEARCH_WIND_SEED, and every upset; the best mean RMS error over those trajectory flights,
-    among the candidates that finish every upset (if none does, among all), wins. Returns the
+    SEARCH_WIND_SEED, and every upset, and the best of them again with Kd1 x 2 and x 4 (at most
+    OBSERVER_BOX's 40); the best mean RMS error over those trajectory flights, among the
+    candidates that finish every upset (if none does, among all), wins. Returns the
     gains, the observers' gains, the search's log lines (for the tables' notes) and the
     no-wind runs of the chosen candidate (reused by the tables)."""
     rng = np.random.default_rng(seed)
@@ -363,13 +365,10 @@ def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequ
             rejected.append(f"{gains_text(g)}: {what}")
     lines = ["box: " + ", ".join(f"{k} in [{lo:.3g}, {hi:.3g}]" for k, (lo, hi) in {**box, **OBSERVER_BOX}.items())
              + f" (seed {seed}; {drawn} draws, {len(rejected)} outside the domain); wind seed {SEARCH_WIND_SEED}"]
-    scored = []
-    for i, (g, obs) in enumerate(pool):
-        ok, what = check_domain(qp, g, checks, horizon)
-        if not ok:
-            lines.append(f"candidate {i} ({gains_text(g, obs)}): outside the domain, {what}")
-            continue
-        make = lambda g=g, obs=obs: qr.QuadtrackController(qp, bench.period, gains=g, disturbance_observer=obs)  # noqa: E731
+    scored: list = []
+
+    def score(i, g, obs, what):
+        make = lambda: qr.QuadtrackController(qp, bench.period, gains=g, disturbance_observer=obs)  # noqa: E731
         cases = [(t, None) for t in list(trajs) + list(upsets)] + [(t, SEARCH_WIND_SEED) for t in trajs]
         runs = {c: bench.fly(qp, make, c) for c in cases}
         track = float(np.mean([runs[c]["rms"] for c in cases if c[0] in trajs]))
@@ -379,6 +378,21 @@ def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequ
                 f"{'finished' if upsets_ok else 'diverged'}")
         lines.append(line)
         log(f"  {name}: {line}")
+
+    for i, (g, obs) in enumerate(pool):
+        ok, what = check_domain(qp, g, checks, horizon)
+        if not ok:
+            lines.append(f"candidate {i} ({gains_text(g, obs)}): outside the domain, {what}")
+            continue
+        score(i, g, obs, what)
+    # The best so far with a faster force observer (Kd1 x 2, x 4 up to the box's 40): in wind
+    # the error is the gust force not yet estimated (module docs of OBSERVER_BOX).
+    scored.sort(key=lambda s: (s[0], s[1]))
+    _, _, i0, g0, obs0, _ = scored[0]
+    for f in (2.0, 4.0):
+        kd1 = min(float(np.max(obs0[0])) * f, OBSERVER_BOX["Kd1"][1])
+        if kd1 > float(np.max(obs0[0])):
+            score(f"{i0}, Kd1 x {f:g}", g0, (kd1, obs0[1]), "as candidate " + str(i0))
     for r in rejected:
         lines.append(f"rejected draw ({r})")
     scored.sort(key=lambda s: (s[0], s[1]))
