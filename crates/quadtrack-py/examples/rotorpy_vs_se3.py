@@ -527,7 +527,7 @@ def main(argv=None) -> int:
         f"the first time after which the position error stays below {a.recover_tol:g} m. Largest excursion: "
         f"the largest position error. Diverged: position error above 50 m or a non-finite state. Wind "
         f"rows: the mean over seeds 0 .. {a.seeds - 1}, the RMS error as mean (min - max). Upsets without "
-        "the rejoin reference (not in this build).",
+        "the rejoin reference (the script does not fly it yet).",
     ]
     if wind is not None:
         head.append(f"Dryden gust actually flown (RMS per axis, mean over the wind runs): "

@@ -199,7 +199,7 @@ class QuadtrackController:
     (the default): the applied command, as on a vehicle that measures no rotor speed; a lagging
     motor's shortfall (RotorPy's first-order motor: 72 ms on the Crazyflie) then shows in
     F_d_hat and tau_d_hat, and compensating it tracks better (docs/ROTORPY.md measures both:
-    on the Crazyflies the command halves the error). ``"rotor_speeds"``: the thrust and moment
+    on the Crazyflie the error fed the command is about a quarter of that fed the rotor speeds). ``"rotor_speeds"``: the thrust and moment
     of the measured rotor speeds ``state['rotor_speeds']`` at the period's two ends
     (trapezoidal mean of the rotor forces), so that the estimates are of the external force and
     moment alone (e.g. to estimate the wind).
