@@ -198,9 +198,9 @@ class QuadtrackController:
     ``observer_input``: what the observers are propagated with over each period. ``"command"``
     (the default): the applied command, as on a vehicle that measures no rotor speed; a lagging
     motor's shortfall (RotorPy's first-order motor: 72 ms on the Crazyflie) then shows in
-    F_d_hat and tau_d_hat, and compensating it tracks better (docs/ROTORPY.md measures both:
-    on the Crazyflie the error fed the command is about a quarter of that fed the rotor speeds). ``"rotor_speeds"``: the thrust and moment
-    of the measured rotor speeds ``state['rotor_speeds']`` at the period's two ends
+    F_d_hat and tau_d_hat, and compensating it tracks better (docs/ROTORPY.md measures both: on
+    the Crazyflie the error fed the command is about a quarter of the error fed the rotor
+    speeds). ``"rotor_speeds"``: the thrust and moment of the measured rotor speeds ``state['rotor_speeds']`` at the period's two ends
     (trapezoidal mean of the rotor forces), so that the estimates are of the external force and
     moment alone (e.g. to estimate the wind).
 
