@@ -193,15 +193,16 @@ class QuadtrackController:
     With the observers on, each call first refines their propagation over the period just ended
     (``FlightController.refine_last_period``): a first-order hold of their inputs between the
     last measurement and this one, which removes the zero-order hold's bias (about Kd1 h / 2
-    times m |v1'| in F_d_hat: 2 cm of tracking error at 100 Hz on a 1 m circle at 0.2 Hz).
+    times m |v1'| in F_d_hat: 4 cm of tracking error at 100 Hz on a 1 m circle at 0.2 Hz, 0.7 mm
+    with it, RotorPy's Hummingbird without aerodynamics).
 
     ``observer_input``: what the observers are propagated with over each period. ``"command"``
     (the default): the applied command, as on a vehicle that measures no rotor speed; a lagging
     motor's shortfall (RotorPy's first-order motor: 72 ms on the Crazyflie) then shows in
     F_d_hat and tau_d_hat, and compensating it tracks better (docs/ROTORPY.md measures both: on
     the Crazyflie the error fed the command is about a quarter of the error fed the rotor
-    speeds). ``"rotor_speeds"``: the thrust and moment of the measured rotor speeds ``state['rotor_speeds']`` at the period's two ends
-    (trapezoidal mean of the rotor forces), so that the estimates are of the external force and
+    speeds). ``"rotor_speeds"``: the thrust and moment of the measured rotor speeds
+    ``state['rotor_speeds']`` at the period's two ends (trapezoidal mean of the rotor forces), so that the estimates are of the external force and
     moment alone (e.g. to estimate the wind).
 
     ``check_derivatives``: compare each flat output's derivatives with central differences of
