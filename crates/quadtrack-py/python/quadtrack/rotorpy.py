@@ -202,8 +202,9 @@ class QuadtrackController:
     F_d_hat and tau_d_hat, and compensating it tracks better (docs/ROTORPY.md measures both: on
     the Crazyflie the error fed the command is about a quarter of the error fed the rotor
     speeds). ``"rotor_speeds"``: the thrust and moment of the measured rotor speeds
-    ``state['rotor_speeds']`` at the period's two ends (trapezoidal mean of the rotor forces), so that the estimates are of the external force and
-    moment alone (e.g. to estimate the wind).
+    ``state['rotor_speeds']`` at the period's two ends (trapezoidal mean of the rotor forces),
+    so that the estimates are of the external force and moment alone (e.g. to estimate the
+    wind).
 
     ``check_derivatives``: compare each flat output's derivatives with central differences of
     the calls before and warn (``RuntimeWarning``, once per key) where they disagree: the law
