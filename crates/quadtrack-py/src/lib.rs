@@ -73,6 +73,16 @@ fn layout_table(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     Ok(inputs)
 }
 
+/// Whether `v` lies in the valid range of the slot called `name` (`Slot::admits`).
+#[pyfunction]
+fn slot_admits(name: &str, v: f64) -> PyResult<bool> {
+    layout::INPUTS
+        .iter()
+        .find_map(|i| i.slot(name))
+        .map(|s| s.admits(v))
+        .ok_or_else(|| PyKeyError::new_err(format!("no input has a slot {name:?}")))
+}
+
 /// The outputs of the law's step, in order, with their sizes.
 #[pyfunction]
 fn output_names() -> Vec<(&'static str, usize)> {
@@ -101,11 +111,16 @@ fn floats(v: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     v.extract::<Vec<f64>>().map_err(|_| {
         PyTypeError::new_err(format!(
             "{what}: expected a number or a sequence of numbers, got {}",
-            v.get_type()
-                .name()
-                .map_or_else(|_| "?".to_string(), |n| n.to_string())
+            type_name(v)
         ))
     })
+}
+
+/// The Python type name of `v`, for error messages.
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| "?".to_string(), |n| n.to_string())
 }
 
 fn value_error(e: &Error) -> PyErr {
@@ -265,9 +280,7 @@ fn typed<'py, T: Element>(
                 )),
                 Err(_) => PyTypeError::new_err(format!(
                     "{what}: expected a numpy array of dtype {want}, got {}",
-                    v.get_type()
-                        .name()
-                        .map_or_else(|_| "?".to_string(), |n| n.to_string())
+                    type_name(v)
                 )),
             })
         }
@@ -321,8 +334,8 @@ impl<'py> Rows<'py> {
     }
 }
 
-/// Row `i` of rows stored one after the other (`rows` of [`owned_rows`]; a single row stands for
-/// every row: broadcast).
+/// Row `i` of rows stored one after the other (`rows_of`; a single row stands for every row:
+/// broadcast).
 #[inline]
 fn row<const N: usize>(rows: &[f64], i: usize) -> [f64; N] {
     let k = if rows.len() == N { 0 } else { i };
@@ -631,9 +644,9 @@ fn gain_pair(
     Ok(Some((three(&a, what.0)?, three(&b, what.1)?)))
 }
 
-/// The rejoin planner's settings of a dict: `engage` (m, default 1), `replan` (m, default 2),
-/// `hold` (s, default 1), `accel` (m/s^2, required: see quadtrack::rejoin::accel_budget),
-/// `min_duration` (s, default 2), the defaults of a scenario's `[rejoin]` table.
+/// The rejoin planner's settings of a dict: `accel` (m/s^2, required: see
+/// quadtrack::rejoin::accel_budget) and `engage`, `replan`, `hold`, `min_duration`, which
+/// default to `RejoinConfig::with_accel`'s (as a scenario's `[rejoin]` table does).
 fn rejoin_config(d: &Bound<'_, PyDict>) -> PyResult<rejoin::RejoinConfig> {
     const KEYS: [&str; 5] = ["engage", "replan", "hold", "accel", "min_duration"];
     for k in d.keys() {
@@ -645,24 +658,30 @@ fn rejoin_config(d: &Bound<'_, PyDict>) -> PyResult<rejoin::RejoinConfig> {
             )));
         }
     }
-    let get = |name: &str, default: Option<f64>| -> PyResult<f64> {
+    let accel: f64 =
+        match d.get_item("accel")? {
+            Some(v) => v
+                .extract()
+                .map_err(|_| PyTypeError::new_err("rejoin.accel: expected a number"))?,
+            None => return Err(PyValueError::new_err(
+                "rejoin.accel is required (the bound on the planned offset's acceleration, m/s^2)",
+            )),
+        };
+    let dflt = rejoin::RejoinConfig::with_accel(accel);
+    let get = |name: &str, default: f64| -> PyResult<f64> {
         match d.get_item(name)? {
-            Some(v) => v.extract::<f64>().map_err(|_| {
-                PyTypeError::new_err(format!("rejoin.{name}: expected a number"))
-            }),
-            None => default.ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "rejoin.{name} is required (the bound on the planned offset's acceleration, m/s^2)"
-                ))
-            }),
+            Some(v) => v
+                .extract::<f64>()
+                .map_err(|_| PyTypeError::new_err(format!("rejoin.{name}: expected a number"))),
+            None => Ok(default),
         }
     };
     let c = rejoin::RejoinConfig {
-        engage: get("engage", Some(1.0))?,
-        replan: get("replan", Some(2.0))?,
-        hold: get("hold", Some(1.0))?,
-        accel: get("accel", None)?,
-        min_duration: get("min_duration", Some(2.0))?,
+        engage: get("engage", dflt.engage)?,
+        replan: get("replan", dflt.replan)?,
+        hold: get("hold", dflt.hold)?,
+        min_duration: get("min_duration", dflt.min_duration)?,
+        ..dflt
     };
     c.validate().map_err(|e| option_error(&e))?;
     Ok(c)
@@ -997,6 +1016,7 @@ impl FlightController {
 fn _quadtrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(layout_table, m)?)?;
     m.add_function(wrap_pyfunction!(output_names, m)?)?;
+    m.add_function(wrap_pyfunction!(slot_admits, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(_baseline_loop, m)?)?;
     m.add_class::<Params>()?;

@@ -210,14 +210,16 @@ def test_exact_model_flight_stays_on_the_reference(name):
 @pytest.mark.parametrize("tname", ["circle", "lissajous", "minsnap"])
 def test_flight_with_aerodynamics_and_motor_lag(name, tname):
     """RotorPy's aerodynamics and motor lag on: the run completes; its RMS error over the second
-    half is printed (docs/ROTORPY.md has the table) and bounded by 5 cm, far below a failure."""
+    half is printed (docs/ROTORPY.md has the table) and bounded by 3 cm, 1.5 times the largest
+    measured (1.93e-2 m, the brushless Crazyflie's circle): RotorPy's integrator and the law are
+    deterministic, so the margin only covers other platforms' libm."""
     qp = VEHICLES[name]
     traj = qr.corrected({"circle": circle, "lissajous": lissajous, "minsnap": minsnap}[tname]())
     run = qr.fly(qp, qr.QuadtrackController(qp, 0.01), traj, 16.0, 0.01)
     assert run["status"] == "complete"
     r = qr.rms(run, 8.0)
     print(f"{name} {tname}: RMS error over the second half {r:.2e} m")
-    assert r < 5e-2
+    assert r < 3e-2
 
 
 def test_se3control_flies_through_fly():

@@ -1535,15 +1535,6 @@ fn validate(raw: RawScenario, src: &str, file: &str) -> Result<Scenario, SimErro
     })
 }
 
-/// Defaults of `[rejoin]`: engage 1 m, replan 2 m, hold 1 s, shortest plan 2 s.
-pub const REJOIN_DEFAULTS: quadtrack::rejoin::RejoinConfig = quadtrack::rejoin::RejoinConfig {
-    engage: 1.0,
-    replan: 2.0,
-    hold: 1.0,
-    accel: f64::NAN,
-    min_duration: 2.0,
-};
-
 /// The share of the feasible offset acceleration ([`quadtrack::rejoin::accel_budget`]) that
 /// `[rejoin] accel` defaults to.
 pub const REJOIN_ACCEL_MARGIN: f64 = 0.8;
@@ -1556,7 +1547,8 @@ fn rejoin_config(
     realism: &Realism,
 ) -> Result<quadtrack::rejoin::RejoinConfig, ScenarioError> {
     use quadtrack::rejoin::accel_budget;
-    let d = REJOIN_DEFAULTS;
+    // The runtime's defaults; accel is decided below.
+    let d = quadtrack::rejoin::RejoinConfig::with_accel(f64::NAN);
     let get = |name: &str, v: Option<f64>, dflt: f64| -> Result<f64, ScenarioError> {
         c.positive(&format!("rejoin.{name}"), v.unwrap_or(dflt))
     };

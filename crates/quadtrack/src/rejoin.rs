@@ -122,6 +122,18 @@ pub struct RejoinConfig {
 }
 
 impl RejoinConfig {
+    /// The defaults (plan beyond 1 m, replan beyond 2 m, at most one plan per second, plans of
+    /// at least 2 s) with the offset acceleration bound `accel` (m/s^2; see [`accel_budget`]).
+    pub const fn with_accel(accel: f64) -> Self {
+        RejoinConfig {
+            engage: 1.0,
+            replan: 2.0,
+            hold: 1.0,
+            accel,
+            min_duration: 2.0,
+        }
+    }
+
     /// Checks every setting; the error names the first one out of range.
     pub fn validate(&self) -> Result<(), Error> {
         let bad = |name: &'static str, value: f64| Error::InvalidOption {

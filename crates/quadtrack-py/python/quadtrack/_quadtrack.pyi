@@ -22,6 +22,9 @@ class PointError(ValueError):
 def layout_table() -> List[Dict[str, Any]]:
     """Every input of the law with its slots, as dicts (wrapped by ``quadtrack.layout``)."""
 
+def slot_admits(name: str, v: float) -> bool:
+    """Whether ``v`` lies in the valid range of the slot called ``name``."""
+
 def output_names() -> List[Tuple[str, int]]:
     """The outputs of ``evaluate`` in order, with their sizes."""
 

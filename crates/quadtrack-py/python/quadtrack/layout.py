@@ -13,7 +13,6 @@ Four inputs: ``x`` (the state), ``r`` (the reference sample), ``p`` (parameters 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Dict, Iterator, Optional, Tuple
 
@@ -59,21 +58,9 @@ class Slot:
         return slice(self.offset, self.offset + self.size)
 
     def admits(self, v: float) -> bool:
-        """Whether ``v`` lies in the slot's valid range (NaN never does; as the layout's Rust
-        ``Slot::admits``: an unbounded end admits infinity, which parameter checks refuse apart)."""
-        if math.isnan(v):
-            return False
-        if self.min is not None and (v < self.min or (v == self.min and not self.min_inclusive)):
-            return False
-        if self.max is not None and (v > self.max or (v == self.max and not self.max_inclusive)):
-            return False
-        return True
-
-    def range_text(self) -> str:
-        """The valid range in interval notation, e.g. ``(0, inf)``."""
-        lo = "(-inf" if self.min is None else ("[" if self.min_inclusive else "(") + f"{self.min:g}"
-        hi = "inf)" if self.max is None else f"{self.max:g}" + ("]" if self.max_inclusive else ")")
-        return f"{lo}, {hi}"
+        """Whether ``v`` lies in the slot's valid range (NaN never does): the layout's own
+        ``Slot::admits`` (an unbounded end admits infinity, which parameter checks refuse apart)."""
+        return _quadtrack.slot_admits(self.name, float(v))
 
 
 @dataclass(frozen=True)

@@ -305,21 +305,13 @@ class QuadtrackController:
             return
         a, mid, b = self._flat_hist[-3:]
         self._flat_hist = self._flat_hist[-2:]
-        h = self.period
-        for lower, upper in _DERIVATIVE_PAIRS:
-            if lower not in a or upper not in mid:
-                continue
-            d = b[lower] - a[lower]
-            if lower == "yaw":
-                d = (d + np.pi) % (2 * np.pi) - np.pi
-            fd = d / (2 * h)
-            err = float(np.max(np.abs(fd - mid[upper])))
+        for lower, upper, fd, err in _central_differences(a, mid, b, self.period):
             if err > _fd_tolerance(mid[upper]) and upper not in self._warned:
                 self._warned.add(upper)
                 warnings.warn(
-                    f"flat output {upper!r} at t = {t - h:.6g} s is {mid[upper]!r}, but the central "
-                    f"difference of {lower!r} gives {fd!r}: the trajectory's derivatives are not "
-                    "those of its position, and the law uses them (see quadtrack.rotorpy.corrected)",
+                    f"flat output {upper!r} at t = {t - self.period:.6g} s is {mid[upper]!r}, but the "
+                    f"central difference of {lower!r} gives {fd!r}: the trajectory's derivatives are "
+                    "not those of its position, and the law uses them (see quadtrack.rotorpy.corrected)",
                     RuntimeWarning,
                     stacklevel=3,
                 )
@@ -379,6 +371,20 @@ _DERIVATIVE_PAIRS = (
 )
 
 
+def _central_differences(a: Mapping[str, Any], mid: Mapping[str, Any], b: Mapping[str, Any], h: float):
+    """For each derivative that flat outputs ``a``, ``mid``, ``b`` (at t - h, t, t + h) hand out:
+    (the one below, the derivative, the central difference of the one below at t, the largest
+    |difference - derivative|); yaw's difference wrapped to (-pi, pi]."""
+    for lower, upper in _DERIVATIVE_PAIRS:
+        if lower not in a or upper not in mid:
+            continue
+        d = np.asarray(b[lower], dtype=float) - np.asarray(a[lower], dtype=float)
+        if lower == "yaw":
+            d = (d + np.pi) % (2 * np.pi) - np.pi
+        fd = d / (2 * h)
+        yield lower, upper, fd, float(np.max(np.abs(fd - np.asarray(mid[upper], dtype=float))))
+
+
 def _fd_tolerance(value: np.ndarray) -> float:
     """Where a central difference and a derivative are said to disagree: 1 % of the value plus
     1e-2 in its unit, far above a central difference's own error h^2/6 |f'''| on the smooth
@@ -395,13 +401,7 @@ def derivative_report(trajectory, t0: float, t1: float, n: int = 200, h: float =
     worst: Dict[str, Tuple[float, float]] = {}
     for t in np.linspace(t0, t1, n):
         a, mid, b = trajectory.update(t - h), trajectory.update(t), trajectory.update(t + h)
-        for lower, upper in _DERIVATIVE_PAIRS:
-            if lower not in a or upper not in mid:
-                continue
-            d = np.asarray(b[lower], dtype=float) - np.asarray(a[lower], dtype=float)
-            if lower == "yaw":
-                d = (d + np.pi) % (2 * np.pi) - np.pi
-            err = float(np.max(np.abs(d / (2 * h) - np.asarray(mid[upper], dtype=float))))
+        for _, upper, _, err in _central_differences(a, mid, b, h):
             if err > worst.get(upper, (-1.0, 0.0))[0]:
                 worst[upper] = (err, float(t))
     return worst
