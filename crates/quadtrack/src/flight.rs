@@ -411,7 +411,7 @@ pub struct FlightController<S: Real> {
     xi2: [S; 3],
     last: Command<S>,
     /// Whether the observers were propagated over the last period with `last` (what
-    /// [`FlightController::correct_applied`] corrects).
+    /// [`FlightController::refine_last_period`] corrects).
     propagated: bool,
 }
 
@@ -671,32 +671,21 @@ impl<S: Real> FlightController<S> {
                 return out;
             }
         };
-        let law = match &self.alloc {
-            Allocation::Paper => {
-                if self.compensate_moment {
-                    let tau = core::array::from_fn(|i| law.tau[i] - tau_d_hat[i]);
-                    Command {
-                        f: law.f,
-                        tau,
-                        rotors: rotor_forces(&self.model, law.f, &tau),
-                    }
-                } else {
-                    law
-                }
+        // The law's own rotor forces are (66) of its moment; they are allocated again only for
+        // another moment (compensated) or another geometry.
+        let law = if self.compensate_moment || !matches!(self.alloc, Allocation::Paper) {
+            let tau = if self.compensate_moment {
+                core::array::from_fn(|i| law.tau[i] - tau_d_hat[i])
+            } else {
+                law.tau
+            };
+            Command {
+                f: law.f,
+                tau,
+                rotors: self.alloc.rotors(&self.model, law.f, &tau),
             }
-            Allocation::Geometry { inverse, .. } => {
-                let tau = if self.compensate_moment {
-                    core::array::from_fn(|i| law.tau[i] - tau_d_hat[i])
-                } else {
-                    law.tau
-                };
-                let [t1, t2, t3] = tau;
-                Command {
-                    f: law.f,
-                    tau,
-                    rotors: mat_vec(inverse, &[law.f, t1, t2, t3]),
-                }
-            }
+        } else {
+            law
         };
         let (command, clamped) = self.saturate(&law);
         self.propagate(meas, &v1, &command);
@@ -813,7 +802,7 @@ impl<S: Real> FlightController<S> {
             }
         });
         if clamped {
-            (wrench(&self.model, &self.alloc, applied), true)
+            (self.alloc.wrench(&self.model, applied), true)
         } else {
             (*law, false)
         }
@@ -960,39 +949,41 @@ fn sum_probe<S: Real, const N: usize>(v: &[S; N]) -> S {
     }
 }
 
-/// Level hover: every rotor m g / 4 for the paper's '+'; for another geometry the rotor forces
-/// of f = m g, tau = 0 by its inverse ((66) generalised), and their thrust and moment.
+/// Level hover: the rotor forces of f = m g, tau = 0 (every rotor m g / 4 for the paper's '+'),
+/// and their thrust and moment.
 fn hover_command<S: Real>(model: &Model<S>, alloc: &Allocation<S>) -> Command<S> {
-    let mg = model.m * model.g;
-    let rotors = match alloc {
-        Allocation::Paper => [mg / S::cst(4.0); 4],
-        Allocation::Geometry { inverse, .. } => {
-            let zero = S::cst(0.0);
-            mat_vec(inverse, &[mg, zero, zero, zero])
-        }
-    };
-    wrench(model, alloc, rotors)
+    let zero = S::cst(0.0);
+    alloc.wrench(model, alloc.rotors(model, model.m * model.g, &[zero; 3]))
 }
 
-/// Thrust and moment of rotor forces, eq. (3), or the geometry's forward map ((3) generalised).
-fn wrench<S: Real>(model: &Model<S>, alloc: &Allocation<S>, rotors: [S; 4]) -> Command<S> {
-    if let Allocation::Geometry { forward, .. } = alloc {
-        let [f, t1, t2, t3] = mat_vec(forward, &rotors);
-        return Command {
+impl<S: Real> Allocation<S> {
+    /// Rotor forces of a thrust and moment: (66), or the geometry's inverse ((66) generalised).
+    fn rotors(&self, model: &Model<S>, f: S, tau: &[S; 3]) -> [S; 4] {
+        match self {
+            Allocation::Paper => rotor_forces(model, f, tau),
+            Allocation::Geometry { inverse, .. } => mat_vec(inverse, &[f, tau[0], tau[1], tau[2]]),
+        }
+    }
+
+    /// Thrust and moment of rotor forces: (3), or the geometry's forward map ((3) generalised).
+    fn wrench(&self, model: &Model<S>, rotors: [S; 4]) -> Command<S> {
+        let [f, t1, t2, t3] = match self {
+            Allocation::Geometry { forward, .. } => mat_vec(forward, &rotors),
+            Allocation::Paper => {
+                let [f1, f2, f3, f4] = rotors;
+                [
+                    f1 + f2 + f3 + f4,
+                    (f4 - f2) * model.l,
+                    (f3 - f1) * model.l,
+                    (f2 - f1 + f4 - f3) * model.ca,
+                ]
+            }
+        };
+        Command {
             f,
             tau: [t1, t2, t3],
             rotors,
-        };
-    }
-    let [f1, f2, f3, f4] = rotors;
-    Command {
-        f: f1 + f2 + f3 + f4,
-        tau: [
-            (f4 - f2) * model.l,
-            (f3 - f1) * model.l,
-            (f2 - f1 + f4 - f3) * model.ca,
-        ],
-        rotors,
+        }
     }
 }
 

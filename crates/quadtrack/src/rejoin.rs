@@ -329,12 +329,21 @@ impl Rejoin {
     /// [`Error::InvalidOption`] naming the setting out of range ([`RejoinConfig::validate`]).
     pub fn new(config: RejoinConfig) -> Result<Self, Error> {
         config.validate()?;
-        Ok(Rejoin {
+        let mut rejoin = Rejoin {
             config,
             plan: None,
-            last_plan: f64::NEG_INFINITY,
+            last_plan: 0.0,
             plans: 0,
-        })
+        };
+        rejoin.reset();
+        Ok(rejoin)
+    }
+
+    /// Forgets the plan and the plans made: as new.
+    pub fn reset(&mut self) {
+        self.plan = None;
+        self.last_plan = f64::NEG_INFINITY;
+        self.plans = 0;
     }
 
     /// The settings.
@@ -371,6 +380,19 @@ impl Rejoin {
         psi: f64,
         user: &[f64; r::SIZE],
     ) -> Decision {
+        self.update_in_force(t, eta1, v1, psi, user).0
+    }
+
+    /// [`Rejoin::update`], and the reference in force at `t` after the decision (what
+    /// [`Rejoin::reference`] would give, without evaluating the plan a second time).
+    pub fn update_in_force(
+        &mut self,
+        t: f64,
+        eta1: &[f64; 3],
+        v1: &[f64; 3],
+        psi: f64,
+        user: &[f64; r::SIZE],
+    ) -> (Decision, [f64; r::SIZE]) {
         let mut decision = Decision::Keep;
         if self.plan.is_some_and(|p| !p.active(t)) {
             self.plan = None;
@@ -401,8 +423,9 @@ impl Rejoin {
             ));
             self.last_plan = t;
             self.plans += 1;
+            return (decision, self.reference(t, user));
         }
-        decision
+        (decision, target)
     }
 }
 
@@ -464,8 +487,7 @@ impl<S: Real> RejoinFlight<S> {
             .chain(&q)
             .all(|v| v.is_finite());
         let out = if finite {
-            self.planner.update(t, &eta1, &v1, yaw_of(&q), &u);
-            let planned = self.planner.reference(t, &u);
+            let (_, planned) = self.planner.update_in_force(t, &eta1, &v1, yaw_of(&q), &u);
             self.controller.step(meas, &planned.map(S::cst))
         } else {
             self.controller.step(meas, user)
@@ -493,12 +515,7 @@ impl<S: Real> RejoinFlight<S> {
     /// clock again at t = 0: the next step is sample 0 of a new run.
     pub fn reset(&mut self) {
         self.controller.reset();
-        self.planner = Rejoin {
-            config: self.planner.config,
-            plan: None,
-            last_plan: f64::NEG_INFINITY,
-            plans: 0,
-        };
+        self.planner.reset();
         self.samples = 0;
         self.last_v1 = None;
     }
