@@ -56,7 +56,7 @@
 //! planner works in f64 whatever the controller's precision; with the velocity observer on, the
 //! decision uses the velocity the law used at the previous sample (v1_hat of (68)).
 
-use crate::flight::{FlightController, Measurement, Options, Real, Step};
+use crate::flight::{FlightController, Measurement, Options, Real, Status, Step};
 use crate::layout::{r, x};
 use crate::{Error, Params};
 use nalgebra::{ComplexField, RealField};
@@ -492,7 +492,13 @@ impl<S: Real> RejoinFlight<S> {
         } else {
             self.controller.step(meas, user)
         };
-        self.last_v1 = Some(out.v1.map(|v| v.to_f64()));
+        // A measurement the controller refused reports no velocity (zero): keep the last one.
+        if !matches!(
+            out.status,
+            Status::Fallback(Error::NonFiniteInput { .. } | Error::NonUnitQuaternion { .. })
+        ) {
+            self.last_v1 = Some(out.v1.map(|v| v.to_f64()));
+        }
         out
     }
 

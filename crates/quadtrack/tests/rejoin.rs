@@ -429,3 +429,27 @@ fn rejoin_flight_brings_a_30_m_error_back_where_the_controller_alone_cannot_yet(
     assert!(e_with < 1e-3, "with rejoin: {e_with} m at 15 s");
     assert!(e_alone > 5.0, "alone: {e_alone} m at 15 s");
 }
+
+/// With the velocity observer on, the planner starts a plan from the velocity the law used at the
+/// last sample the controller could use: a refused measurement in between (it reports no
+/// velocity) does not reset that to zero.
+#[test]
+fn a_refused_measurement_keeps_the_planners_velocity() {
+    use quadtrack::flight::{Measurement, Options, Status};
+    use quadtrack::rejoin::RejoinFlight;
+    let mut opts = Options::new(1e-2);
+    opts.velocity_observer = Some(([10.0; 3], [25.0; 3]));
+    opts.initial_velocity_estimate = Some([1.0, 2.0, 3.0]);
+    let mut fc = RejoinFlight::<f64>::new(&tuned(), &opts, RejoinConfig::with_accel(2.0)).unwrap();
+    let hover = [0.0; r::SIZE];
+    let level = |eta1: [f64; 3]| Measurement::new(eta1, [0.0; 3], [1.0, 0.0, 0.0, 0.0], [0.0; 3]);
+    // On the reference: no plan; the law uses v1_hat = the initial estimate.
+    let first = fc.step(&level([0.0; 3]), &hover);
+    assert_eq!(first.v1, [1.0, 2.0, 3.0]);
+    let refused = fc.step(&level([f64::NAN, 0.0, 0.0]), &hover);
+    assert!(matches!(refused.status, Status::Fallback(_)));
+    // 20 m off: a plan from the last usable velocity (the reference is at rest: e1 = v1).
+    fc.step(&level([20.0, 0.0, 0.0]), &hover);
+    let plan = fc.planner().plan().expect("a plan 20 m off");
+    assert_eq!(plan.e1, [1.0, 2.0, 3.0]);
+}
