@@ -542,20 +542,37 @@ fn the_quaternion_norm_is_checked_at_its_tolerance() {
     }
 }
 
-/// R1(q) e3, the body z axis in the earth frame (2).
-fn body_z(q: &[f64; 4]) -> [f64; 3] {
-    let [q0, q1, q2, q3] = *q;
+/// S(omega) J omega of (71)'s rotational part, J diagonal.
+fn gyro(j: &Vector3<f64>, w: &[f64; 3]) -> [f64; 3] {
+    let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
     [
-        2.0 * (q1 * q3 + q0 * q2),
-        2.0 * (q2 * q3 - q0 * q1),
-        q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
+        w[1] * jw[2] - w[2] * jw[1],
+        w[2] * jw[0] - w[0] * jw[2],
+        w[0] * jw[1] - w[1] * jw[0],
     ]
 }
 
+/// Classical RK4, 1000 steps over `h`, of `xi' = -k xi - k u(t)` with `u` linear from `u0` at 0
+/// to `u1` at `h` (held when they are equal).
+fn rk4_decay(x0: f64, k: f64, u0: f64, u1: f64, h: f64) -> f64 {
+    let f = |t: f64, x: f64| -k * x - k * (u0 + (u1 - u0) * t / h);
+    let (mut x, dt) = (x0, h / 1000.0);
+    for n in 0..1000 {
+        let t = n as f64 * dt;
+        let a = f(t, x);
+        let b = f(t + 0.5 * dt, x + 0.5 * dt * a);
+        let c = f(t + 0.5 * dt, x + 0.5 * dt * b);
+        let d = f(t + dt, x + dt * c);
+        x += dt / 6.0 * (a + 2.0 * b + 2.0 * c + d);
+    }
+    x
+}
+
 /// `refine_last_period` with the applied input: the observers over the last period as if the
-/// given thrust and moment had been held instead of the command, against RK4 (1000 steps over h) of (75) and (68) with that
-/// input: a linear ODE with rates <= 30/s, so RK4's error (~(30 h / 1000)^4) is far below the
-/// 1e-12 asked for (relative to the estimates' scale, m g).
+/// given thrust and moment had been held instead of the command, against RK4 (1000 steps over h)
+/// of (75) and (68) with that input: a linear ODE with rates <= 30/s, so RK4's error
+/// (~(30 h / 1000)^4) is far below the 1e-12 asked for (relative to each estimate's scale: m g for
+/// the force, the largest of its terms for the moment).
 #[test]
 fn refine_last_period_refeeds_the_observers_with_the_applied_input() {
     let params = Params::paper();
@@ -566,7 +583,7 @@ fn refine_last_period_refeeds_the_observers_with_the_applied_input() {
     let s = paper_state();
     let meas = measurement(&s);
     let rf = helix(3.0).to_array();
-    let b3 = body_z(&meas.q());
+    let b3 = plant::r1_e3(&meas.q());
     let w = meas.omega();
     // (75) alone (state feedback): F_d_hat and tau_d_hat at the next sample.
     let mut opts = Options::new(h);
@@ -586,34 +603,20 @@ fn refine_last_period_refeeds_the_observers_with_the_applied_input() {
     let next = fc.step(&meas, &rf);
     let v1 = meas.v1();
     let jw = [j[0] * w[0], j[1] * w[1], j[2] * w[2]];
-    let gyro = [
-        w[1] * jw[2] - w[2] * jw[1],
-        w[2] * jw[0] - w[0] * jw[2],
-        w[0] * jw[1] - w[1] * jw[0],
-    ];
-    let rk4 = |x0: f64, k: f64, u: f64| {
-        let f = |x: f64| -k * x - k * u;
-        let (mut x, dt) = (x0, h / 1000.0);
-        for _ in 0..1000 {
-            let (a, b) = (f(x), f(x + 0.5 * dt * f(x)));
-            let c = f(x + 0.5 * dt * b);
-            let d = f(x + dt * c);
-            x += dt / 6.0 * (a + 2.0 * b + 2.0 * c + d);
-        }
-        x
-    };
+    let gyro = gyro(&j, &w);
     for i in 0..3 {
         let grav = if i == 2 { m * g } else { 0.0 };
         let u1 = f2 * b3[i] - grav + m * kd1 * v1[i];
-        let want_f = rk4(-m * kd1 * v1[i], kd1, u1) + m * kd1 * v1[i];
+        let want_f = rk4_decay(-m * kd1 * v1[i], kd1, u1, u1, h) + m * kd1 * v1[i];
         let u2 = tau2[i] - gyro[i] + kd2 * jw[i];
-        let want_tau = rk4(-kd2 * jw[i], kd2, u2) + kd2 * jw[i];
+        let want_tau = rk4_decay(-kd2 * jw[i], kd2, u2, u2, h) + kd2 * jw[i];
         assert!(
             (next.f_d_hat[i] - want_f).abs() < 1e-12 * m * g,
             "F_d_hat[{i}]"
         );
+        let scale = want_tau.abs().max((kd2 * jw[i]).abs()).max(tau2[i].abs());
         assert!(
-            (next.tau_d_hat[i] - want_tau).abs() < 1e-12 * m * g,
+            (next.tau_d_hat[i] - want_tau).abs() < 1e-12 * scale,
             "tau_d_hat[{i}]"
         );
     }
@@ -638,16 +641,23 @@ fn refine_last_period_refeeds_the_observers_with_the_applied_input() {
             "v1_hat[{i}]"
         );
     }
-    // Without observers, or after a step the observers could not use, nothing changes.
-    let mut fc = FlightController::<f64>::new(&params, &Options::new(h)).unwrap();
-    let a = fc.step(&meas, &rf);
+    // After a step the observers could not use (a non-finite measurement), nothing changes.
+    let mut opts = Options::new(h);
+    opts.disturbance_observer = Some(([kd1; 3], [kd2; 3]));
+    let mut fc = FlightController::<f64>::new(&params, &opts).unwrap();
+    fc.step(&meas, &rf);
+    let mut bad = meas;
+    bad.x[x::ETA1.start] = f64::NAN;
+    fc.step(&bad, &rf);
+    let mut twin = fc;
     fc.refine_last_period(&meas, &meas, Some((0.0, [0.0; 3])));
-    assert_eq!(fc.step(&meas, &rf), a);
+    assert_eq!(fc.step(&meas, &rf), twin.step(&meas, &rf));
 }
 
 /// `refine_last_period` with the next measurement: (75) over the last period with its inputs'
 /// thrust direction, velocity term and rate term ramping linearly from the previous measurement
-/// to the next (the gyroscopic term held), against RK4 (1000 steps) of that ODE, to 1e-12 (m g).
+/// to the next (the gyroscopic term held), against RK4 (1000 steps) of that ODE, to 1e-12 of each
+/// estimate's scale.
 #[test]
 fn refine_last_period_holds_the_disturbance_observers_inputs_to_first_order() {
     let params = Params::paper();
@@ -668,43 +678,29 @@ fn refine_last_period_holds_the_disturbance_observers_inputs_to_first_order() {
     fc.refine_last_period(&p0, &p1, None);
     let next = fc.step(&p1, &rf);
     let f = first.command.f;
-    let (b0, b1) = (body_z(&p0.q()), body_z(&p1.q()));
+    let (b0, b1) = (plant::r1_e3(&p0.q()), plant::r1_e3(&p1.q()));
     let (v0, v1, w0, w1) = (p0.v1(), p1.v1(), p0.omega(), p1.omega());
     let jw0 = [j[0] * w0[0], j[1] * w0[1], j[2] * w0[2]];
-    let gyro = [
-        w0[1] * jw0[2] - w0[2] * jw0[1],
-        w0[2] * jw0[0] - w0[0] * jw0[2],
-        w0[0] * jw0[1] - w0[1] * jw0[0],
-    ];
-    // xi' = -k xi - k u(t), u linear from u0 to u1 over h.
-    let rk4 = |x0: f64, k: f64, u0: f64, u1: f64| {
-        let f = |t: f64, x: f64| -k * x - k * (u0 + (u1 - u0) * t / h);
-        let (mut x, dt) = (x0, h / 1000.0);
-        for n in 0..1000 {
-            let t = n as f64 * dt;
-            let a = f(t, x);
-            let b = f(t + 0.5 * dt, x + 0.5 * dt * a);
-            let c = f(t + 0.5 * dt, x + 0.5 * dt * b);
-            let d = f(t + dt, x + dt * c);
-            x += dt / 6.0 * (a + 2.0 * b + 2.0 * c + d);
-        }
-        x
-    };
+    let gyro = gyro(&j, &w0);
     for i in 0..3 {
         let grav = if i == 2 { m * g } else { 0.0 };
         let u = |b: &[f64; 3], v: &[f64; 3]| f * b[i] - grav + m * kd1 * v[i];
-        let xi1 = rk4(-m * kd1 * v0[i], kd1, u(&b0, &v0), u(&b1, &v1));
+        let xi1 = rk4_decay(-m * kd1 * v0[i], kd1, u(&b0, &v0), u(&b1, &v1), h);
         let want_f = xi1 + m * kd1 * v1[i];
         let u2 = |w: &[f64; 3]| first.command.tau[i] - gyro[i] + kd2 * j[i] * w[i];
-        let xi2 = rk4(-kd2 * jw0[i], kd2, u2(&w0), u2(&w1));
+        let xi2 = rk4_decay(-kd2 * jw0[i], kd2, u2(&w0), u2(&w1), h);
         let want_tau = xi2 + kd2 * j[i] * w1[i];
+        let scale = want_tau
+            .abs()
+            .max((kd2 * jw0[i]).abs())
+            .max(first.command.tau[i].abs());
         assert!(
             (next.f_d_hat[i] - want_f).abs() < 1e-12 * m * g,
             "F_d_hat[{i}]: {} vs {want_f}",
             next.f_d_hat[i]
         );
         assert!(
-            (next.tau_d_hat[i] - want_tau).abs() < 1e-12 * m * g,
+            (next.tau_d_hat[i] - want_tau).abs() < 1e-12 * scale,
             "tau_d_hat[{i}]"
         );
     }
