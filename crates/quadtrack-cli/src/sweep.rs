@@ -260,7 +260,7 @@ pub fn merge(parts: Vec<SweepRuns>) -> Result<SweepRuns, String> {
             || p.motor_time_constant != all.motor_time_constant
         {
             return Err(format!(
-                "shards differ: seed {} vs {}, cap {} vs {}, scenario {} vs {}, runs {} vs {}",
+                "shards differ: seed {} vs {}, cap {} vs {}, scenario {} vs {}, runs {} vs {}, rotor limit {:?} vs {:?}, motor lag {:?} vs {:?}",
                 p.seed,
                 all.seed,
                 p.cap,
@@ -268,7 +268,11 @@ pub fn merge(parts: Vec<SweepRuns>) -> Result<SweepRuns, String> {
                 p.scenario,
                 all.scenario,
                 p.runs_total,
-                all.runs_total
+                all.runs_total,
+                p.rotor_limit,
+                all.rotor_limit,
+                p.motor_time_constant,
+                all.motor_time_constant
             ));
         }
         all.records.extend(p.records);

@@ -213,7 +213,8 @@ pub struct Certificate {
     pub gains: Gains,
     /// The law's domain conditions, over a box covering the certificate sweep's envelope.
     pub domain: Domain,
-    /// The largest excursion and speed of the certificate sweeps, and whether the box covers them.
+    /// The largest excursion and speed of the certificate sweeps, and that the box covers them
+    /// (always: the box is widened to contain them).
     pub envelope_covered: (f64, f64, bool),
     /// Local closed-loop time constants at the origin of (65).
     pub time_constants: TimeConstants,
@@ -430,14 +431,22 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
         eta1e_max: DEFAULT_BOX.eta1e_max.max(exc.ceil()),
         v1_max: DEFAULT_BOX.v1_max.max(vmax.ceil()),
     };
-    let dom = domain(&base, &gains.params(&base.params)?, &bx)?;
-    let covered = exc <= bx.eta1e_max && vmax <= bx.v1_max;
+    // The box is built to contain the certificate sweeps' envelope (excursion and speed); on
+    // the default box the winner's domain is the one steps 1-3 already searched.
+    let cached = domains
+        .iter()
+        .find(|(k, _)| *k == (gains.k1, gains.k2, gains.gamma))
+        .and_then(|(_, d)| d.as_ref().ok());
+    let dom = match cached {
+        Some(d) if bx == DEFAULT_BOX => d.clone(),
+        _ => domain(&base, &gains.params(&base.params)?, &bx)?,
+    };
     let p = &base.params;
     let cert = Certificate {
         command,
         scenario: base.file.clone(),
         vehicle: serde_json::json!({
-            "m": p.m(), "J": p.j().as_slice(), "L": p.get(slot("L").unwrap()), "Ca": p.get(slot("Ca").unwrap()), "g": p.g()
+            "m": p.m(), "J": p.j().as_slice(), "L": [p.l()], "Ca": [p.ca()], "g": p.g()
         }),
         rotor_limit: f_max,
         motor_time_constant: motor,
@@ -447,7 +456,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
         ),
         gains,
         domain: dom.clone(),
-        envelope_covered: (exc, vmax, covered),
+        envelope_covered: (exc, vmax, true),
         time_constants: tc.clone(),
         caps: caps.clone(),
         sweep: serde_json::json!({
@@ -490,12 +499,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     );
     let _ = writeln!(
         report,
-        "  the certificate sweeps' envelope: largest excursion {exc:.2} m, speed {vmax:.2} m/s: {}",
-        if covered {
-            "inside the box"
-        } else {
-            "OUTSIDE the box"
-        }
+        "  the certificate sweeps' envelope: largest excursion {exc:.2} m, speed {vmax:.2} m/s: inside the box"
     );
     let _ = writeln!(
         report,
@@ -533,7 +537,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
         && without
             .as_ref()
             .is_none_or(|w| w.0.converged_fraction == 1.0);
-    Ok((report, dom.holds && covered && all_converged))
+    Ok((report, dom.holds && all_converged))
 }
 
 /// The base scenario's text with its `[gains]` table replaced (comments are not kept).

@@ -154,21 +154,24 @@ mod tests {
 
     #[test]
     fn the_flip_time_is_the_logistic_solution() {
-        // y' = k3 y (1 - y) integrated by RK4 from y0 to 1/2 takes flip_time (step 1e-4 s, RK4
-        // error O(h^4): well below the 1e-9 s checked).
+        // y' = k3 y (1 - y) integrated by RK4 (step 1e-3 s, error O(h^4) per unit time) from y0
+        // until it passes 1/2, the crossing interpolated linearly within the last step (error
+        // O(h^2 |y''|), about 1e-11 s here): flip_time to 1e-9 s.
         let (k3, z0) = (5.0, z0_of_roll(175.0));
         let t = flip_time(k3, z0);
-        let (mut y, h) = (z0 * z0, 1e-5);
-        let mut s = 0.0;
+        let (mut y, h) = (z0 * z0, 1e-3);
+        let (mut s, mut y_prev) = (0.0, y);
         let f = |y: f64| k3 * y * (1.0 - y);
         while y < 0.5 {
+            y_prev = y;
             let (a, b) = (f(y), f(y + 0.5 * h * f(y)));
             let c = f(y + 0.5 * h * b);
             let d = f(y + h * c);
             y += h / 6.0 * (a + 2.0 * b + 2.0 * c + d);
             s += h;
         }
-        assert!((s - t).abs() <= h, "{s} vs {t}");
+        s -= h * (y - 0.5) / (y - y_prev);
+        assert!((s - t).abs() < 1e-9, "{s} vs {t}");
         assert!((z0 - 0.043_619_387_365_336).abs() < 1e-12);
     }
 }

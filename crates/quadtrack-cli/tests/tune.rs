@@ -55,11 +55,12 @@ fn a_small_tune_writes_a_consistent_certificate() {
     assert!(c["domain"]["min_omega3"].as_f64().unwrap() >= 0.1 * 0.5 * 9.81);
     // Motor lag 20 ms: k4 T_m <= 2.
     assert!(k4 * 0.02 <= 2.0);
-    // The time constants are the formulas' (helix speed sqrt(0.1^2 + 0.1^2) m/s).
+    // The time constants are the formulas' (helix speed sqrt(0.1^2 + 0.1^2) m/s, constant, so the
+    // sampled sup is it to rounding; JSON round-trips f64).
     let tc = tuning::time_constants([k1; 3], [k2; 3], k3, [k4; 3], gamma, 0.02f64.sqrt());
     let slowest = c["time_constants"]["slowest"].as_f64().unwrap();
     assert!(
-        (slowest - tc.slowest).abs() < 1e-6 * tc.slowest,
+        (slowest - tc.slowest).abs() < 1e-12 * tc.slowest,
         "{slowest} vs {}",
         tc.slowest
     );

@@ -57,15 +57,18 @@ impl ReferenceTrajectory for RejoinReference<'_> {
         &self.name
     }
 
+    /// One evaluation of the reference in force (the trait's default would evaluate it twice,
+    /// for the position and for the yaw).
+    fn sample(&self, t: f64) -> quadtrack::Reference {
+        quadtrack::Reference::from_array(&self.in_force(t))
+    }
+
     fn position(&self, t: f64) -> [Vec3; 5] {
-        let s = self.in_force(t);
-        [r::ETA1D, r::ETA1D_D1, r::ETA1D_D2, r::ETA1D_D3, r::ETA1D_D4]
-            .map(|range| [s[range.start], s[range.start + 1], s[range.start + 2]])
+        self.sample(t).eta1d.map(|v| [v[0], v[1], v[2]])
     }
 
     fn yaw(&self, t: f64) -> [f64; 3] {
-        let s = self.in_force(t);
-        [s[r::PSID], s[r::PSID_D1], s[r::PSID_D2]]
+        self.sample(t).psid
     }
 
     /// The user's bound plus the plan's offset acceleration bound `accel` (|e''| <= accel along

@@ -1576,14 +1576,15 @@ fn rejoin_config(
                 "required when realism.f_max is not given (the default is a share of the thrust-feasible bound)",
             ))
         }
+        // A given accel is positive and below the bound already; only the default can fail.
+        None if budget.is_nan() || budget <= 0.0 => {
+            return Err(c.err(
+                "rejoin",
+                format!("no feasible plan: the bound min(g - sup|zd''|, 4 f_max / m - g - sup|eta1d''|) is {budget:.4} m/s^2"),
+            ))
+        }
         None => REJOIN_ACCEL_MARGIN * budget,
     };
-    if accel.is_nan() || accel <= 0.0 {
-        return Err(c.err(
-            "rejoin",
-            format!("no feasible plan: the bound min(g - sup|zd''|, 4 f_max / m - g - sup|eta1d''|) is {budget:.4} m/s^2"),
-        ));
-    }
     let cfg = quadtrack::rejoin::RejoinConfig {
         engage: get("engage", rj.engage, d.engage)?,
         replan: get("replan", rj.replan, d.replan)?,

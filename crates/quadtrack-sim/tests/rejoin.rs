@@ -79,7 +79,7 @@ fn rejoin_settings_are_checked_with_the_field_named() {
         "{e}"
     );
     // No rotor limit: accel has no default.
-    let no_limit = edit(BASE, "duration = 1.0", "duration = 1.0") + "\n[rejoin]\n";
+    let no_limit = format!("{BASE}\n[rejoin]\n");
     let e = quadtrack_sim::Scenario::from_toml_str(&no_limit, "x.toml")
         .unwrap_err()
         .to_string();

@@ -77,7 +77,19 @@ fn with_saturation_and_motor_lag_the_rotors_are_the_geometrys() {
         "{:?}",
         last.e_pos
     );
-    assert!(diff13(&pa.x, &last.x) > 0.0);
+    // The same wrench from other rotor forces: unsaturated, the flights agree to rounding (the
+    // motor lag is linear in the rotor forces), so the rotor forces are what must part.
+    let parted = x
+        .rows
+        .iter()
+        .zip(&plus.rows)
+        .map(|(a, b)| {
+            (0..4)
+                .map(|i| (a.rotors[i] - b.rotors[i]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(parted > 1e-3, "{parted}");
 }
 
 #[test]
