@@ -1112,16 +1112,10 @@ fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
             (
                 $name,
                 vec![
-                    (
-                        "generated_f64",
-                        peer!(|x, r, p, fd| $ours(x, r, p, fd), f64),
-                    ),
+                    ("generated_f64", peer!($ours, f64)),
                     ("symforce_cpp_f64", peer!($cpp64, f64)),
                     ("symforce_rust_patched_f64", peer!($rs64, f64)),
-                    (
-                        "generated_f32",
-                        peer!(|x, r, p, fd| $ours(x, r, p, fd), f32),
-                    ),
+                    ("generated_f32", peer!($ours, f32)),
                     ("symforce_cpp_f32", peer!($cpp32, f32)),
                     ("symforce_rust_patched_f32", peer!($rs32, f32)),
                 ],

@@ -23,6 +23,7 @@ fn main() {
     println!("cargo:rerun-if-changed=eigen_shim/Eigen/Core");
     println!("cargo:rerun-if-changed=generated/cpp");
     println!("cargo:rerun-if-changed=generated/cpp_jacobian");
+    println!("cargo:rerun-if-changed=../../../generated/include/quadtrack_layout.h");
     println!("cargo:rerun-if-env-changed=QUADTRACK_EIGEN_INCLUDE");
     let eigen = match env::var("QUADTRACK_EIGEN_INCLUDE") {
         Ok(dir) if !dir.is_empty() => {
@@ -39,7 +40,6 @@ fn main() {
     let mut b = cc::Build::new();
     b.cpp(true)
         .std("c++14")
-        .opt_level(3)
         .debug(false)
         .warnings(false)
         .include(&generated)
@@ -56,8 +56,12 @@ fn main() {
         b.flag(f);
     }
     b.compile("quadtrack_sf");
+    // cc follows cargo's opt-level: 3 in `cargo bench` (the root Cargo.toml), 0 in the test and
+    // release builds, which only check the peer's values (the Jacobian form alone takes 35 s of
+    // g++ at -O3, 2 s at -O0).
+    let opt = env::var("OPT_LEVEL").unwrap_or_else(|_| "?".into());
     println!(
-        "cargo:rustc-env=QUADTRACK_SF_CXXFLAGS=-O3 {} (Eigen: {})",
+        "cargo:rustc-env=QUADTRACK_SF_CXXFLAGS=-O{opt} {} (Eigen: {})",
         flags.join(" "),
         eigen.display()
     );
