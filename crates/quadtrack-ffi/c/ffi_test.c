@@ -8,6 +8,8 @@
  *    and error, writes nothing where it says so, and leaves the controller usable.
  * 3. Single precision: qt_init_f32 / qt_step_f32 at the same points agree with double precision
  *    to the f32 law's accuracy.
+ * 4. An X rotor geometry hovers on m g / 4 per rotor; the rejoin reference plans from a far
+ *    vehicle at rest, so that its first command is hover, where the controller alone is not.
  *
  * Usage: ffi_test CASES_FILE. Exit status 0 when every check passes. */
 #include <float.h>
@@ -209,6 +211,44 @@ static void x_geometry(const double *p) {
     printf("X geometry: hovers on m g / 4 per rotor; a bad spin is refused\n");
 }
 
+/* The rejoin reference from C: a vehicle at rest 20 m from a hover reference. The plan starts at
+ * the vehicle (position and velocity error zero, the reference's acceleration zero), so the law's
+ * first command is level hover, f = m g (to rounding: the law's terms cancel at zero error);
+ * the controller alone commands a climb. Bad settings are refused as options. */
+static void rejoin(const double *p) {
+    QtOptions opt = qt_default_options(0.002);
+    opt.rotor_max = 3.0;
+    opt.rejoin = 1;
+    opt.rejoin_accel = qt_rejoin_accel_budget(p, opt.rotor_max, 0.0, 0.0, 0.8);
+    double mg = p[QT_P_M] * p[QT_P_G];
+    CHECK(opt.rejoin_accel > 0.0, "rejoin budget %g", opt.rejoin_accel);
+    QtError err = QT_ERROR_INVALID_OPTION;
+    CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_OK && err == QT_ERROR_NONE,
+          "init with the rejoin reference: error %d", (int)err);
+    double x[QT_X_SIZE] = {0}, r[QT_R_SIZE] = {0};
+    x[QT_X_ETA1] = 12.0;
+    x[QT_X_ETA1 + 1] = -12.0;
+    x[QT_X_ETA1 + 2] = 12.0;
+    x[QT_X_Q] = 1.0;
+    r[QT_R_ETA1D + 2] = 2.0;
+    QtCommand c;
+    QtStatus s = qt_step(storage, x, r, &c);
+    CHECK(s == QT_STATUS_OK && c.planning == 1 && c.plans == 1, "rejoin step: status %d, planning %u, plans %u",
+          (int)s, c.planning, c.plans);
+    CHECK(fabs(c.f - mg) <= 64 * DBL_EPSILON * mg, "rejoin first thrust %.17g, m g %.17g", c.f, mg);
+    opt.rejoin = 0;
+    CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_OK, "init without rejoin");
+    CHECK(qt_step(storage, x, r, &c) != QT_STATUS_INVALID_ARGUMENT && c.plans == 0 &&
+              fabs(c.f - mg) > 0.01 * mg,
+          "alone: thrust %.17g, m g %.17g, plans %u", c.f, mg, c.plans);
+    opt.rejoin = 1;
+    opt.rejoin_accel = 0.0;
+    CHECK(qt_init(storage, sizeof storage, p, &opt, &err) == QT_STATUS_INVALID_ARGUMENT &&
+              err == QT_ERROR_INVALID_OPTION,
+          "rejoin accel 0: error %d", (int)err);
+    printf("rejoin: plans from 20 m off and commands hover; alone it does not; accel 0 is refused\n");
+}
+
 int main(int argc, char **argv) {
     if (argc != 2) {
         fprintf(stderr, "usage: %s CASES_FILE\n", argv[0]);
@@ -224,6 +264,7 @@ int main(int argc, char **argv) {
     fclose(cases);
     bad_inputs(p, x, r);
     x_geometry(p);
+    rejoin(p);
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
         return 1;

@@ -9,9 +9,9 @@
 #include "quadtrack_layout.h"
 
 /*
- Bytes of storage a controller needs (either precision).
+ Bytes of storage a controller needs (either precision, with or without the rejoin reference).
  */
-#define QT_STORAGE_SIZE 1280
+#define QT_STORAGE_SIZE 1536
 
 /*
  Alignment the storage needs (bytes).
@@ -166,6 +166,33 @@ typedef struct {
    `rotor_spin[i] * rotor_ratio * f_i`.
    */
   double rotor_ratio;
+  /*
+   Non-zero: the rejoin reference in front of the controller (`quadtrack::rejoin`): beyond
+   `rejoin_engage` from the reference it plans a smooth reference from the vehicle back onto
+   the caller's (C4 at the join, its acceleration within `rejoin_accel`), which the law tracks.
+   The planner's clock is the sample count times `period`, from 0 at the first `qt_step`.
+   */
+  uint32_t rejoin;
+  /*
+   Plan when the vehicle is further than this from the reference (m), > 0.
+   */
+  double rejoin_engage;
+  /*
+   While a plan runs, replan when further than this from the plan (m), >= `rejoin_engage`.
+   */
+  double rejoin_replan;
+  /*
+   Least time between two plans (s), > 0.
+   */
+  double rejoin_hold;
+  /*
+   Bound on the planned offset's acceleration (m/s^2), > 0: see `qt_rejoin_accel_budget`.
+   */
+  double rejoin_accel;
+  /*
+   Shortest plan (s), > 0.
+   */
+  double rejoin_min_duration;
 } QtOptions;
 
 /*
@@ -200,6 +227,15 @@ typedef struct {
    Why the step fell back (`QT_ERROR_NONE` otherwise).
    */
   QtError error;
+  /*
+   Non-zero: a rejoin plan was the reference the law tracked at this step (0 without the
+   rejoin reference).
+   */
+  uint32_t planning;
+  /*
+   Rejoin plans made so far, replans included (0 without the rejoin reference).
+   */
+  uint32_t plans;
 } QtCommand;
 
 /*
@@ -234,6 +270,14 @@ typedef struct {
    Why the step fell back (`QT_ERROR_NONE` otherwise).
    */
   QtError error;
+  /*
+   As `QtCommand::planning`.
+   */
+  uint32_t planning;
+  /*
+   As `QtCommand::plans`.
+   */
+  uint32_t plans;
 } QtCommandF32;
 
 #ifdef __cplusplus
@@ -242,9 +286,28 @@ extern "C" {
 
 /*
  Options for state feedback at `period` s: no observers, rotor forces in [0, inf), hold the
- last command on failure, the exact variant.
+ last command on failure, the exact variant, the paper's '+' rotors, no rejoin reference (its
+ settings at `quadtrack::rejoin::RejoinConfig::with_accel`'s defaults, `rejoin_accel` 0: set it
+ when switching `rejoin` on).
  */
 QtOptions qt_default_options(double period);
+
+/*
+ The largest rejoin acceleration bound (`QtOptions::rejoin_accel`, m/s^2) that keeps every plan
+ feasible, times `margin` in (0, 1] (`quadtrack::rejoin::accel_budget`): min(g - sup |zd''|,
+ 4 f_max / m - g - sup |eta1d''|), condition (6) along the plan and the feedforward thrust within
+ the rotors' total force, with g and m from `params` (`QT_P_SIZE` doubles), `f_max` the highest
+ rotor force (N), `sup_acc` sup |eta1d''| (2-norm) and `sup_zdd` sup |zd''| of the caller's
+ reference. Not positive: no feasible plan. NaN when `params` is null.
+
+ # Safety
+ `params` null or valid for reading `QT_P_SIZE` doubles.
+ */
+double qt_rejoin_accel_budget(const double *params,
+                              double f_max,
+                              double sup_acc,
+                              double sup_zdd,
+                              double margin);
 
 /*
  Initialises a double-precision controller in `storage` (`storage_size` >= `QT_STORAGE_SIZE`
@@ -266,7 +329,9 @@ QtStatus qt_init(void *storage,
  One control period of a double-precision controller: the command to apply until the next call
  from the measured state `state` (`QT_X_SIZE` doubles, slots `QT_X_ETA1`, `QT_X_V1`, `QT_X_Q`,
  `QT_X_OMEGA` of `quadtrack_layout.h`; v1 is not read with the velocity observer on) and the
- reference sample `reference` (`QT_R_SIZE` doubles) at this sample. `QT_STATUS_FALLBACK`:
+ reference sample `reference` (`QT_R_SIZE` doubles) at this sample (with `QtOptions::rejoin`
+ on, the caller's reference: the planner decides from the measurement and the law tracks the
+ reference in force, `out->planning`). `QT_STATUS_FALLBACK`:
  `out` holds the fallback command and `out->error` the reason; the controller stays usable.
  `QT_STATUS_INVALID_ARGUMENT`: nothing was written.
 

@@ -31,10 +31,11 @@ use quadtrack::flight::{
     Command, Fallback, FlightController, Measurement, Options, Real, Status, Step,
 };
 use quadtrack::layout::{p, r, x};
+use quadtrack::rejoin::{accel_budget, RejoinConfig, RejoinFlight};
 use quadtrack::{Error, Params, Variant};
 
-/// Bytes of storage a controller needs (either precision).
-pub const QT_STORAGE_SIZE: usize = 1280;
+/// Bytes of storage a controller needs (either precision, with or without the rejoin reference).
+pub const QT_STORAGE_SIZE: usize = 1536;
 /// Alignment the storage needs (bytes).
 pub const QT_STORAGE_ALIGN: usize = 8;
 
@@ -142,6 +143,21 @@ pub struct QtOptions {
     /// Torque/thrust coefficient ratio (N m per N, > 0): rotor i's yaw moment is
     /// `rotor_spin[i] * rotor_ratio * f_i`.
     pub rotor_ratio: f64,
+    /// Non-zero: the rejoin reference in front of the controller (`quadtrack::rejoin`): beyond
+    /// `rejoin_engage` from the reference it plans a smooth reference from the vehicle back onto
+    /// the caller's (C4 at the join, its acceleration within `rejoin_accel`), which the law tracks.
+    /// The planner's clock is the sample count times `period`, from 0 at the first `qt_step`.
+    pub rejoin: u32,
+    /// Plan when the vehicle is further than this from the reference (m), > 0.
+    pub rejoin_engage: f64,
+    /// While a plan runs, replan when further than this from the plan (m), >= `rejoin_engage`.
+    pub rejoin_replan: f64,
+    /// Least time between two plans (s), > 0.
+    pub rejoin_hold: f64,
+    /// Bound on the planned offset's acceleration (m/s^2), > 0: see `qt_rejoin_accel_budget`.
+    pub rejoin_accel: f64,
+    /// Shortest plan (s), > 0.
+    pub rejoin_min_duration: f64,
 }
 
 /// The command of one step, double precision.
@@ -162,6 +178,11 @@ pub struct QtCommand {
     pub tau_d_hat: [f64; 3],
     /// Why the step fell back (`QT_ERROR_NONE` otherwise).
     pub error: QtError,
+    /// Non-zero: a rejoin plan was the reference the law tracked at this step (0 without the
+    /// rejoin reference).
+    pub planning: u32,
+    /// Rejoin plans made so far, replans included (0 without the rejoin reference).
+    pub plans: u32,
 }
 
 /// The command of one step, single precision.
@@ -182,12 +203,36 @@ pub struct QtCommandF32 {
     pub tau_d_hat: [f32; 3],
     /// Why the step fell back (`QT_ERROR_NONE` otherwise).
     pub error: QtError,
+    /// As `QtCommand::planning`.
+    pub planning: u32,
+    /// As `QtCommand::plans`.
+    pub plans: u32,
+}
+
+/// The controller alone, or with the rejoin planner in front.
+enum Flight<S: Real> {
+    Plain(FlightController<S>),
+    Rejoin(RejoinFlight<S>),
+}
+
+impl<S: Real> Flight<S> {
+    /// One step, and (planning, plans) of the rejoin planner.
+    fn step(&mut self, meas: &Measurement<S>, reference: &[S; r::SIZE]) -> (Step<S>, u32, u32) {
+        match self {
+            Flight::Plain(fc) => (fc.step(meas, reference), 0, 0),
+            Flight::Rejoin(rf) => {
+                let s = rf.step(meas, reference);
+                let pl = rf.planner();
+                (s, u32::from(pl.plan().is_some()), pl.plans())
+            }
+        }
+    }
 }
 
 #[repr(C)]
 struct Storage<S: Real> {
     magic: u64,
-    fc: FlightController<S>,
+    fc: Flight<S>,
 }
 
 const _: () = assert!(size_of::<Storage<f64>>() <= QT_STORAGE_SIZE);
@@ -196,7 +241,9 @@ const _: () = assert!(align_of::<Storage<f64>>() <= QT_STORAGE_ALIGN);
 const _: () = assert!(align_of::<Storage<f32>>() <= QT_STORAGE_ALIGN);
 
 /// Options for state feedback at `period` s: no observers, rotor forces in [0, inf), hold the
-/// last command on failure, the exact variant.
+/// last command on failure, the exact variant, the paper's '+' rotors, no rejoin reference (its
+/// settings at `quadtrack::rejoin::RejoinConfig::with_accel`'s defaults, `rejoin_accel` 0: set it
+/// when switching `rejoin` on).
 #[no_mangle]
 pub extern "C" fn qt_default_options(period: f64) -> QtOptions {
     QtOptions {
@@ -218,7 +265,51 @@ pub extern "C" fn qt_default_options(period: f64) -> QtOptions {
         rotor_y: [0.0; 4],
         rotor_spin: [0.0; 4],
         rotor_ratio: 0.0,
+        rejoin: 0,
+        rejoin_engage: REJOIN_DEFAULTS.engage,
+        rejoin_replan: REJOIN_DEFAULTS.replan,
+        rejoin_hold: REJOIN_DEFAULTS.hold,
+        rejoin_accel: 0.0,
+        rejoin_min_duration: REJOIN_DEFAULTS.min_duration,
     }
+}
+
+const REJOIN_DEFAULTS: RejoinConfig = RejoinConfig::with_accel(0.0);
+
+/// The largest rejoin acceleration bound (`QtOptions::rejoin_accel`, m/s^2) that keeps every plan
+/// feasible, times `margin` in (0, 1] (`quadtrack::rejoin::accel_budget`): min(g - sup |zd''|,
+/// 4 f_max / m - g - sup |eta1d''|), condition (6) along the plan and the feedforward thrust within
+/// the rotors' total force, with g and m from `params` (`QT_P_SIZE` doubles), `f_max` the highest
+/// rotor force (N), `sup_acc` sup |eta1d''| (2-norm) and `sup_zdd` sup |zd''| of the caller's
+/// reference. Not positive: no feasible plan. NaN when `params` is null.
+///
+/// # Safety
+/// `params` null or valid for reading `QT_P_SIZE` doubles.
+#[no_mangle]
+pub unsafe extern "C" fn qt_rejoin_accel_budget(
+    params: *const f64,
+    f_max: f64,
+    sup_acc: f64,
+    sup_zdd: f64,
+    margin: f64,
+) -> f64 {
+    if params.is_null() {
+        return f64::NAN;
+    }
+    // SAFETY: the caller promises `params` points to p::SIZE doubles.
+    let pa = unsafe { core::ptr::read(params.cast::<[f64; p::SIZE]>()) };
+    accel_budget(&Params::from_array(pa), f_max, sup_acc, sup_zdd, margin)
+}
+
+/// The rejoin planner's settings of `o`, when it is switched on.
+fn rejoin_config(o: &QtOptions) -> Option<RejoinConfig> {
+    (o.rejoin != 0).then_some(RejoinConfig {
+        engage: o.rejoin_engage,
+        replan: o.rejoin_replan,
+        hold: o.rejoin_hold,
+        accel: o.rejoin_accel,
+        min_duration: o.rejoin_min_duration,
+    })
 }
 
 fn options(o: &QtOptions) -> Result<Options, Error> {
@@ -286,7 +377,11 @@ unsafe fn init<S: Real>(
             core::ptr::read(opts),
         )
     };
-    let made = options(&o).and_then(|o| FlightController::<S>::new(&Params::from_array(pa), &o));
+    let pa = Params::from_array(pa);
+    let made = options(&o).and_then(|opts| match rejoin_config(&o) {
+        None => FlightController::<S>::new(&pa, &opts).map(Flight::Plain),
+        Some(c) => RejoinFlight::<S>::new(&pa, &opts, c).map(Flight::Rejoin),
+    });
     let result = match made {
         Ok(fc) => {
             // SAFETY: `st` is non-null, aligned and has room for a Storage<S> (checked above).
@@ -309,7 +404,7 @@ unsafe fn step<S: Real>(
     storage: *mut c_void,
     state: *const S,
     reference: *const S,
-) -> Option<Step<S>> {
+) -> Option<(Step<S>, u32, u32)> {
     let st = slot::<S>(storage, size_of::<Storage<S>>())?;
     if state.is_null() || reference.is_null() {
         return None;
@@ -360,7 +455,7 @@ macro_rules! step_call {
 
 macro_rules! command {
     ($ty:ident, $s:expr) => {{
-        let s: Step<_> = $s;
+        let (s, planning, plans): (Step<_>, u32, u32) = $s;
         let Command { f, tau, rotors } = s.command;
         let (st, error) = status(s.status);
         (
@@ -373,6 +468,8 @@ macro_rules! command {
                 f_d_hat: s.f_d_hat,
                 tau_d_hat: s.tau_d_hat,
                 error,
+                planning,
+                plans,
             },
         )
     }};
@@ -401,7 +498,9 @@ pub unsafe extern "C" fn qt_init(
 /// One control period of a double-precision controller: the command to apply until the next call
 /// from the measured state `state` (`QT_X_SIZE` doubles, slots `QT_X_ETA1`, `QT_X_V1`, `QT_X_Q`,
 /// `QT_X_OMEGA` of `quadtrack_layout.h`; v1 is not read with the velocity observer on) and the
-/// reference sample `reference` (`QT_R_SIZE` doubles) at this sample. `QT_STATUS_FALLBACK`:
+/// reference sample `reference` (`QT_R_SIZE` doubles) at this sample (with `QtOptions::rejoin`
+/// on, the caller's reference: the planner decides from the measurement and the law tracks the
+/// reference in force, `out->planning`). `QT_STATUS_FALLBACK`:
 /// `out` holds the fallback command and `out->error` the reason; the controller stays usable.
 /// `QT_STATUS_INVALID_ARGUMENT`: nothing was written.
 ///
