@@ -8,8 +8,19 @@
 //!   `cortex-m4` with `fpv4-sp-d16`, or `cortex-m7` with `fpv5-d16`). For f32, `casadi_real` is
 //!   `float`, constants are single (`-fsingle-precision-constant`) and the math calls are newlib's
 //!   float functions (`tanhf`, `sinf`, ...: `casadi_f32.h`, forced in with `-include`);
-//! * newlib's `libm.a` and `libc.a` for that core's multilib, on the link line (CasADi's C calls
-//!   `tanh`, `sin`, ...; the Rust needs none of it).
+//! * SymForce's generated C++ of the law (`benches/peers/symforce/generated/cpp/step.cc`, the template
+//!   `quadtrack_sf::Step<Scalar>`) and its wrapper (`src/symforce_wrapper.cc`), built with
+//!   arm-none-eabi-g++ at `-O3 -fno-math-errno -fno-exceptions -fno-rtti` for the same core, against
+//!   Debian's Eigen 3.4 (`/usr/include/eigen3`, libeigen3-dev; `QUADTRACK_EIGEN_INCLUDE` names
+//!   another folder) with `EIGEN_NO_DEBUG` and `EIGEN_MAX_STATIC_ALIGN_BYTES=0` (no SIMD to align
+//!   for, so the harness's arrays pass as Eigen vectors without a copy). The scalar is `float` for
+//!   f32, `double` for f64; no `-fsingle-precision-constant`: SymForce writes every constant as
+//!   `Scalar(...)` or an integer, so `Step<float>` has no double constant to demote, and the flag would
+//!   change the meaning of any double expression in Eigen or libstdc++'s headers instead. The
+//!   `std::tanh`, `std::pow`, ... of `<cmath>` call newlib's `tanhf`, `powf`, ... (or the double
+//!   functions); no libstdc++ or libsupc++ is linked (nothing references them);
+//! * newlib's `libm.a` and `libc.a` for that core's multilib, on the link line (CasADi's C and
+//!   SymForce's C++ call `tanh`, `sin`, ...; the Rust needs none of it).
 use std::env;
 use std::fmt::Write as _;
 use std::fs;
@@ -19,6 +30,9 @@ use std::process::Command;
 const GOLDEN: &str = "../../generated/golden/golden.json";
 const CASADI_C: &str = "../../generated/casadi_c/step_exact.c";
 const WRAPPER_C: &str = "src/casadi_wrapper.c";
+const SYMFORCE_CPP: &str = "../peers/symforce/generated/cpp";
+const SYMFORCE_WRAPPER: &str = "src/symforce_wrapper.cc";
+const LAYOUT_H: &str = "../../generated/include";
 /// The golden inputs (by the layout's input names) and the static each becomes. Their sizes come
 /// from the data; the harness's `[S; layout::*::SIZE]` parameters check them at compile time.
 const INPUTS: [(&str, &str); 4] = [("x", "X"), ("r", "R"), ("p", "P"), ("F_d_hat", "FD")];
@@ -61,10 +75,58 @@ fn golden(out: &Path, f32: bool) {
     fs::write(out.join("golden.rs"), s).expect("write golden.rs");
 }
 
+/// SymForce's step and its wrapper, with arm-none-eabi-g++ for the core of `core_flags` (the
+/// `-mcpu`, `-mfpu`, `-mfloat-abi`, `-mthumb` of the C) against Eigen.
+fn symforce(core_flags: &[String], f32: bool) {
+    let eigen = env::var("QUADTRACK_EIGEN_INCLUDE")
+        .ok()
+        .filter(|d| !d.is_empty())
+        .unwrap_or_else(|| "/usr/include/eigen3".into());
+    assert!(
+        Path::new(&eigen).join("Eigen/Core").is_file(),
+        "Eigen not found at {eigen} (install libeigen3-dev, or set QUADTRACK_EIGEN_INCLUDE)"
+    );
+    let mut b = cc::Build::new();
+    b.cpp(true)
+        .cpp_link_stdlib(None)
+        .compiler("arm-none-eabi-g++")
+        .archiver("arm-none-eabi-ar")
+        .std("c++14")
+        .include(SYMFORCE_CPP)
+        .include(&eigen)
+        .include(LAYOUT_H)
+        .file(format!("{SYMFORCE_CPP}/step.cc"))
+        .file(SYMFORCE_WRAPPER)
+        .opt_level(3)
+        .debug(true)
+        .warnings(false)
+        .flag("-fno-math-errno")
+        .flag("-fno-exceptions")
+        .flag("-fno-rtti")
+        .define("EIGEN_NO_DEBUG", None)
+        .define("EIGEN_MAX_STATIC_ALIGN_BYTES", "0")
+        .define("QT_SYMFORCE_SCALAR", if f32 { "float" } else { "double" });
+    for f in core_flags {
+        b.flag(f);
+    }
+    b.compile("symforce_step");
+}
+
 fn main() {
-    for f in [GOLDEN, CASADI_C, WRAPPER_C, "memory.x", "build.rs"] {
+    for f in [
+        GOLDEN,
+        CASADI_C,
+        WRAPPER_C,
+        SYMFORCE_CPP,
+        SYMFORCE_WRAPPER,
+        LAYOUT_H,
+    ] {
         println!("cargo:rerun-if-changed={f}");
     }
+    for f in ["memory.x", "build.rs"] {
+        println!("cargo:rerun-if-changed={f}");
+    }
+    println!("cargo:rerun-if-env-changed=QUADTRACK_EIGEN_INCLUDE");
     let out = PathBuf::from(env::var("OUT_DIR").expect("OUT_DIR"));
     let f32 = env::var_os("CARGO_FEATURE_F32").is_some();
     assert!(
@@ -130,6 +192,7 @@ fn main() {
         b.flag(f);
     }
     b.compile("casadi_step");
+    symforce(&flags[..4], f32);
     // newlib for the same multilib as the C.
     let mut gcc = Command::new("arm-none-eabi-gcc");
     gcc.args(&flags[..4]).arg("-print-file-name=libm.a");

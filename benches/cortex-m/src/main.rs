@@ -1,12 +1,14 @@
-//! Bare-metal cost harness: every golden point through the generated step and through CasADi's
-//! own C of the same law, on QEMU's Cortex-M4F (`mps2-an386`, feature `f32`) or Cortex-M7
-//! (`mps2-an500`, feature `f64`).
+//! Bare-metal cost harness: every golden point through the generated step, through CasADi's own C
+//! of the same law and through SymForce's generated C++ of it (`quadtrack_sf::Step<float>` or
+//! `<double>`), on QEMU's Cortex-M4F (`mps2-an386`, feature `f32`) or Cortex-M7 (`mps2-an500`,
+//! feature `f64`).
 //!
 //! It paints the stack, runs every point through one implementation's wrapper and
 //! finds the deepest stack word written (the steps and their callees), for each implementation,
-//! then writes the outputs and the two depths to `qt_results.bin` on the host (semihosting). Instructions are not counted
-//! here: `benches/cortex-m/run` counts them in QEMU's single-step exec trace, from the entry of
-//! `qt_generated_step` / `qt_casadi_step` to the return address of that call. Before the points,
+//! then writes the outputs and the depths to `qt_results.bin` on the host (semihosting). Instructions
+//! are not counted here: `benches/cortex-m/run` counts them in QEMU's single-step exec trace, from the
+//! entry of `qt_generated_step` / `qt_casadi_step` / `qt_symforce_step` to the return address of that
+//! call. Before the points,
 //! the FPU square root of `quadtrack-scalar` (feature `hw-sqrt`) is checked bit for bit against a
 //! software square root (`self_test_sqrt`).
 //!
@@ -134,11 +136,18 @@ extern "C" {
     /// Points CasADi's 18 result pointers into `out` (once, outside the counted region, as a
     /// caller with fixed output buffers would).
     fn qt_casadi_init(out: *mut S);
+    /// SymForce's C++ (`benches/peers/symforce/generated/cpp/step.h`) through
+    /// `symforce_wrapper.cc`: the same inputs, the outputs in export order.
+    fn qt_symforce_step(x: *const S, r: *const S, p: *const S, fd: *const S);
+    /// Points SymForce's 18 output pointers into `out` (once, outside the counted region);
+    /// returns the number of entries they cover.
+    fn qt_symforce_init(out: *mut S) -> i32;
 }
 
-/// The fixed output buffer of CasADi's wrapper; each point's outputs are copied from it into its
-/// `Record` after the call (outside the counted region).
+/// The fixed output buffers of CasADi's and SymForce's wrappers; each point's outputs are copied
+/// from them into its `Record` after the call (outside the counted region).
 static mut OUT_CASADI: [S; N_OUT] = [0.0; N_OUT];
+static mut OUT_SYMFORCE: [S; N_OUT] = [0.0; N_OUT];
 
 /// Bytes painted below the measuring frame; a deeper step is reported as using all of them.
 const PAINT_BYTES: usize = 8 * 1024;
@@ -244,19 +253,21 @@ use libm as libm_sqrt;
 
 /// What the host reads back per golden point (`benches/cortex-m/run` knows this layout), followed
 /// by the flight controller's commands (f, tau, rotors) per point in state feedback and with the
-/// observers, the deepest stack of the generated step, CasADi's, the flight controller's in state
-/// feedback and with the observers (four u32, bytes) and the flight steps' status counts (ok,
-/// saturated, fallback, refused; four u32 per configuration).
+/// observers, the deepest stack of the generated step, CasADi's, SymForce's, the flight
+/// controller's in state feedback and with the observers (five u32, bytes) and the flight steps'
+/// status counts (ok, saturated, fallback, refused; four u32 per configuration).
 #[repr(C)]
 struct Record {
     generated: [S; N_OUT],
     casadi: [S; N_OUT],
+    symforce: [S; N_OUT],
 }
 
 static mut RESULTS: [Record; golden::N_POINTS] = [const {
     Record {
         generated: [0.0; N_OUT],
         casadi: [0.0; N_OUT],
+        symforce: [0.0; N_OUT],
     }
 }; golden::N_POINTS];
 
@@ -306,6 +317,28 @@ fn main() -> ! {
             rec.casadi = *out_casadi;
         }
     });
+    // SAFETY: the only access to OUT_SYMFORCE, single-threaded.
+    let out_symforce = unsafe { &mut *core::ptr::addr_of_mut!(OUT_SYMFORCE) };
+    // SAFETY: OUT_SYMFORCE has N_OUT entries; the wrapper says how many its pointers cover.
+    let covered = unsafe { qt_symforce_init(out_symforce.as_mut_ptr()) };
+    if covered as usize != N_OUT {
+        hprintln!(
+            "SymForce's outputs cover {} entries, not {}",
+            covered,
+            N_OUT
+        );
+        debug::exit(debug::EXIT_FAILURE);
+    }
+    let stack_symforce = stack_used(|| {
+        for (i, rec) in results.iter_mut().enumerate() {
+            let (x, r, p, fd) = (&golden::X[i], &golden::R[i], &golden::P[i], &golden::FD[i]);
+            // SAFETY: the pointers point to arrays of the sizes SymForce's Step reads (its
+            // `Eigen::Matrix<S, N, 1>` arguments, plain arrays of N scalars: the wrapper checks),
+            // and its output pointers (qt_symforce_init) into OUT_SYMFORCE.
+            unsafe { qt_symforce_step(x.as_ptr(), r.as_ptr(), p.as_ptr(), fd.as_ptr()) }
+            rec.symforce = *out_symforce;
+        }
+    });
     // SAFETY: the only access to FLIGHT, single-threaded.
     let [sf, obs] = unsafe { &mut *core::ptr::addr_of_mut!(FLIGHT) };
     // SAFETY: the only access to CONTROLLERS, single-threaded.
@@ -318,6 +351,7 @@ fn main() -> ! {
     let stack = [
         stack_generated as u32,
         stack_casadi as u32,
+        stack_symforce as u32,
         stack_sf as u32,
         stack_obs as u32,
     ];
@@ -328,8 +362,11 @@ fn main() -> ! {
         ),
         (sf.as_ptr() as *const u8, core::mem::size_of_val(sf)),
         (obs.as_ptr() as *const u8, core::mem::size_of_val(obs)),
-        (stack.as_ptr() as *const u8, 16),
-        (counts.as_ptr() as *const u8, 32),
+        (stack.as_ptr() as *const u8, core::mem::size_of_val(&stack)),
+        (
+            counts.as_ptr() as *const u8,
+            core::mem::size_of_val(&counts),
+        ),
     ];
     for (ptr, len) in writes {
         // SAFETY: SYS_WRITE of plain floats and integers (no padding: `Record` is repr(C) of them).
