@@ -140,10 +140,10 @@ pub struct Domain {
     pub method: &'static str,
 }
 
-fn domain(sc: &Scenario, p: &Params, bx: &SearchBox) -> Result<Domain, String> {
+/// The domain conditions for `p` over the box `bx` and the reference over t in [0, horizon].
+fn domain(sc: &Scenario, p: &Params, bx: &SearchBox, horizon: f64) -> Result<Domain, String> {
     let ctrl = Controller::new(*p, sc.simulation.variant).map_err(|e| e.to_string())?;
     let rf = |t: f64| sc.reference.sample(t).to_array();
-    let horizon = sc.simulation.duration.max(1.0);
     let b = check_gains::sampled_bounds(&rf, horizon);
     let (m, e, v, t) =
         check_gains::search_min_omega3_box(&ctrl, &rf, horizon, SEARCH_SEED, bx, &mut |_| {});
@@ -297,7 +297,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
         if !domains.iter().any(|(k, _)| *k == key) {
             let d = g
                 .params(&base.params)
-                .and_then(|p| domain(&base, &p, &DEFAULT_BOX));
+                .and_then(|p| domain(&base, &p, &DEFAULT_BOX, horizon));
             domains.push((key, d));
         }
         let d = &domains.iter().find(|(k, _)| *k == key).unwrap().1;
@@ -412,34 +412,37 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
             alone.rejoin = None;
             let r = sweep::run_sweep(&alone, a.scenario, a.runs, cert_seed, (0, 1), a.cap);
             let text = sweep::write(&dir.join("sweep-without-rejoin"), &r, &sweep_text)?;
-            Some((sweep::figures(&r), text))
+            Some((sweep::figures(&r), text, r))
         }
     };
-    // The box covers the envelope of every certificate sweep (with and without rejoin).
+    // The box covers the envelope of every certificate sweep (with and without rejoin), and the
+    // search's time every instant a certificate run flies (its last output row).
     let largest = |f: &sweep::Figures| {
         (
             f.max_position_error.as_ref().map_or(0.0, |s| s.max),
             f.max_speed.as_ref().map_or(0.0, |s| s.max),
         )
     };
+    let last_row = |r: &sweep::SweepRuns| r.records.iter().map(|x| x.t_end).fold(0.0, f64::max);
     let (mut exc, mut vmax) = largest(&fig);
-    if let Some((f, _)) = &without {
+    let mut flown = last_row(&runs);
+    if let Some((f, _, r)) = &without {
         let (e, v) = largest(f);
-        (exc, vmax) = (exc.max(e), vmax.max(v));
+        (exc, vmax, flown) = (exc.max(e), vmax.max(v), flown.max(last_row(r)));
     }
     let bx = SearchBox {
         eta1e_max: DEFAULT_BOX.eta1e_max.max(exc.ceil()),
         v1_max: DEFAULT_BOX.v1_max.max(vmax.ceil()),
     };
-    // The box is built to contain the certificate sweeps' envelope (excursion and speed); on
-    // the default box the winner's domain is the one steps 1-3 already searched.
+    let cert_horizon = horizon.max(flown.ceil());
+    // On the default box and horizon the winner's domain is the one steps 1-3 already searched.
     let cached = domains
         .iter()
         .find(|(k, _)| *k == (gains.k1, gains.k2, gains.gamma))
         .and_then(|(_, d)| d.as_ref().ok());
     let dom = match cached {
-        Some(d) if bx == DEFAULT_BOX => d.clone(),
-        _ => domain(&base, &gains.params(&base.params)?, &bx)?,
+        Some(d) if bx == DEFAULT_BOX && cert_horizon == horizon => d.clone(),
+        _ => domain(&base, &gains.params(&base.params)?, &bx, cert_horizon)?,
     };
     let p = &base.params;
     let cert = Certificate {
@@ -499,7 +502,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     );
     let _ = writeln!(
         report,
-        "  the certificate sweeps' envelope: largest excursion {exc:.2} m, speed {vmax:.2} m/s: inside the box"
+        "  the certificate sweeps' envelope: largest excursion {exc:.2} m, speed {vmax:.2} m/s, last row at {flown:.1} s: inside the box and the horizon"
     );
     let _ = writeln!(
         report,
@@ -524,7 +527,7 @@ pub fn run(a: &TuneArgs, command: String) -> Result<(String, bool), String> {
     for l in sweep_report.lines().take(8) {
         let _ = writeln!(report, "  {l}");
     }
-    if let Some((_, text)) = &without {
+    if let Some((_, text, _)) = &without {
         let _ = writeln!(
             report,
             "  the same runs with the rejoin reference off (the law alone):"

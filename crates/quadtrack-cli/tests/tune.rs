@@ -15,11 +15,26 @@ fn dir(name: &str) -> PathBuf {
 #[test]
 fn a_small_tune_writes_a_consistent_certificate() {
     let out = dir("paper-tuned");
+    // paper-tuned with a 10 s flight: the certificate's search horizon must still cover every
+    // certificate run, which fly longer (they stop at convergence or the cap, not at 10 s).
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper-tuned.toml"
+    ))
+    .unwrap();
+    assert!(text.contains("duration = 60.0"));
+    std::fs::create_dir_all(&out).unwrap();
+    let scenario = out.join("short.toml");
+    std::fs::write(
+        &scenario,
+        text.replace("duration = 60.0", "duration = 10.0"),
+    )
+    .unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_quadtrack"))
         .args([
             "tune",
             "--scenario",
-            "paper-tuned",
+            scenario.to_str().unwrap(),
             "--runs",
             "6",
             "--candidate-runs",
@@ -90,6 +105,24 @@ fn a_small_tune_writes_a_consistent_certificate() {
         .as_f64()
         .unwrap();
     assert!(alone > max_t, "{alone} vs {max_t}");
+    // The search horizon is the last row any certificate run flies (with and without rejoin),
+    // rounded up, and no shorter than the scenario's 10 s.
+    let last_row = |path: &str| -> f64 {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join(path)).unwrap()).unwrap();
+        v["records"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["t_end"].as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    let flown = last_row("sweep/runs.json").max(last_row("sweep-without-rejoin/runs.json"));
+    assert!(flown > 10.0, "{flown}");
+    assert_eq!(
+        c["domain"]["horizon"].as_f64().unwrap(),
+        flown.ceil().max(10.0)
+    );
     assert!(c["evidence"]
         .as_str()
         .unwrap()
