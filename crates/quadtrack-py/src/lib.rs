@@ -687,6 +687,22 @@ fn rejoin_config(d: &Bound<'_, PyDict>) -> PyResult<rejoin::RejoinConfig> {
     Ok(c)
 }
 
+/// quadtrack::rejoin::accel_budget: the largest offset acceleration `accel` (m/s^2) that keeps a
+/// rejoin plan feasible, times `margin`: min(g - sup_zdd, 4 f_max / m - g - sup_acc), condition (6)
+/// along the plan and the feedforward thrust within the four rotors' total 4 f_max. Not positive:
+/// no feasible plan.
+#[pyfunction]
+#[pyo3(signature = (params, f_max, sup_acc=0.0, sup_zdd=0.0, margin=1.0))]
+fn rejoin_accel_budget(
+    params: &Params,
+    f_max: f64,
+    sup_acc: f64,
+    sup_zdd: f64,
+    margin: f64,
+) -> f64 {
+    rejoin::accel_budget(&params.inner, f_max, sup_acc, sup_zdd, margin)
+}
+
 fn option_error(e: &Error) -> PyErr {
     PyValueError::new_err(format!("{}: {e}", field(e)))
 }
@@ -1019,6 +1035,7 @@ fn _quadtrack(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(slot_admits, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(_baseline_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(rejoin_accel_budget, m)?)?;
     m.add_class::<Params>()?;
     m.add_class::<FlightController>()?;
     m.add_class::<Step>()?;

@@ -12,6 +12,7 @@ rotorpy = pytest.importorskip("rotorpy", reason="RotorPy is not installed (.ci/p
 
 from rotorpy.controllers.quadrotor_control import SE3Control  # noqa: E402
 from rotorpy.trajectories.circular_traj import ThreeDCircularTraj  # noqa: E402
+from rotorpy.trajectories.hover_traj import HoverTraj  # noqa: E402
 from rotorpy.trajectories.lissajous_traj import TwoDLissajous  # noqa: E402
 from rotorpy.trajectories.minsnap import MinSnap  # noqa: E402
 from rotorpy.vehicles import (  # noqa: E402
@@ -220,6 +221,63 @@ def test_flight_with_aerodynamics_and_motor_lag(name, tname):
     r = qr.rms(run, 8.0)
     print(f"{name} {tname}: RMS error over the second half {r:.2e} m")
     assert r < 3e-2
+
+
+def test_rejoin_accel_is_the_scenarios_rule_at_hover():
+    """0.8 min(g, 4 f_max / m - g) at hover (sup |eta1d''| = sup |zd''| = 0), f_max = k_eta
+    speed_max^2: condition (6) binds on the Hummingbird (thrust-to-weight 10.2), the rotors on the
+    Crazyflie (1.95). Floating-point rounding only: 1e-12 relative."""
+    hb, cf = VEHICLES["hummingbird"], VEHICLES["crazyflie"]
+    assert qr.rejoin_accel(hb) == pytest.approx(0.8 * qr.RP_G, rel=1e-12)
+    f_max = cf["k_eta"] * cf["rotor_speed_max"] ** 2
+    assert qr.rejoin_accel(cf) == pytest.approx(0.8 * (4 * f_max / cf["mass"] - qr.RP_G), rel=1e-12)
+    # sup |eta1d''| of the reference comes off the rotors' share, sup |zd''| off g.
+    assert qr.rejoin_accel(cf, sup_acc=1.0, margin=1.0) == pytest.approx(4 * f_max / cf["mass"] - qr.RP_G - 1.0,
+                                                                         rel=1e-12)
+    assert qr.rejoin_accel(hb, sup_zdd=2.0, margin=1.0) == pytest.approx(qr.RP_G - 2.0, rel=1e-12)
+    with pytest.raises(ValueError, match="no feasible plan"):
+        qr.rejoin_accel(cf, sup_acc=10.0)
+
+
+def test_rejoin_reference_closes_a_far_start_along_its_plan():
+    """The Hummingbird 10 m off a hover point, level and at rest, on the law's own model (no
+    aerodynamics, instant motors, D = 0). With the rejoin reference the planner makes one plan at
+    the first sample, e(tau) = e0 h0(tau / T) (e1 = 0), and the vehicle flies it: its error is
+    10 h0(t / T_b) m with T_b = sqrt(H0_DD |e0| / accel) (rejoin.rs, "Feasibility": with e1 = 0 the
+    bound is the peak of |e''| itself, so no shorter T is certified and the plan keeps T_b) to 1e-2 m (measured 7.9e-3 m: the 100 Hz hold
+    of a reference accelerating at up to accel = 7.85 m/s^2). Without it the law closes a far
+    error at its bounded speed (docs/TUNING.md, "Closing speed of a far error": with the paper's
+    gains, gamma = k2, about k1 + ln(4 k2 t) / 2 <= 1.47 m/s up to T_b = 3.46 s, so at most 5.1 m of
+    the 10): more than 5 m are left at T_b (measured 8.12 m). Rejoin off and never engaged (the
+    circle, started on it): the flight is bit for bit the one without the option."""
+    qp = VEHICLES["hummingbird"]
+    hover = np.array([0.0, 0.0, 1.0])
+    start = {"x": hover + [10.0, 0.0, 0.0], "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]),
+             "w": np.zeros(3)}
+    accel = qr.rejoin_accel(qp)
+    t_b = max(np.sqrt(9.37197622 * 10.0 / accel), 2.0)  # H0_DD; min_duration 2 s
+    h0 = np.polynomial.Polynomial([1.0, 0.0, 0.0, 0.0, 0.0, -126.0, 420.0, -540.0, 315.0, -70.0])
+    runs = {}
+    for name, rejoin in (("plain", None), ("rejoin", {"accel": accel})):
+        c = qr.QuadtrackController(qp, 0.01, linear_drag=None, rejoin=rejoin)
+        run = qr.fly(qp, c, HoverTraj(x0=hover), 6.0, 0.01, initial_state=start, aero=False,
+                     instant_motors=True, integrator_kwargs=TIGHT)
+        assert run["status"] == "complete"
+        runs[name] = (run, c.rejoin_plans)
+    (plain, n_plain), (rj, n_rj) = runs["plain"], runs["rejoin"]
+    assert n_plain == 0 and n_rj == 1
+    plan = 10.0 * h0(np.clip(rj["t"] / t_b, 0.0, 1.0))
+    print(f"rejoin: largest |error - plan| {np.max(np.abs(rj['error'] - plan)):.2e} m; "
+          f"plain: error at T_b {np.interp(t_b, plain['t'], plain['error']):.3g} m")
+    assert np.max(np.abs(rj["error"] - plan)) <= 1e-2
+    assert np.interp(t_b, plain["t"], plain["error"]) > 5.0
+    # Never engaged: identical to the controller without the option.
+    traj = qr.corrected(circle())
+    a = qr.fly(qp, qr.QuadtrackController(qp, 0.01), traj, 3.0, 0.01)
+    c = qr.QuadtrackController(qp, 0.01, rejoin={"accel": accel})
+    b = qr.fly(qp, c, traj, 3.0, 0.01)
+    assert c.rejoin_plans == 0
+    assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["rotor_speeds"], b["rotor_speeds"])
 
 
 def test_se3control_flies_through_fly():

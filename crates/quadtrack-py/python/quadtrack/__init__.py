@@ -9,7 +9,8 @@ equation numbers are the paper's. This package is a thin layer over quadtrack's 
 * :func:`evaluate`: every named output of the law's step at one point or a batch;
 * :class:`FlightController`: the deployable controller with its observers (68), (75), rotor
   limits, the vehicle's rotor geometry (:class:`RotorGeometry`) and fallback, one ``step`` per
-  control period;
+  control period, optionally with the rejoin reference in front (``rejoin=``, its ``accel`` bound
+  by :func:`rejoin_accel_budget`);
 * :mod:`quadtrack.rotorpy`: a drop-in RotorPy controller.
 
 Conventions (the law's): q = [q0, q1, q2, q3], scalar first, body to earth; omega the body rate;
@@ -31,6 +32,7 @@ from ._quadtrack import (
     PointError,
     RotorGeometry,
     Step,
+    rejoin_accel_budget,
 )
 from ._quadtrack import evaluate as _evaluate
 
@@ -43,6 +45,7 @@ __all__ = [
     "Step",
     "PointError",
     "QUATERNION_NORM_TOLERANCE",
+    "rejoin_accel_budget",
 ]
 
 __version__ = "0.1.0"

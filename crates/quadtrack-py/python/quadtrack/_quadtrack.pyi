@@ -38,6 +38,15 @@ def evaluate(
 ) -> Dict[str, Union[float, npt.NDArray[np.float64]]]:
     """Every named output of the law's step (see ``quadtrack.evaluate``)."""
 
+def rejoin_accel_budget(
+    params: "Params", f_max: float, sup_acc: float = 0.0, sup_zdd: float = 0.0, margin: float = 1.0
+) -> float:
+    """The largest offset acceleration ``accel`` (m/s^2) of the rejoin planner that keeps a plan
+    feasible, times ``margin`` (``quadtrack::rejoin::accel_budget``): min(g - sup_zdd,
+    4 f_max / m - g - sup_acc), condition (6) along the plan and the feedforward thrust within
+    the four rotors' total 4 f_max (N per rotor); ``sup_acc`` = sup |eta1d''| (2-norm) and
+    ``sup_zdd`` = sup |zd''| of the user's reference. Not positive: no feasible plan."""
+
 class Params:
     """The law's parameter vector p (vehicle and gains), read and set by slot name.
 

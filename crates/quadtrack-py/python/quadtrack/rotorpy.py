@@ -32,7 +32,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import FlightController, Params, PointError, RotorGeometry, evaluate, layout
+from . import FlightController, Params, PointError, RotorGeometry, evaluate, layout, rejoin_accel_budget
 
 __all__ = [
     "QuadtrackController",
@@ -40,6 +40,8 @@ __all__ = [
     "geometry_from_rotorpy",
     "rotor_limits_from_rotorpy",
     "rotor_drag_from_rotorpy",
+    "rejoin_accel",
+    "REJOIN_ACCEL_MARGIN",
     "law_state",
     "law_reference",
     "derivative_report",
@@ -102,6 +104,32 @@ def rotor_drag_from_rotorpy(quad_params: Mapping[str, Any], g: float = RP_G) -> 
     w_hover = math.sqrt(float(quad_params["mass"]) * g / (4.0 * float(quad_params["k_eta"])))
     kd, kz = float(quad_params.get("k_d", 0.0)), float(quad_params.get("k_z", 0.0))
     return 4.0 * w_hover * kd, 4.0 * w_hover * kd, 4.0 * w_hover * kz
+
+
+REJOIN_ACCEL_MARGIN = 0.8
+"""The share of the feasible offset acceleration that :func:`rejoin_accel` takes by default (as a
+quadtrack scenario's ``[rejoin] accel`` default, quadtrack-sim's ``REJOIN_ACCEL_MARGIN``)."""
+
+
+def rejoin_accel(
+    quad_params: Mapping[str, Any],
+    sup_acc: float = 0.0,
+    sup_zdd: float = 0.0,
+    margin: float = REJOIN_ACCEL_MARGIN,
+) -> float:
+    """The rejoin planner's ``accel`` (m/s^2) for a RotorPy vehicle, by the rule of a scenario's
+    ``[rejoin]`` default: ``margin`` times the runtime's ``accel_budget``, min(g - sup|zd''|,
+    4 f_max / m - g - sup|eta1d''|), with f_max of the rotor-speed limit
+    (:func:`rotor_limits_from_rotorpy`) and g = 9.81. ``sup_acc`` = sup |eta1d''| (2-norm) and
+    ``sup_zdd`` = sup |zd''| of the user's reference: zero at hover. ``ValueError`` where no plan
+    is feasible (the bound is not positive)."""
+    p = params_from_rotorpy(quad_params)
+    a = rejoin_accel_budget(p, rotor_limits_from_rotorpy(quad_params)[1], sup_acc, sup_zdd, margin)
+    if not a > 0.0:
+        raise ValueError(
+            f"rejoin_accel: no feasible plan, min(g - sup|zd''|, 4 f_max / m - g - sup|eta1d''|) x {margin} = {a} m/s^2"
+        )
+    return float(a)
 
 
 def params_from_rotorpy(
@@ -181,6 +209,12 @@ class QuadtrackController:
     without drag), rotor limits from the vehicle's rotor-speed limits, and the vehicle's own
     rotor geometry.
 
+    ``rejoin``: the rejoin reference in front of the law (``FlightController``'s ``rejoin``
+    dict: ``accel`` required, e.g. :func:`rejoin_accel`; ``engage``, ``replan``, ``hold``,
+    ``min_duration`` optional). ``None`` (the default): the law tracks the user's reference
+    directly. ``rejoin_plans``: the plans made since the last :meth:`reset`. The logging keys
+    below are evaluated at the user's reference, not at the plan in force.
+
     ``update(t, state, flat_output)`` returns RotorPy's command keys. The law flies through
     ``cmd_motor_speeds`` and ``cmd_motor_thrusts`` (the applied rotor forces, within the
     limits) and ``cmd_thrust``/``cmd_moment`` (their total thrust and moment): use the
@@ -231,6 +265,7 @@ class QuadtrackController:
         fallback: str = "hold_last",
         check_derivatives: bool = False,
         log_virtual: bool = True,
+        rejoin: Optional[Mapping[str, float]] = None,
     ) -> None:
         if observer_input not in ("rotor_speeds", "command"):
             raise ValueError(f'observer_input: expected "rotor_speeds" or "command", got {observer_input!r}')
@@ -244,6 +279,7 @@ class QuadtrackController:
         self.check_derivatives = check_derivatives
         self.log_virtual = log_virtual
         self.variant = variant
+        self.rejoin = None if rejoin is None else dict(rejoin)
         self._compensate = compensate_force and disturbance_observer is not None
         self._observers = disturbance_observer is not None or velocity_observer is not None
         self._dtype = np.float32 if precision in ("f32", "float32") else np.float64
@@ -259,8 +295,14 @@ class QuadtrackController:
             rotor_limits=self.rotor_limits,
             geometry=self.geometry,
             fallback=fallback,
+            rejoin=self.rejoin,
         )
         self.reset()
+
+    @property
+    def rejoin_plans(self) -> int:
+        """Rejoin plans made since the last :meth:`reset` (0 without the rejoin reference)."""
+        return self.controller.rejoin_plans
 
     def reset(self) -> None:
         """Forget the controller's state (observers, last command, time): the next call starts anew."""
