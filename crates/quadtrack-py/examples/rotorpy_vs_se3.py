@@ -32,7 +32,11 @@ Controllers: the law with this vehicle's tuned gains and the disturbance observe
 (``QuadtrackController`` defaults otherwise: Kd1 = 5, Kd2 = 20 compensating force and moment, D
 of RotorPy's rotor drag at hover, the vehicle's own rotor geometry and rotor limits); the law with
 the paper's gains and the same defaults; the paper's law alone (paper gains, no observers, D = 0);
-SE3Control with RotorPy's default gains.
+SE3Control with RotorPy's default gains. On the upsets also the law with the tuned gains and
+observers behind the rejoin reference (``QuadtrackController(..., rejoin=...)``: the planner's
+defaults, engage 1 m, replan 2 m, hold 1 s, shortest plan 2 s, and ``accel`` =
+``quadtrack.rotorpy.rejoin_accel``, 0.8 of the runtime's ``accel_budget`` at hover,
+0.8 min(g, 4 f_max / m - g), the default of a quadtrack scenario's ``[rejoin]`` table).
 
 Tuned gains: ``--gains VEHICLE=FILE`` reads the ``[gains]`` table of a quadtrack scenario TOML.
 Without it, the gains are chosen by this script's search in RotorPy (``search_gains``): the
@@ -49,11 +53,8 @@ Measures per run: RMS and final position error, time to recover (the first time 
 position error stays below ``--recover-tol``, 0.1 m by default; "-" when it never does), largest
 excursion (the largest position error), saturated fraction (steps with a rotor command at a
 rotor-speed limit) and the run's status: finished, or diverged (position error above 50 m or a
-non-finite state: ``quadtrack.rotorpy.fly``). With wind: the mean over the seeds, and the spread
-(min - max) of the RMS error.
-
-The rejoin reference (issue 20, item 2) is not part of this build of quadtrack: the upsets are
-flown without it.
+non-finite state: ``quadtrack.rotorpy.fly``); with the rejoin reference, the plans it made.
+With wind: the mean over the seeds, and the spread (min - max) of the RMS error.
 """
 
 from __future__ import annotations
@@ -318,25 +319,41 @@ class Bench:
             np.random.seed(seed)
             wind = RecordedWind(self.gust(dt=self.period, avg_wind=np.zeros(3), sig_wind=WIND_SIG,
                                           altitude=WIND_ALTITUDE))
-        run = qr.fly(qp, make(), traj, dur, self.period, initial_state=init, aero=True, wind=wind, seed=seed)
+        ctrl = make()
+        run = qr.fly(qp, ctrl, traj, dur, self.period, initial_state=init, aero=True, wind=wind, seed=seed)
         if wind is not None and wind.samples:
             self.wind_rms.append(np.sqrt(np.mean(np.array(wind.samples) ** 2, axis=0)))
         self.flights += 1
         self.seconds += time.perf_counter() - c0
-        return metrics(run, self.tol)
+        m = metrics(run, self.tol)
+        m["plans"] = ctrl.rejoin_plans if getattr(ctrl, "rejoin", None) is not None else None
+        return m
+
+
+TUNED = "law, tuned gains + observers"
+REJOIN = "law, tuned gains + observers + rejoin"
+SE3 = "SE3Control, RotorPy defaults"
 
 
 def controllers(qp, period: float, tuned: Mapping[str, Any], observer: Tuple[Any, Any]) -> Dict[str, Callable[[], Any]]:
     from rotorpy.controllers.quadrotor_control import SE3Control
 
     return {
-        "law, tuned gains + observers": lambda: qr.QuadtrackController(qp, period, gains=tuned,
-                                                                        disturbance_observer=observer),
+        TUNED: lambda: qr.QuadtrackController(qp, period, gains=tuned, disturbance_observer=observer),
         "law, paper gains + observers": lambda: qr.QuadtrackController(qp, period),
         "law, paper gains alone": lambda: qr.QuadtrackController(qp, period, disturbance_observer=None,
                                                                   linear_drag=None),
-        "SE3Control, RotorPy defaults": lambda: SE3Control(qp),
+        SE3: lambda: SE3Control(qp),
     }
+
+
+def upset_controllers(qp, period: float, tuned: Mapping[str, Any], observer: Tuple[Any, Any]) -> Dict[str, Callable[[], Any]]:
+    """Flown on the upsets only: the tuned law behind the rejoin reference (module docs). On the
+    trajectories, started on the reference, it would never plan (engage 1 m) and fly as the
+    tuned law, bit for bit."""
+    accel = qr.rejoin_accel(qp)
+    return {REJOIN: lambda: qr.QuadtrackController(qp, period, gains=tuned, disturbance_observer=observer,
+                                                   rejoin={"accel": accel})}
 
 
 def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequence[str], candidates: int,
@@ -418,6 +435,8 @@ def row_of(controller: str, case: str, ms: Sequence[Mapping[str, Any]]) -> str:
         m = ms[0]
         rms = fmt(m["rms"])
         status = "finished" if m["finished"] else "**diverged**"
+        if m.get("plans") is not None:
+            status += f" ({m['plans']} plan{'' if m['plans'] == 1 else 's'})"
         rec = fmt(m["recover"], " s")
     else:
         r = [m["rms"] for m in ms]
@@ -483,14 +502,15 @@ def main(argv=None) -> int:
             log(f"{name}: gain search")
             tuned, observer, how, reuse = search_gains(bench, qp, name, a.trajectories, upsets, a.candidates, a.search_seed, log)
         ctrls = controllers(qp, a.period, tuned, observer)
+        upset_ctrls = upset_controllers(qp, a.period, tuned, observer) if upsets else {}
         results: Dict[Tuple[str, str, Optional[int]], Dict[str, Any]] = {}
-        for ctrl, make in ctrls.items():
-            for case in list(a.trajectories) + upsets:
+        for ctrl, make in {**ctrls, **upset_ctrls}.items():
+            for case in (upsets if ctrl in upset_ctrls else list(a.trajectories) + upsets):
                 seeds: List[Optional[int]] = [None]
                 if case in a.trajectories:
                     seeds += list(range(a.seeds))
                 for s in seeds:
-                    if ctrl.startswith("law, tuned") and (case, s) in reuse:
+                    if ctrl == TUNED and (case, s) in reuse:
                         results[(ctrl, case, s)] = reuse[(case, s)]
                     else:
                         results[(ctrl, case, s)] = bench.fly(qp, make, (case, s))
@@ -500,7 +520,8 @@ def main(argv=None) -> int:
                  "", HEADER]
         for case in list(a.trajectories) + upsets:
             calm, windy = case_label(case, a.seeds)
-            for ctrl in ctrls:
+            order = list(ctrls) if case in a.trajectories else [TUNED, *upset_ctrls, *list(ctrls)[1:]]
+            for ctrl in order:
                 lines.append(row_of(ctrl, calm, [results[(ctrl, case, None)]]))
             if case in a.trajectories and a.seeds:
                 for ctrl in ctrls:
@@ -510,12 +531,21 @@ def main(argv=None) -> int:
             for seeds, label in (([None], "no wind"), (list(range(a.seeds)), "wind")):
                 if not seeds:
                     continue
-                law = float(np.mean([results[("law, tuned gains + observers", case, s)]["rms"] for s in seeds]))
-                se3 = float(np.mean([results[("SE3Control, RotorPy defaults", case, s)]["rms"] for s in seeds]))
+                law = float(np.mean([results[(TUNED, case, s)]["rms"] for s in seeds]))
+                se3 = float(np.mean([results[(SE3, case, s)]["rms"] for s in seeds]))
                 ratio = law / se3
                 met = "met" if ratio <= 0.5 else "**missed**"
                 lines.append(f"- {case}, {label}: {law:.3g} / {se3:.3g} m = {ratio:.3g} x: {met}")
                 verdicts.append((name, case, label, ratio))
+        if upsets:
+            lines += ["", "Upsets (target: no diverged run; time to recover, largest excursion):", ""]
+            for case in upsets:
+                parts = []
+                for ctrl, short in ((TUNED, "tuned law"), (REJOIN, "with rejoin"), (SE3, "SE3Control")):
+                    m = results[(ctrl, case, None)]
+                    parts.append(f"{short} {fmt(m['recover'], ' s')}, {fmt(m['excursion'])} m, "
+                                 f"{'finished' if m['finished'] else '**diverged**'}")
+                lines.append(f"- {case_label(case, a.seeds)[0].split(',')[0]}: " + "; ".join(parts))
         if name not in given:
             lines += ["", "<details><summary>gain search</summary>", ""] + [f"- {h}" for h in how] + ["", "</details>"]
         sections.append("\n".join(lines))
@@ -526,8 +556,9 @@ def main(argv=None) -> int:
         f"{1 / a.period:g} Hz, RotorPy's aerodynamics, motor lag and rotor-speed limits on. Time to recover: "
         f"the first time after which the position error stays below {a.recover_tol:g} m. Largest excursion: "
         f"the largest position error. Diverged: position error above 50 m or a non-finite state. Wind "
-        f"rows: the mean over seeds 0 .. {a.seeds - 1}, the RMS error as mean (min - max). Upsets without "
-        "the rejoin reference (the script does not fly it yet).",
+        f"rows: the mean over seeds 0 .. {a.seeds - 1}, the RMS error as mean (min - max). Upsets also with "
+        "the tuned law behind the rejoin reference (accel 0.8 min(g, 4 f_max / m - g), the planner's "
+        "other defaults; its plans in the run column).",
     ]
     if wind is not None:
         head.append(f"Dryden gust actually flown (RMS per axis, mean over the wind runs): "

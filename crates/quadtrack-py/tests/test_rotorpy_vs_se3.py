@@ -73,3 +73,15 @@ def test_domain_check_agrees_with_check_gains_on_known_gains():
     bad = vs.isotropic({**vs.KNOWN_GOOD, "K2": 2.0})
     ok, what = vs.check_domain(qp, bad, checks, 15.0)
     assert not ok and "Omega_3" in what
+
+
+def test_upset_rows_name_the_rejoin_plans():
+    """A run of the law behind the rejoin reference says how many plans it made; other runs do not."""
+    m = vs.metrics(run_of([0.5, 0.05, 0.01]), tol=0.1)
+    assert vs.row_of(vs.TUNED, "roll", [{**m, "plans": None}]).endswith("| 25.0 % | finished |")
+    assert vs.row_of(vs.REJOIN, "roll", [{**m, "plans": 2}]).endswith("| 25.0 % | finished (2 plans) |")
+    assert vs.row_of(vs.REJOIN, "roll", [{**m, "plans": 1}]).endswith("finished (1 plan) |")
+    # The rejoin controller's accel is the scenarios' rule at hover (quadtrack.rotorpy.rejoin_accel).
+    qp = vs.vehicle("crazyflie")
+    c = vs.upset_controllers(qp, 0.01, vs.isotropic(vs.KNOWN_GOOD), vs.DEFAULT_OBSERVER)[vs.REJOIN]()
+    assert c.rejoin == {"accel": vs.qr.rejoin_accel(qp)} and c.rejoin_plans == 0
