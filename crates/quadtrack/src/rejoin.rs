@@ -72,23 +72,62 @@ pub const H0_DD: f64 = 9.371_976_22;
 /// sup over [0, 1] of |h1''| (6.14540466392..., rounded up).
 pub const H1_DD: f64 = 6.145_404_67;
 
-/// Value and derivatives 1..4 (in s) of the polynomial with coefficients `c` (ascending) at `s`.
-fn derivs<const N: usize>(c: &[f64; N], s: f64) -> [f64; 5] {
+/// Value and derivatives 1..4 (in s) of the polynomial with coefficients `c` (ascending) at `s`
+/// (a `const fn`, so that [`GRID_DD`] is computed at compile time with the same operations).
+const fn derivs<const N: usize>(c: &[f64; N], s: f64) -> [f64; 5] {
     let mut out = [0.0; 5];
-    for (k, o) in out.iter_mut().enumerate() {
+    let mut k = 0;
+    while k < 5 {
         // Horner on the k-th derivative's coefficients c_i i! / (i - k)!.
         let mut acc = 0.0;
-        for i in (k..N).rev() {
+        let mut i = N;
+        while i > k {
+            i -= 1;
             let mut f = 1.0;
-            for j in 0..k {
+            let mut j = 0;
+            while j < k {
                 f *= (i - j) as f64;
+                j += 1;
             }
             acc = acc * s + c[i] * f;
         }
-        *o = acc;
+        out[k] = acc;
+        k += 1;
     }
     out
 }
+
+/// The coefficients of the derivatives 0..4 of the polynomial `c`: row k holds c_i i! / (i - k)!
+/// (zero for i < k), the products [`derivs`] forms, computed here once, at compile time.
+const fn deriv_table<const N: usize>(c: &[f64; N]) -> [[f64; N]; 5] {
+    let mut t = [[0.0; N]; 5];
+    let mut k = 0;
+    while k < 5 {
+        let mut i = k;
+        while i < N {
+            let mut f = 1.0;
+            let mut j = 0;
+            while j < k {
+                f *= (i - j) as f64;
+                j += 1;
+            }
+            t[k][i] = c[i] * f;
+            i += 1;
+        }
+        k += 1;
+    }
+    t
+}
+
+/// [`derivs`] from a [`deriv_table`]: the same Horner steps on the same coefficients, so the same
+/// bits, without forming the coefficients again at every call.
+fn derivs_of<const N: usize>(t: &[[f64; N]; 5], s: f64) -> [f64; 5] {
+    core::array::from_fn(|k| t[k][k..].iter().rev().fold(0.0, |acc, &c| acc * s + c))
+}
+
+const H0_T: [[f64; 10]; 5] = deriv_table(&H0);
+const H1_T: [[f64; 10]; 5] = deriv_table(&H1);
+const G0_T: [[f64; 6]; 5] = deriv_table(&G0);
 
 fn norm3(v: &[f64; 3]) -> f64 {
     ComplexField::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -180,15 +219,40 @@ const H1_DDD: f64 = 39.86;
 /// largest |e0 h0''(s) + t e1 h1''(s)| / t^2 on GRID + 1 points s = k / GRID, plus what it can
 /// grow between them, half a spacing times the bound (|e0| H0_DDD + t |e1| H1_DDD) / t^2 of its
 /// derivative in s. A certificate, not an estimate.
+///
+/// Squared, with the offsets' dot products formed once: |e0 a + t e1 b|^2 = a^2 |e0|^2 +
+/// 2 a b t (e0 . e1) + b^2 t^2 |e1|^2 <= ((accel - slack) t^2)^2, plus 8 ulp of the terms' sum for
+/// the expansion's rounding, so that the test needs no square root or division per point (on an
+/// FPU without double precision each is a software routine: `benches/cortex-m/run`).
 fn accel_within(e0: &[f64; 3], e1: &[f64; 3], t: f64, accel: f64) -> bool {
-    let slack = (norm3(e0) * H0_DDD + t * norm3(e1) * H1_DDD) / (t * t) * 0.5 / GRID as f64;
-    (0..=GRID).all(|k| {
-        let s = k as f64 / GRID as f64;
-        let (a, b) = (derivs(&H0, s)[2], derivs(&H1, s)[2]);
-        let e: [f64; 3] = core::array::from_fn(|i| (e0[i] * a + t * e1[i] * b) / (t * t));
-        norm3(&e) + slack <= accel
+    let (n0, n1) = (norm3(e0), norm3(e1));
+    let slack = (n0 * H0_DDD + t * n1 * H1_DDD) / (t * t) * 0.5 / GRID as f64;
+    let room = (accel - slack) * t * t;
+    if room.is_nan() || room < 0.0 {
+        return false;
+    }
+    let room2 = room * room;
+    let (p00, p11) = (n0 * n0, t * t * n1 * n1);
+    let p01 = 2.0 * t * (e0[0] * e1[0] + e0[1] * e1[1] + e0[2] * e1[2]);
+    GRID_DD.iter().all(|&[a, b]| {
+        let (aa, bb) = (a * a * p00, b * b * p11);
+        aa + a * b * p01 + bb + 8.0 * f64::EPSILON * (aa + bb) <= room2
     })
 }
+
+/// h0''(s) and h1''(s) at the GRID + 1 points s = k / GRID of [`accel_within`], computed once,
+/// at compile time (4 KiB of read-only data): a plan's bisection evaluates them for every trial
+/// duration, and on an FPU without double precision each evaluation is software arithmetic.
+const GRID_DD: [[f64; 2]; GRID + 1] = {
+    let mut g = [[0.0; 2]; GRID + 1];
+    let mut k = 0;
+    while k <= GRID {
+        let s = k as f64 / GRID as f64;
+        g[k] = [derivs(&H0, s)[2], derivs(&H1, s)[2]];
+        k += 1;
+    }
+    g
+};
 
 /// One plan: the offset from the user's reference that starts at the vehicle and dies out.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,7 +328,11 @@ impl Plan {
             return ([[0.0; 3]; 5], [0.0; 3]);
         }
         let s = ((t - self.t0) / big_t).max(0.0);
-        let (h0, h1, g0) = (derivs(&H0, s), derivs(&H1, s), derivs(&G0, s));
+        let (h0, h1, g0) = (
+            derivs_of(&H0_T, s),
+            derivs_of(&H1_T, s),
+            derivs_of(&G0_T, s),
+        );
         let mut e = [[0.0; 3]; 5];
         let mut scale = 1.0;
         for (k, ek) in e.iter_mut().enumerate() {
@@ -561,6 +629,16 @@ mod tests {
         // h0''' peaks at s = 0 (78.75 exactly); h1''' inside (39.8596 from the sample).
         assert!(m[2] <= H0_DDD && H0_DDD - m[2] < 1e-9, "{}", m[2]);
         assert!(m[3] <= H1_DDD && H1_DDD - m[3] < 1e-3, "{}", m[3]);
+    }
+
+    #[test]
+    fn the_compile_time_grid_is_the_run_time_evaluation_bit_for_bit() {
+        for (k, &[a, b]) in GRID_DD.iter().enumerate() {
+            // black_box: evaluated at run time, not folded by the compiler.
+            let s = core::hint::black_box(k as f64) / GRID as f64;
+            assert_eq!(a.to_bits(), derivs(&H0, s)[2].to_bits(), "h0'' at {k}");
+            assert_eq!(b.to_bits(), derivs(&H1, s)[2].to_bits(), "h1'' at {k}");
+        }
     }
 
     #[test]
