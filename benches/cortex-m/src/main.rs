@@ -18,6 +18,8 @@
 //! built for the point's parameters and stepped once directly (the observers start), and the
 //! measured step is the second one, through the wrapper (the steady-state path). The run script
 //! tells the two configurations apart by the order of the calls (all state-feedback steps first).
+//! Last, the rejoin planner's calls (`rejoin_calls`: two plans and the plan applied), counted the
+//! same way from `qt_rejoin_plan` and `qt_rejoin_apply`.
 #![no_std]
 #![no_main]
 
@@ -31,6 +33,7 @@ type S = f32;
 type S = f64;
 
 use quadtrack::flight::{FlightController, Measurement, Status, Step};
+use quadtrack::rejoin::Plan;
 use quadtrack::Params;
 // The step's output, its flat size and the sizes of its inputs (the law's layout).
 use quadtrack_generated::exact::step::{StepOutput, N_FLAT_OUTPUTS as N_OUT};
@@ -67,6 +70,49 @@ pub fn qt_flight_step(
     r: &[S; R_SIZE],
 ) -> Step<S> {
     ctl.step(meas, r)
+}
+
+/// One rejoin plan ([`quadtrack::rejoin::Plan::new`]: the duration's bound and its bisection,
+/// in f64 on both targets, so in software double on the M4F), onto the user's sample `user` at
+/// t0 = 0, with the tuned scenarios' bound for a 1 kg vehicle of 5 N rotors (0.8 g).
+#[no_mangle]
+#[inline(never)]
+pub fn qt_rejoin_plan(eta1: &[f64; 3], v1: &[f64; 3], user: &[f64; R_SIZE]) -> Plan {
+    Plan::new(0.0, eta1, v1, 0.0, user, 0.8 * 9.81, 2.0)
+}
+
+/// The reference in force at `t` while `plan` runs ([`Plan::apply`]): what every control period
+/// adds while a plan is in force.
+#[no_mangle]
+#[inline(never)]
+pub fn qt_rejoin_apply(plan: &Plan, t: f64, user: &[f64; R_SIZE]) -> [f64; R_SIZE] {
+    plan.apply(t, user)
+}
+
+/// The rejoin planner's counted calls (`benches/cortex-m/run`, third table): two plans (20 m off
+/// at rest; 100 m off at 45 m/s, the PX4 quad's slowest sweep start after its flip) and the plan
+/// applied at four instants of the second. Prints the durations (the host's are in the run's
+/// docs) and returns the sum of the applied references (kept, so nothing is optimised away).
+fn rejoin_calls() -> f64 {
+    let user = core::hint::black_box([0.0_f64; R_SIZE]);
+    let starts = [
+        ([12.0, -12.0, 10.0], [0.0; 3]),
+        ([30.0, 40.0, -86.0], [0.0, 10.0, -43.9]),
+    ];
+    let mut kept = 0.0;
+    for (eta1, v1) in starts {
+        let plan = qt_rejoin_plan(
+            &core::hint::black_box(eta1),
+            &core::hint::black_box(v1),
+            &user,
+        );
+        hprintln!("rejoin plan: T = {} s", plan.duration);
+        for k in 0..4 {
+            let t = plan.duration * f64::from(k) / 4.0;
+            kept += qt_rejoin_apply(&plan, core::hint::black_box(t), &user)[0];
+        }
+    }
+    kept
 }
 
 #[path = "../../common/flight_options.rs"]
@@ -375,7 +421,12 @@ fn main() -> ! {
             debug::exit(debug::EXIT_FAILURE);
         }
     }
-    hprintln!("points: {}", golden::N_POINTS);
+    let kept = rejoin_calls();
+    hprintln!(
+        "points: {} (rejoin references kept: {})",
+        golden::N_POINTS,
+        kept
+    );
     debug::exit(if bad == 0 {
         debug::EXIT_SUCCESS
     } else {

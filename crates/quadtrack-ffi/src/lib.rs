@@ -147,6 +147,8 @@ pub struct QtOptions {
     /// `rejoin_engage` from the reference it plans a smooth reference from the vehicle back onto
     /// the caller's (C4 at the join, its acceleration within `rejoin_accel`), which the law tracks.
     /// The planner's clock is the sample count times `period`, from 0 at the first `qt_step`.
+    /// It computes in double precision: on an FPU without it (Cortex-M4F) a step that plans takes
+    /// milliseconds (BENCHMARKS.md, "The rejoin planner on a flight computer").
     pub rejoin: u32,
     /// Plan when the vehicle is further than this from the reference (m), > 0.
     pub rejoin_engage: f64,
