@@ -27,9 +27,7 @@ use core::ffi::c_void;
 use core::mem::{align_of, size_of};
 
 use quadtrack::allocation::RotorGeometry;
-use quadtrack::flight::{
-    Command, Fallback, FlightController, Measurement, Options, Real, Status, Step,
-};
+use quadtrack::flight::{Command, Fallback, Measurement, Options, Real, Status, Step};
 use quadtrack::layout::{p, r, x};
 use quadtrack::rejoin::{accel_budget, RejoinConfig, RejoinFlight};
 use quadtrack::{Error, Params, Variant};
@@ -211,30 +209,11 @@ pub struct QtCommandF32 {
     pub plans: u32,
 }
 
-/// The controller alone, or with the rejoin planner in front.
-enum Flight<S: Real> {
-    Plain(FlightController<S>),
-    Rejoin(RejoinFlight<S>),
-}
-
-impl<S: Real> Flight<S> {
-    /// One step, and (planning, plans) of the rejoin planner.
-    fn step(&mut self, meas: &Measurement<S>, reference: &[S; r::SIZE]) -> (Step<S>, u32, u32) {
-        match self {
-            Flight::Plain(fc) => (fc.step(meas, reference), 0, 0),
-            Flight::Rejoin(rf) => {
-                let s = rf.step(meas, reference);
-                let pl = rf.planner();
-                (s, u32::from(pl.plan().is_some()), pl.plans())
-            }
-        }
-    }
-}
-
+/// The controller, with the rejoin planner in front when `QtOptions::rejoin` is on.
 #[repr(C)]
 struct Storage<S: Real> {
     magic: u64,
-    fc: Flight<S>,
+    fc: RejoinFlight<S>,
 }
 
 const _: () = assert!(size_of::<Storage<f64>>() <= QT_STORAGE_SIZE);
@@ -379,11 +358,8 @@ unsafe fn init<S: Real>(
             core::ptr::read(opts),
         )
     };
-    let pa = Params::from_array(pa);
-    let made = options(&o).and_then(|opts| match rejoin_config(&o) {
-        None => FlightController::<S>::new(&pa, &opts).map(Flight::Plain),
-        Some(c) => RejoinFlight::<S>::new(&pa, &opts, c).map(Flight::Rejoin),
-    });
+    let made = options(&o)
+        .and_then(|opts| RejoinFlight::<S>::new(&Params::from_array(pa), &opts, rejoin_config(&o)));
     let result = match made {
         Ok(fc) => {
             // SAFETY: `st` is non-null, aligned and has room for a Storage<S> (checked above).
@@ -426,7 +402,8 @@ unsafe fn step<S: Real>(
     let meas = Measurement {
         x: unsafe { core::ptr::read(state.cast::<[S; x::SIZE]>()) },
     };
-    Some(st.fc.step(&meas, &rv))
+    let step = st.fc.step(&meas, &rv);
+    Some((step, u32::from(st.fc.plan().is_some()), st.fc.plans()))
 }
 
 fn status(s: Status) -> (QtStatus, QtError) {

@@ -77,7 +77,7 @@ fn a_far_start_flies_bit_for_bit_as_the_runtimes_rejoin_flight() {
     };
     assert_eq!((ok, err), (QtStatus::Ok, QtError::None));
     let (o, c) = runtime_options();
-    let mut twin = RejoinFlight::<f64>::new(&params, &o, c).unwrap();
+    let mut twin = RejoinFlight::<f64>::new(&params, &o, Some(c)).unwrap();
     let (mut s, hover) = start();
     let mut planned_steps = 0;
     for k in 0..5000 {
@@ -96,12 +96,8 @@ fn a_far_start_flies_bit_for_bit_as_the_runtimes_rejoin_flight() {
             "step {k}: {cmd:?} against {:?}",
             want.command
         );
-        assert_eq!(
-            cmd.planning,
-            u32::from(twin.planner().plan().is_some()),
-            "step {k}"
-        );
-        assert_eq!(cmd.plans, twin.planner().plans(), "step {k}");
+        assert_eq!(cmd.planning, u32::from(twin.plan().is_some()), "step {k}");
+        assert_eq!(cmd.plans, twin.plans(), "step {k}");
         planned_steps += cmd.planning as usize;
         advance(&mut s, cmd.f, &cmd.tau, &params);
     }
@@ -109,7 +105,7 @@ fn a_far_start_flies_bit_for_bit_as_the_runtimes_rejoin_flight() {
     // (2,587 samples of 2 ms; bisection shortens it, 2,506 here) and no shorter than min_duration
     // (2 s, 1,000 samples); then the law holds the join (4.0e-4 m off at 10 s).
     let e = ((s[0]).powi(2) + (s[1]).powi(2) + (s[2] - 2.0).powi(2)).sqrt();
-    assert_eq!(twin.planner().plans(), 1);
+    assert_eq!(twin.plans(), 1);
     assert!(
         (1000..=2587).contains(&planned_steps),
         "{planned_steps} planned steps"
@@ -133,7 +129,7 @@ fn single_precision_flies_as_the_runtimes_f32_rejoin_flight() {
     };
     assert_eq!(ok, QtStatus::Ok);
     let (o, c) = runtime_options();
-    let mut twin = RejoinFlight::<f32>::new(&Params::paper(), &o, c).unwrap();
+    let mut twin = RejoinFlight::<f32>::new(&Params::paper(), &o, Some(c)).unwrap();
     let (s, hover) = start();
     let (s, hover) = (s.map(|v| v as f32), hover.map(|v| v as f32));
     for k in 0..50 {

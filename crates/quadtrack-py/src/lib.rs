@@ -605,16 +605,15 @@ impl RotorGeometry {
 // The flight controller
 // ---------------------------------------------------------------------------------------------
 
-/// The controller in its precision, alone or with the rejoin planner in front. The pyclass lives
-/// on Python's heap already, so a variant's unused space is not worth a second allocation and
+/// The controller in its precision, alone or with the rejoin planner in front
+/// (`quadtrack::rejoin::RejoinFlight`, whose planner is optional). The pyclass lives on Python's
+/// heap already, so the f32 variant's unused space is not worth a second allocation and
 /// indirection per step.
 #[derive(Clone)]
 #[allow(clippy::large_enum_variant)]
 enum Inner {
-    F64(flight::FlightController<f64>),
-    F32(flight::FlightController<f32>),
-    Rejoin64(rejoin::RejoinFlight<f64>),
-    Rejoin32(rejoin::RejoinFlight<f32>),
+    F64(rejoin::RejoinFlight<f64>),
+    F32(rejoin::RejoinFlight<f32>),
 }
 
 /// A diagonal gain or a 3-vector: one number for every axis, or three.
@@ -873,21 +872,13 @@ impl FlightController {
             }
         };
         let p = &params.inner;
-        let inner = match (
-            parse_precision(precision)?,
-            rejoin.map(rejoin_config).transpose()?,
-        ) {
-            (Precision::F64, None) => {
-                Inner::F64(flight::FlightController::new(p, &o).map_err(|e| option_error(&e))?)
+        let c = rejoin.map(rejoin_config).transpose()?;
+        let inner = match parse_precision(precision)? {
+            Precision::F64 => {
+                Inner::F64(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
             }
-            (Precision::F32, None) => {
-                Inner::F32(flight::FlightController::new(p, &o).map_err(|e| option_error(&e))?)
-            }
-            (Precision::F64, Some(c)) => {
-                Inner::Rejoin64(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
-            }
-            (Precision::F32, Some(c)) => {
-                Inner::Rejoin32(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
+            Precision::F32 => {
+                Inner::F32(rejoin::RejoinFlight::new(p, &o, c).map_err(|e| option_error(&e))?)
             }
         };
         Ok(FlightController { inner, period })
@@ -915,14 +906,6 @@ impl FlightController {
                 let (m, r) = inputs::<f32>(x, r)?;
                 to_step(c.step(&m, &r))
             }
-            Inner::Rejoin64(c) => {
-                let (m, r) = inputs::<f64>(x, r)?;
-                to_step(c.step(&m, &r))
-            }
-            Inner::Rejoin32(c) => {
-                let (m, r) = inputs::<f32>(x, r)?;
-                to_step(c.step(&m, &r))
-            }
         })
     }
 
@@ -930,9 +913,8 @@ impl FlightController {
     #[getter]
     fn rejoin_plans(&self) -> u32 {
         match &self.inner {
-            Inner::Rejoin64(c) => c.planner().plans(),
-            Inner::Rejoin32(c) => c.planner().plans(),
-            _ => 0,
+            Inner::F64(c) => c.plans(),
+            Inner::F32(c) => c.plans(),
         }
     }
 
@@ -974,17 +956,9 @@ impl FlightController {
         match &mut self.inner {
             Inner::F64(c) => {
                 let (p, n) = pair::<f64>(x_prev, x_next)?;
-                c.refine_last_period(&p, &n, applied);
-            }
-            Inner::F32(c) => {
-                let (p, n) = pair::<f32>(x_prev, x_next)?;
-                c.refine_last_period(&p, &n, applied32);
-            }
-            Inner::Rejoin64(c) => {
-                let (p, n) = pair::<f64>(x_prev, x_next)?;
                 c.controller_mut().refine_last_period(&p, &n, applied);
             }
-            Inner::Rejoin32(c) => {
+            Inner::F32(c) => {
                 let (p, n) = pair::<f32>(x_prev, x_next)?;
                 c.controller_mut().refine_last_period(&p, &n, applied32);
             }
@@ -997,18 +971,14 @@ impl FlightController {
         match &mut self.inner {
             Inner::F64(c) => c.reset(),
             Inner::F32(c) => c.reset(),
-            Inner::Rejoin64(c) => c.reset(),
-            Inner::Rejoin32(c) => c.reset(),
         }
     }
 
     /// eta1_hat of (68) for the next sample.
     fn eta1_hat<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         match &self.inner {
-            Inner::F64(c) => arr(py, &c.eta1_hat()),
-            Inner::F32(c) => arr(py, &widen(c.eta1_hat())),
-            Inner::Rejoin64(c) => arr(py, &c.controller().eta1_hat()),
-            Inner::Rejoin32(c) => arr(py, &widen(c.controller().eta1_hat())),
+            Inner::F64(c) => arr(py, &c.controller().eta1_hat()),
+            Inner::F32(c) => arr(py, &widen(c.controller().eta1_hat())),
         }
     }
 
@@ -1022,8 +992,8 @@ impl FlightController {
     #[getter]
     fn precision(&self) -> &'static str {
         match self.inner {
-            Inner::F64(_) | Inner::Rejoin64(_) => "f64",
-            Inner::F32(_) | Inner::Rejoin32(_) => "f32",
+            Inner::F64(_) => "f64",
+            Inner::F32(_) => "f32",
         }
     }
 }

@@ -72,33 +72,8 @@ pub const H0_DD: f64 = 9.371_976_22;
 /// sup over [0, 1] of |h1''| (6.14540466392..., rounded up).
 pub const H1_DD: f64 = 6.145_404_67;
 
-/// Value and derivatives 1..4 (in s) of the polynomial with coefficients `c` (ascending) at `s`
-/// (a `const fn`, so that [`GRID_DD`] is computed at compile time with the same operations).
-const fn derivs<const N: usize>(c: &[f64; N], s: f64) -> [f64; 5] {
-    let mut out = [0.0; 5];
-    let mut k = 0;
-    while k < 5 {
-        // Horner on the k-th derivative's coefficients c_i i! / (i - k)!.
-        let mut acc = 0.0;
-        let mut i = N;
-        while i > k {
-            i -= 1;
-            let mut f = 1.0;
-            let mut j = 0;
-            while j < k {
-                f *= (i - j) as f64;
-                j += 1;
-            }
-            acc = acc * s + c[i] * f;
-        }
-        out[k] = acc;
-        k += 1;
-    }
-    out
-}
-
 /// The coefficients of the derivatives 0..4 of the polynomial `c`: row k holds c_i i! / (i - k)!
-/// (zero for i < k), the products [`derivs`] forms, computed here once, at compile time.
+/// (zero for i < k), computed once, at compile time, for the basis below.
 const fn deriv_table<const N: usize>(c: &[f64; N]) -> [[f64; N]; 5] {
     let mut t = [[0.0; N]; 5];
     let mut k = 0;
@@ -119,10 +94,29 @@ const fn deriv_table<const N: usize>(c: &[f64; N]) -> [[f64; N]; 5] {
     t
 }
 
-/// [`derivs`] from a [`deriv_table`]: the same Horner steps on the same coefficients, so the same
-/// bits, without forming the coefficients again at every call.
-fn derivs_of<const N: usize>(t: &[[f64; N]; 5], s: f64) -> [f64; 5] {
-    core::array::from_fn(|k| t[k][k..].iter().rev().fold(0.0, |acc, &c| acc * s + c))
+/// Value and derivatives 1..4 (in s) at `s` of the polynomial whose [`deriv_table`] is `t`:
+/// Horner on each row (a `const fn`, so that [`GRID_DD`] is computed at compile time with the
+/// same operations as at run time).
+const fn derivs_of<const N: usize>(t: &[[f64; N]; 5], s: f64) -> [f64; 5] {
+    let mut out = [0.0; 5];
+    let mut k = 0;
+    while k < 5 {
+        let mut acc = 0.0;
+        let mut i = N;
+        while i > k {
+            i -= 1;
+            acc = acc * s + t[k][i];
+        }
+        out[k] = acc;
+        k += 1;
+    }
+    out
+}
+
+/// Value and derivatives 1..4 (in s) of the polynomial with coefficients `c` (ascending) at `s`.
+#[cfg(test)]
+fn derivs<const N: usize>(c: &[f64; N], s: f64) -> [f64; 5] {
+    derivs_of(&deriv_table(c), s)
 }
 
 const H0_T: [[f64; 10]; 5] = deriv_table(&H0);
@@ -248,7 +242,7 @@ const GRID_DD: [[f64; 2]; GRID + 1] = {
     let mut k = 0;
     while k <= GRID {
         let s = k as f64 / GRID as f64;
-        g[k] = [derivs(&H0, s)[2], derivs(&H1, s)[2]];
+        g[k] = [derivs_of(&H0_T, s)[2], derivs_of(&H1_T, s)[2]];
         k += 1;
     }
     g
@@ -505,11 +499,12 @@ pub fn yaw_of(q: &[f64; 4]) -> f64 {
     )
 }
 
-/// [`FlightController`] with the rejoin reference in front (module docs, "In a flight loop").
+/// [`FlightController`] with the rejoin reference in front (module docs, "In a flight loop"), or
+/// alone (no planner): one type for a binding to hold whether or not the option is on.
 #[derive(Clone, Debug)]
 pub struct RejoinFlight<S: Real> {
     controller: FlightController<S>,
-    planner: Rejoin,
+    planner: Option<Rejoin>,
     period: f64,
     samples: u64,
     observed: bool,
@@ -517,14 +512,19 @@ pub struct RejoinFlight<S: Real> {
 }
 
 impl<S: Real> RejoinFlight<S> {
-    /// The controller of `params` and `options` with a planner of `config`.
+    /// The controller of `params` and `options` with a planner of `config`; with `None` the
+    /// controller alone, whose steps are [`FlightController::step`]'s.
     ///
     /// # Errors
     /// As [`FlightController::new`], and [`Error::InvalidOption`] naming a rejoin setting.
-    pub fn new(params: &Params, options: &Options, config: RejoinConfig) -> Result<Self, Error> {
+    pub fn new(
+        params: &Params,
+        options: &Options,
+        config: Option<RejoinConfig>,
+    ) -> Result<Self, Error> {
         Ok(RejoinFlight {
             controller: FlightController::new(params, options)?,
-            planner: Rejoin::new(config)?,
+            planner: config.map(Rejoin::new).transpose()?,
             period: options.period,
             samples: 0,
             observed: options.velocity_observer.is_some(),
@@ -537,6 +537,9 @@ impl<S: Real> RejoinFlight<S> {
     /// plan runs). A measurement or sample that is not finite is passed on unplanned: the
     /// controller reports it and falls back.
     pub fn step(&mut self, meas: &Measurement<S>, user: &[S; r::SIZE]) -> Step<S> {
+        let Some(planner) = self.planner.as_mut() else {
+            return self.controller.step(meas, user);
+        };
         let t = self.samples as f64 * self.period;
         self.samples += 1;
         let u: [f64; r::SIZE] = user.map(|v| v.to_f64());
@@ -555,7 +558,7 @@ impl<S: Real> RejoinFlight<S> {
             .chain(&q)
             .all(|v| v.is_finite());
         let out = if finite {
-            let (_, planned) = self.planner.update_in_force(t, &eta1, &v1, yaw_of(&q), &u);
+            let (_, planned) = planner.update_in_force(t, &eta1, &v1, yaw_of(&q), &u);
             self.controller.step(meas, &planned.map(S::cst))
         } else {
             self.controller.step(meas, user)
@@ -570,9 +573,19 @@ impl<S: Real> RejoinFlight<S> {
         out
     }
 
-    /// The planner (its plan, the plans made).
-    pub fn planner(&self) -> &Rejoin {
-        &self.planner
+    /// The planner (its plan, the plans made), if on.
+    pub fn planner(&self) -> Option<&Rejoin> {
+        self.planner.as_ref()
+    }
+
+    /// The plan in force after the last step, if any.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.planner.as_ref().and_then(Rejoin::plan)
+    }
+
+    /// Plans made so far, replans included (0 without the planner).
+    pub fn plans(&self) -> u32 {
+        self.planner.as_ref().map_or(0, Rejoin::plans)
     }
 
     /// The flight controller.
@@ -589,7 +602,9 @@ impl<S: Real> RejoinFlight<S> {
     /// clock again at t = 0: the next step is sample 0 of a new run.
     pub fn reset(&mut self) {
         self.controller.reset();
-        self.planner.reset();
+        if let Some(p) = &mut self.planner {
+            p.reset();
+        }
         self.samples = 0;
         self.last_v1 = None;
     }

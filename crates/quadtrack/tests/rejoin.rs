@@ -419,13 +419,13 @@ fn rejoin_flight_brings_a_30_m_error_back_where_the_controller_alone_cannot_yet(
         accel: 7.0,
         min_duration: 2.0,
     };
-    let mut with = RejoinFlight::<f64>::new(&tuned(), &opts, cfg).unwrap();
+    let mut with = RejoinFlight::<f64>::new(&tuned(), &opts, Some(cfg)).unwrap();
     let e_with = fly(&mut |s, u| with.step(&Measurement { x: *s }, u).command);
     let mut alone = FlightController::<f64>::new(&tuned(), &opts).unwrap();
     let e_alone = fly(&mut |s, u| alone.step(&Measurement { x: *s }, u).command);
     // 30 m from rest: one plan of T = sqrt(9.372 30 / 7) = 6.3 s, then the law's 0.72 s slowest
     // time constant; alone the far error closes at about 1 m/s (docs/TUNING.md).
-    assert_eq!(with.planner().plans(), 1);
+    assert_eq!(with.plans(), 1);
     assert!(e_with < 1e-3, "with rejoin: {e_with} m at 15 s");
     assert!(e_alone > 5.0, "alone: {e_alone} m at 15 s");
 }
@@ -440,7 +440,8 @@ fn a_refused_measurement_keeps_the_planners_velocity() {
     let mut opts = Options::new(1e-2);
     opts.velocity_observer = Some(([10.0; 3], [25.0; 3]));
     opts.initial_velocity_estimate = Some([1.0, 2.0, 3.0]);
-    let mut fc = RejoinFlight::<f64>::new(&tuned(), &opts, RejoinConfig::with_accel(2.0)).unwrap();
+    let mut fc =
+        RejoinFlight::<f64>::new(&tuned(), &opts, Some(RejoinConfig::with_accel(2.0))).unwrap();
     let hover = [0.0; r::SIZE];
     let level = |eta1: [f64; 3]| Measurement::new(eta1, [0.0; 3], [1.0, 0.0, 0.0, 0.0], [0.0; 3]);
     // On the reference: no plan; the law uses v1_hat = the initial estimate.
@@ -450,6 +451,6 @@ fn a_refused_measurement_keeps_the_planners_velocity() {
     assert!(matches!(refused.status, Status::Fallback(_)));
     // 20 m off: a plan from the last usable velocity (the reference is at rest: e1 = v1).
     fc.step(&level([20.0, 0.0, 0.0]), &hover);
-    let plan = fc.planner().plan().expect("a plan 20 m off");
+    let plan = fc.plan().expect("a plan 20 m off");
     assert_eq!(plan.e1, [1.0, 2.0, 3.0]);
 }
