@@ -120,10 +120,9 @@ fn main() {
         SYMFORCE_CPP,
         SYMFORCE_WRAPPER,
         LAYOUT_H,
+        "memory.x",
+        "build.rs",
     ] {
-        println!("cargo:rerun-if-changed={f}");
-    }
-    for f in ["memory.x", "build.rs"] {
         println!("cargo:rerun-if-changed={f}");
     }
     println!("cargo:rerun-if-env-changed=QUADTRACK_EIGEN_INCLUDE");
@@ -209,8 +208,4 @@ fn main() {
     println!("cargo:rustc-link-search=native={}", dir.display());
     println!("cargo:rustc-link-lib=static=m");
     println!("cargo:rustc-link-lib=static=c");
-    println!(
-        "cargo:rustc-env=QT_CFLAGS=-O3 -fno-math-errno {}",
-        flags.join(" ")
-    );
 }

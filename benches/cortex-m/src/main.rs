@@ -91,8 +91,8 @@ pub fn qt_rejoin_apply(plan: &Plan, t: f64, user: &[f64; R_SIZE]) -> [f64; R_SIZ
 
 /// The rejoin planner's counted calls (`benches/cortex-m/run`, third table): two plans (20 m off
 /// at rest; 100 m off at 45 m/s, the PX4 quad's slowest sweep start after its flip) and the plan
-/// applied at four instants of the second. Prints the durations (the host's are in the run's
-/// docs) and returns the sum of the applied references (kept, so nothing is optimised away).
+/// applied at four instants of the second. Prints the durations and returns the sum of the
+/// applied references (kept, so nothing is optimised away).
 fn rejoin_calls() -> f64 {
     let user = core::hint::black_box([0.0_f64; R_SIZE]);
     let starts = [
