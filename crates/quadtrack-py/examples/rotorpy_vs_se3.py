@@ -271,7 +271,7 @@ def metrics(run: Mapping[str, Any], tol: float) -> Dict[str, Any]:
     else:
         recover = 0.0 if not len(above) else float(t[above[-1] + 1])
     return {
-        "rms": float(np.sqrt(np.mean(err**2))),
+        "rms": qr.rms(run, 0.0),
         "final": float(err[-1]),
         "recover": recover,
         "excursion": float(np.max(err)),
@@ -315,8 +315,7 @@ class Bench:
             traj, init, dur = trajectory(name), None, self.duration
         else:
             traj, init, dur = hover(), upset_state(name), self.upset_duration
-        if seed is not None:
-            np.random.seed(seed)
+        if seed is not None:  # qr.fly seeds NumPy's generator with it before the first draw
             wind = RecordedWind(self.gust(dt=self.period, avg_wind=np.zeros(3), sig_wind=WIND_SIG,
                                           altitude=WIND_ALTITUDE))
         ctrl = make()
@@ -367,7 +366,8 @@ def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequ
     no-wind runs of the chosen candidate (reused by the tables)."""
     rng = np.random.default_rng(seed)
     box = gain_box(qp)
-    pool = [(dict(qr.PAPER_GAINS), DEFAULT_OBSERVER), (isotropic(KNOWN_GOOD), DEFAULT_OBSERVER)]
+    # (gains, observers, the domain check's text: None until checked)
+    pool = [(dict(qr.PAPER_GAINS), DEFAULT_OBSERVER, None), (isotropic(KNOWN_GOOD), DEFAULT_OBSERVER, None)]
     drawn, rejected = 0, []
     horizon = bench.duration
     checks = [trajectory(t) for t in trajs] + [hover()]
@@ -377,7 +377,7 @@ def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequ
         obs = tuple(float(math.exp(rng.uniform(math.log(lo), math.log(hi)))) for lo, hi in OBSERVER_BOX.values())
         ok, what = check_domain(qp, g, checks, horizon)
         if ok:
-            pool.append((g, obs))
+            pool.append((g, obs, what))
         else:
             rejected.append(f"{gains_text(g)}: {what}")
     lines = ["box: " + ", ".join(f"{k} in [{lo:.3g}, {hi:.3g}]" for k, (lo, hi) in {**box, **OBSERVER_BOX}.items())
@@ -396,8 +396,10 @@ def search_gains(bench: Bench, qp, name: str, trajs: Sequence[str], upsets: Sequ
         lines.append(line)
         log(f"  {name}: {line}")
 
-    for i, (g, obs) in enumerate(pool):
-        ok, what = check_domain(qp, g, checks, horizon)
+    for i, (g, obs, what) in enumerate(pool):
+        ok = what is not None  # a draw is in the pool only inside the domain
+        if not ok:
+            ok, what = check_domain(qp, g, checks, horizon)
         if not ok:
             lines.append(f"candidate {i} ({gains_text(g, obs)}): outside the domain, {what}")
             continue

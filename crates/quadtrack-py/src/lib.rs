@@ -657,29 +657,26 @@ fn rejoin_config(d: &Bound<'_, PyDict>) -> PyResult<rejoin::RejoinConfig> {
             )));
         }
     }
-    let accel: f64 =
-        match d.get_item("accel")? {
-            Some(v) => v
-                .extract()
-                .map_err(|_| PyTypeError::new_err("rejoin.accel: expected a number"))?,
-            None => return Err(PyValueError::new_err(
-                "rejoin.accel is required (the bound on the planned offset's acceleration, m/s^2)",
-            )),
-        };
-    let dflt = rejoin::RejoinConfig::with_accel(accel);
-    let get = |name: &str, default: f64| -> PyResult<f64> {
-        match d.get_item(name)? {
-            Some(v) => v
-                .extract::<f64>()
-                .map_err(|_| PyTypeError::new_err(format!("rejoin.{name}: expected a number"))),
-            None => Ok(default),
-        }
+    // A setting's value, if given; a non-number names the setting.
+    let get = |name: &str| -> PyResult<Option<f64>> {
+        d.get_item(name)?
+            .map(|v| {
+                v.extract::<f64>()
+                    .map_err(|_| PyTypeError::new_err(format!("rejoin.{name}: expected a number")))
+            })
+            .transpose()
     };
+    let accel = get("accel")?.ok_or_else(|| {
+        PyValueError::new_err(
+            "rejoin.accel is required (the bound on the planned offset's acceleration, m/s^2)",
+        )
+    })?;
+    let dflt = rejoin::RejoinConfig::with_accel(accel);
     let c = rejoin::RejoinConfig {
-        engage: get("engage", dflt.engage)?,
-        replan: get("replan", dflt.replan)?,
-        hold: get("hold", dflt.hold)?,
-        min_duration: get("min_duration", dflt.min_duration)?,
+        engage: get("engage")?.unwrap_or(dflt.engage),
+        replan: get("replan")?.unwrap_or(dflt.replan),
+        hold: get("hold")?.unwrap_or(dflt.hold),
+        min_duration: get("min_duration")?.unwrap_or(dflt.min_duration),
         ..dflt
     };
     c.validate().map_err(|e| option_error(&e))?;
