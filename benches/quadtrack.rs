@@ -64,7 +64,7 @@ use wide::{f64x4, f64x8};
 
 #[path = "../tests/common/mod.rs"]
 mod helpers;
-use helpers::{independent_inputs, rel_inf, Fd, IndependentInputs, P, R, X};
+use helpers::{independent_inputs, rel_inf, Fd, IndependentInputs, F32_TOL, P, R, X};
 
 #[derive(Clone, Copy)]
 struct Point {
@@ -1159,7 +1159,7 @@ fn peer_groups() -> Vec<(&'static str, Vec<(&'static str, PeerFn)>)> {
 }
 
 /// Before timing: the peer's C++ and Rust compute the generated step (f64: within 1e-12,
-/// tests/symforce.rs's tolerance; f32: within tests/f32.rs's 5e-5 of the f64 step).
+/// tests/symforce.rs's tolerance; f32: within the tests' F32_TOL of the f64 step).
 fn check_peers(pts: &[Point]) {
     use quadtrack_peer_symforce::{cpp, rust_patched as rsp};
     type F64 = fn(&X, &R, &P, &Fd) -> [f64; exact::step::N_FLAT_OUTPUTS];
@@ -1211,7 +1211,7 @@ fn check_peers(pts: &[Point]) {
         "SymForce f64 disagrees: {worst:?}"
     );
     assert!(
-        worst[3..].iter().all(|w| *w <= 5e-5),
+        worst[3..].iter().all(|w| *w <= F32_TOL),
         "SymForce f32 disagrees: {worst:?}"
     );
 }

@@ -9,13 +9,6 @@ mod common;
 use common::*;
 use quadtrack_generated::exact::step;
 
-/// Tolerance of |f32 - f64|_inf / max(|f64|_inf, 1) per output: the inputs are rounded to f32
-/// (6e-8 relative) and the law amplifies input and rounding errors by its condition numbers;
-/// alpha_omega_dot, which carries second derivatives of the saturations divided by Delta^2,
-/// det G1 and Omega_3, reaches about 4e-6 at the golden points, as CasADi's own C in f32 does on
-/// the M4F (BENCHMARKS.md, "Cortex-M4F and Cortex-M7"). 5e-5 (the harness's F32_TOL) leaves a factor of about ten.
-const F32_TOL: f64 = 5e-5;
-
 fn to32<const N: usize>(a: &[f64; N]) -> [f32; N] {
     a.map(|v| v as f32)
 }

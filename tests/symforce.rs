@@ -25,6 +25,15 @@ const TOL: f64 = 1e-12;
 
 type StepFn = fn(&X, &R, &P, &Fd) -> [f64; step::N_FLAT_OUTPUTS];
 
+/// A step's flat outputs (export order), by name.
+fn step_outputs(values: Vec<f64>) -> Evaluated {
+    Evaluated {
+        values,
+        names: &step::OUTPUT_NAMES,
+        sizes: &step::OUTPUT_SIZES,
+    }
+}
+
 /// The worst relative error of every output of `f`'s step over the golden points, against CasADi's
 /// golden `exact/step`: (output name, worst error, point id), one entry per output.
 fn step_errors(f: StepFn) -> Vec<(&'static str, f64, String)> {
@@ -34,20 +43,14 @@ fn step_errors(f: StepFn) -> Vec<(&'static str, f64, String)> {
         .collect();
     for pt in golden()["points"].as_array().unwrap() {
         let (x, r, p, fd) = inputs(pt);
-        let out = f(&x, &r, &p, &fd);
-        let mut off = 0;
-        for (k, (name, size)) in step::OUTPUT_NAMES
-            .iter()
-            .zip(step::OUTPUT_SIZES)
-            .enumerate()
-        {
+        let out = step_outputs(f(&x, &r, &p, &fd).to_vec());
+        for (k, name) in step::OUTPUT_NAMES.iter().enumerate() {
             let want = floats(&pt["outputs"]["exact/step"][*name]);
-            let e = rel_inf(&out[off..off + size], &want);
+            let e = rel_inf(out.get(name), &want);
             if e > worst[k].1 {
                 worst[k].1 = e;
                 worst[k].2 = pt["id"].to_string();
             }
-            off += size;
         }
     }
     worst
@@ -168,13 +171,11 @@ fn symforce_f32_builds_agree_with_casadi_to_f32_accuracy() {
                 &p.map(|v| v as f32),
                 &fd.map(|v| v as f32),
             );
-            let mut off = 0;
-            for (name, size) in step::OUTPUT_NAMES.iter().zip(step::OUTPUT_SIZES) {
-                let a: Vec<f64> = out[off..off + size].iter().map(|&v| f64::from(v)).collect();
-                let e = rel_inf(&a, &floats(&pt["outputs"]["exact/step"][*name]));
-                assert!(e <= 5e-5, "{what} {name}: {e:e} at point {}", pt["id"]);
+            let out = step_outputs(out.iter().map(|&v| f64::from(v)).collect());
+            for name in step::OUTPUT_NAMES {
+                let e = rel_inf(out.get(name), &floats(&pt["outputs"]["exact/step"][name]));
+                assert!(e <= F32_TOL, "{what} {name}: {e:e} at point {}", pt["id"]);
                 worst = worst.max(e);
-                off += size;
             }
         }
         println!("SymForce {what}: worst {worst:e}");

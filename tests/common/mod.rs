@@ -12,6 +12,14 @@ pub type R = [f64; layout::r::SIZE];
 pub type P = [f64; layout::p::SIZE];
 pub type Fd = [f64; layout::f_d_hat::SIZE];
 
+/// Tolerance of |f32 - f64|_inf / max(|f64|_inf, 1) per output of the law computed in f32: the
+/// inputs are rounded to f32 (6e-8 relative) and the law amplifies input and rounding errors by
+/// its condition numbers; alpha_omega_dot, which carries second derivatives of the saturations
+/// divided by Delta^2, det G1 and Omega_3, reaches about 4e-6 at the golden points, as CasADi's
+/// own C in f32 does on the M4F (BENCHMARKS.md, "Cortex-M4F and Cortex-M7"). 5e-5 (the
+/// harness's F32_TOL) leaves a factor of about ten.
+pub const F32_TOL: f64 = 5e-5;
+
 /// One generated function evaluated in f64: its flat outputs with their names and sizes.
 pub struct Evaluated {
     pub values: Vec<f64>,
