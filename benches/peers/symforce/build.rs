@@ -1,8 +1,10 @@
 //! Build script of the SymForce peer: compiles SymForce's generated C++ of the law
 //! (`generated/cpp/*.cc` and `generated/cpp_jacobian/step_jacobian.cc`, templates on Scalar
 //! instantiated for double and float) and the C entry
-//! points of `cpp/wrap.cc` into `libquadtrack_sf.a`, at `-O3` with the target flags that match
-//! rustc's (`benches/common/cflags.rs`: `-march=native` in the native build).
+//! points of `cpp/wrap.cc` into `libquadtrack_sf.a`, at cargo's opt-level (`-O3` in `cargo bench`,
+//! `-O0` in the test and release builds, which only check its values: the root Cargo.toml) with
+//! the target flags that match rustc's (`benches/common/cflags.rs`: `-march=native` in the native
+//! build).
 //!
 //! Eigen: the generated code uses only fixed-size matrices and element access, which the shim in
 //! `eigen_shim/` provides, so the crate builds without Eigen installed; set

@@ -7,7 +7,7 @@
 //! as quadtrack's generated step (inputs in quadtrack's layout, outputs in the order of
 //! [`quadtrack_generated::exact::step::OUTPUT_NAMES`]):
 //!
-//! * [`cpp`]: SymForce's C++ (build.rs compiles it with `cc`, `-O3`), with the derivatives along
+//! * [`cpp`]: SymForce's C++ (build.rs compiles it with `cc`, `-O3` in `cargo bench`), with the derivatives along
 //!   the flow as one derivative in a scalar (`step_*`, the single functions) or as SymForce's
 //!   Jacobian times the flow (`step_jacobian_*`; `law.py`, `Law.d_dt`);
 //! * [`rust`]: SymForce's Rust (nalgebra types), exactly as emitted (wrong: its printer drops
